@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.16)
+project(isocast VERSION 0.1.0 LANGUAGES C CXX)
+
+option(ISC_WITH_OSMESA "Build the OpenGL 1.x depth pass on OSMesa" ON)
+option(ISC_BUILD_TESTS "Build the tests" ON)
+option(ISC_BUILD_FUZZ "Build the libFuzzer targets (clang)" OFF)
+option(ISC_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
+set(ISC_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 99)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra)
+if(ISC_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(ISC_SANITIZE)
+  add_compile_options(-fsanitize=${ISC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${ISC_SANITIZE})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+# --- the library -----------------------------------------------------------
+file(GLOB ISC_CORE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/src/volume/*.cpp
+  ${CMAKE_SOURCE_DIR}/src/accel/*.cpp
+  ${CMAKE_SOURCE_DIR}/src/trace/*.cpp
+  ${CMAKE_SOURCE_DIR}/src/shade/*.cpp
+  ${CMAKE_SOURCE_DIR}/src/render/*.cpp)
+file(GLOB ISC_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/capi/*.cpp)
+
+# The core as an object library, so unit tests can link it statically.
+add_library(isocast_core STATIC ${ISC_CORE_SOURCES})
+target_include_directories(isocast_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
+target_compile_definitions(isocast_core PUBLIC ISC_BUILDING_LIBRARY)
+set_target_properties(isocast_core PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+find_path(GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
+target_include_directories(isocast_core PRIVATE ${GLM_INCLUDE_DIR})
+target_link_libraries(isocast_core PUBLIC Threads::Threads)
+
+add_library(isocast SHARED ${ISC_CAPI_SOURCES})
+target_link_libraries(isocast PRIVATE isocast_core)
+target_include_directories(isocast PUBLIC ${CMAKE_SOURCE_DIR}/include)
+set_target_properties(isocast PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+  LINK_DEPENDS ${CMAKE_SOURCE_DIR}/capi/isocast.map)
+target_link_options(isocast PRIVATE
+  -Wl,--version-script=${CMAKE_SOURCE_DIR}/capi/isocast.map -Wl,--no-undefined)
+
+# --- the CLI, on the public header only -------------------------------------
+add_subdirectory(src/cli)
+
+# --- tests --------------------------------------------------------------------
+if(ISC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ISC_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

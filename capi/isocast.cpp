@@ -1,0 +1,258 @@
+/// \file isocast.cpp
+/// \brief The extern "C" entry points: validate handles, call the core,
+/// map every exception to an isc_status. The header holds the contract.
+#include <cstring>
+#include <memory>
+#include <new>
+#include <string>
+
+#include "common/error.h"
+#include "isocast.h"
+#include "render/camera.h"
+#include "render/params.h"
+#include "render/renderer.h"
+#include "volume/volume.h"
+
+struct isc_volume {
+  std::unique_ptr<isc::Volume> core;
+  mutable std::string error;
+};
+
+struct isc_renderer {
+  std::unique_ptr<isc::Renderer> core;
+  std::string error;
+};
+
+namespace {
+
+thread_local isc_status tLastStatus = ISC_OK;
+thread_local std::string tLastMessage;
+
+void setMessage(std::string* sink, const char* message) noexcept {
+  if (!sink) return;
+  try {
+    *sink = message;
+  } catch (...) {
+    sink->clear();  // out of memory: keep an empty message, never throw
+  }
+}
+
+/// Runs body, mapping exceptions to a status and a message in *sink.
+template <class F>
+isc_status guard(std::string* sink, F&& body) noexcept {
+  try {
+    body();
+    return ISC_OK;
+  } catch (const isc::Error& e) {
+    setMessage(sink, e.what());
+    return e.status();
+  } catch (const std::bad_alloc&) {
+    setMessage(sink, "out of memory");
+    return ISC_ERROR_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    setMessage(sink, e.what());
+    return ISC_ERROR_UNKNOWN;
+  } catch (...) {
+    setMessage(sink, "unknown internal error");
+    return ISC_ERROR_UNKNOWN;
+  }
+}
+
+isc_status nullArg(std::string* sink, const char* what) noexcept {
+  std::string m = std::string(what) + " is NULL";
+  setMessage(sink, m.c_str());
+  return ISC_ERROR_INVALID_ARGUMENT;
+}
+
+}  // namespace
+
+extern "C" {
+
+unsigned isc_version_number(void) { return ISC_VERSION_NUMBER; }
+const char* isc_version_string(void) { return ISC_VERSION_STRING; }
+
+const char* isc_status_string(isc_status status) {
+  switch (status) {
+    case ISC_OK: return "ISC_OK: success";
+    case ISC_ERROR_UNKNOWN: return "ISC_ERROR_UNKNOWN: internal error";
+    case ISC_ERROR_INVALID_ARGUMENT:
+      return "ISC_ERROR_INVALID_ARGUMENT: invalid argument";
+    case ISC_ERROR_INVALID_OPERATION:
+      return "ISC_ERROR_INVALID_OPERATION: invalid operation in this state";
+    case ISC_ERROR_OUT_OF_MEMORY: return "ISC_ERROR_OUT_OF_MEMORY: out of memory";
+    case ISC_ERROR_UNSUPPORTED:
+      return "ISC_ERROR_UNSUPPORTED: not supported by this build or version";
+    case ISC_ERROR_LIMIT: return "ISC_ERROR_LIMIT: a configured limit was exceeded";
+  }
+  return "unknown status";
+}
+
+isc_status isc_last_status(void) { return tLastStatus; }
+const char* isc_last_error_message(void) { return tLastMessage.c_str(); }
+
+void isc_volume_desc_init(isc_volume_desc* d) {
+  if (!d) return;
+  std::memset(d, 0, sizeof *d);
+  d->struct_size = sizeof *d;
+  for (int a = 0; a < 3; ++a) d->spacing[a] = 1.0;
+  for (int i = 0; i < 4; ++i) d->index_to_world[i * 5] = 1.0;
+  d->rescale_slope = 1.0;
+  d->max_voxels = ISC_DEFAULT_MAX_VOXELS;
+}
+
+isc_volume* isc_volume_create(const isc_volume_desc* desc) {
+  isc_volume* out = nullptr;
+  tLastStatus = guard(&tLastMessage, [&] {
+    if (!desc) isc::fail(ISC_ERROR_INVALID_ARGUMENT, "desc is NULL");
+    auto handle = std::make_unique<isc_volume>();
+    handle->core = isc::Volume::create(*desc);
+    out = handle.release();
+  });
+  if (tLastStatus == ISC_OK) tLastMessage.clear();
+  return out;
+}
+
+void isc_volume_destroy(isc_volume* v) { delete v; }
+
+uint64_t isc_volume_memory_bytes(const isc_volume* v) {
+  return v ? v->core->memoryBytes() + sizeof(isc_volume) : 0;
+}
+
+isc_status isc_volume_value_range(const isc_volume* v, double* lo, double* hi) {
+  if (!v) return nullArg(nullptr, "volume");
+  if (!lo || !hi) return nullArg(&v->error, "min_value or max_value");
+  const isc::Volume& c = *v->core;
+  *lo = c.minStored() * c.slope() + c.intercept();
+  *hi = c.maxStored() * c.slope() + c.intercept();
+  return ISC_OK;
+}
+
+const char* isc_volume_error_message(const isc_volume* v) {
+  return v ? v->error.c_str() : "";
+}
+
+isc_status isc_camera_look_at(isc_camera* cam, const double eye[3],
+                              const double center[3], const double up[3],
+                              double fovy, double aspect, double zn,
+                              double zf) {
+  if (!cam || !eye || !center || !up) return ISC_ERROR_INVALID_ARGUMENT;
+  return guard(nullptr, [&] {
+    isc_camera tmp;
+    isc::lookAtPerspective(tmp, eye, center, up, fovy, aspect, zn, zf);
+    *cam = tmp;
+  });
+}
+
+isc_status isc_camera_ortho(isc_camera* cam, const double eye[3],
+                            const double center[3], const double up[3],
+                            double halfHeight, double aspect, double zn,
+                            double zf) {
+  if (!cam || !eye || !center || !up) return ISC_ERROR_INVALID_ARGUMENT;
+  return guard(nullptr, [&] {
+    isc_camera tmp;
+    isc::lookAtOrtho(tmp, eye, center, up, halfHeight, aspect, zn, zf);
+    *cam = tmp;
+  });
+}
+
+isc_renderer* isc_renderer_create(uint32_t width, uint32_t height) {
+  isc_renderer* out = nullptr;
+  tLastStatus = guard(&tLastMessage, [&] {
+    auto handle = std::make_unique<isc_renderer>();
+    handle->core = std::make_unique<isc::Renderer>(width, height);
+    out = handle.release();
+  });
+  if (tLastStatus == ISC_OK) tLastMessage.clear();
+  return out;
+}
+
+void isc_renderer_destroy(isc_renderer* r) { delete r; }
+
+isc_status isc_renderer_set_viewport(isc_renderer* r, uint32_t w, uint32_t h) {
+  if (!r) return nullArg(nullptr, "renderer");
+  return guard(&r->error, [&] { r->core->setViewport(w, h); });
+}
+
+isc_status isc_renderer_set_camera(isc_renderer* r, const isc_camera* cam) {
+  if (!r) return nullArg(nullptr, "renderer");
+  if (!cam) return nullArg(&r->error, "camera");
+  return guard(&r->error, [&] { r->core->setCamera(*cam); });
+}
+
+isc_status isc_renderer_set_isosurfaces(isc_renderer* r,
+                                        const isc_isosurface* s,
+                                        uint32_t count) {
+  if (!r) return nullArg(nullptr, "renderer");
+  return guard(&r->error, [&] { r->core->setIsosurfaces(s, count); });
+}
+
+isc_status isc_renderer_set_background(isc_renderer* r, const float rgba[4]) {
+  if (!r) return nullArg(nullptr, "renderer");
+  if (!rgba) return nullArg(&r->error, "rgba");
+  return guard(&r->error, [&] { r->core->setBackground(rgba); });
+}
+
+isc_status isc_renderer_set_int(isc_renderer* r, isc_param p, int32_t v) {
+  if (!r) return nullArg(nullptr, "renderer");
+  return guard(&r->error, [&] { r->core->setInt(p, v); });
+}
+
+isc_status isc_renderer_set_float(isc_renderer* r, isc_param p, float v) {
+  if (!r) return nullArg(nullptr, "renderer");
+  return guard(&r->error, [&] { r->core->setFloat(p, v); });
+}
+
+isc_status isc_renderer_get_int(const isc_renderer* r, isc_param p,
+                                int32_t* v) {
+  if (!r) return nullArg(nullptr, "renderer");
+  auto* sink = const_cast<std::string*>(&r->error);
+  if (!v) return nullArg(sink, "value");
+  return guard(sink, [&] { *v = r->core->getInt(p); });
+}
+
+isc_status isc_renderer_get_float(const isc_renderer* r, isc_param p,
+                                  float* v) {
+  if (!r) return nullArg(nullptr, "renderer");
+  auto* sink = const_cast<std::string*>(&r->error);
+  if (!v) return nullArg(sink, "value");
+  return guard(sink, [&] { *v = r->core->getFloat(p); });
+}
+
+isc_status isc_param_bounds(isc_param p, double* lo, double* hi, double* def,
+                            int* isFloat) {
+  const isc::ParamInfo* info = isc::findParam(p);
+  if (!info) return ISC_ERROR_INVALID_ARGUMENT;
+  if (lo) *lo = info->min;
+  if (hi) *hi = info->max;
+  if (def) *def = info->def;
+  if (isFloat) *isFloat = info->isFloat ? 1 : 0;
+  return ISC_OK;
+}
+
+const char* isc_renderer_error_message(const isc_renderer* r) {
+  return r ? r->error.c_str() : "";
+}
+
+void isc_frame_buffers_init(isc_frame_buffers* fb) {
+  if (!fb) return;
+  std::memset(fb, 0, sizeof *fb);
+  fb->struct_size = sizeof *fb;
+  fb->depth_mode = ISC_DEPTH_WINDOW_Z;
+}
+
+void isc_frame_stats_init(isc_frame_stats* s) {
+  if (!s) return;
+  std::memset(s, 0, sizeof *s);
+  s->struct_size = sizeof *s;
+}
+
+isc_status isc_renderer_render(isc_renderer* r, const isc_volume* v,
+                               const isc_frame_buffers* fb,
+                               isc_frame_stats* stats) {
+  if (!r) return nullArg(nullptr, "renderer");
+  if (!v) return nullArg(&r->error, "volume");
+  if (!fb) return nullArg(&r->error, "fb");
+  return guard(&r->error, [&] { r->core->render(*v->core, *fb, stats); });
+}
+
+}  // extern "C"

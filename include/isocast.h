@@ -1,0 +1,591 @@
+/**
+ * \file isocast.h
+ * \brief isocast: CPU ray casting of isosurfaces in CT/MR volumes (C99 API).
+ *
+ * isocast renders the isosurfaces of a scalar volume by ray casting on the
+ * CPU. The caller hands over a voxel buffer and caller-owned output buffers
+ * and gets an RGBA8 image and a depth buffer back.
+ *
+ * Usage, in short:
+ *
+ *     isc_volume_desc vd;
+ *     isc_volume_desc_init(&vd);
+ *     vd.type = ISC_VOXEL_UINT8; vd.data = voxels;
+ *     vd.dims[0] = 256; vd.dims[1] = 256; vd.dims[2] = 200;
+ *     isc_volume *vol = isc_volume_create(&vd);
+ *     if (!vol) fprintf(stderr, "%s\n", isc_last_error_message());
+ *
+ *     isc_renderer *r = isc_renderer_create(512, 512);
+ *     isc_camera cam;
+ *     isc_camera_look_at(&cam, eye, center, up, 30.0, 1.0, 2000.0, 1.0);
+ *     isc_renderer_set_camera(r, &cam);
+ *     isc_isosurface s = { 83.0f, { 1.0f, 1.0f, 0.9f, 1.0f } };
+ *     isc_renderer_set_isosurfaces(r, &s, 1);
+ *
+ *     isc_frame_buffers fb;
+ *     isc_frame_buffers_init(&fb);
+ *     fb.rgba = pixels; fb.rgba_pitch = 512 * 4;
+ *     isc_status st = isc_renderer_render(r, vol, &fb, NULL);
+ *
+ * Conventions (see also docs/api.md):
+ *  - Index space: voxel (i,j,k) sits at integer coordinates; the domain is
+ *    [0,nx-1]x[0,ny-1]x[0,nz-1]; inside cell (i,j,k) the field is the
+ *    trilinear interpolant of its 8 corner voxels.
+ *  - World space: p_world = M * (i,j,k,1); M defaults to diag(spacing) with
+ *    the origin added as translation.
+ *  - Camera: OpenGL conventions. A view matrix (world to eye, the eye looks
+ *    down -z) and a projection matrix (eye to clip), column-major double[16];
+ *    pixel (x,y) has its centre at (x+0.5, y+0.5) in window coordinates.
+ *  - Image: RGBA8, straight alpha, alpha = accumulated opacity composited over
+ *    the background. Rows top-down unless ISC_FRAME_BOTTOM_UP is set.
+ *  - Depth: either GL window z in [0,1] under the camera's projection
+ *    (1.0 = no surface) or linear eye depth -z_eye in world units
+ *    (+inf = no surface): the depth of the first surface hit.
+ *  - Steps, node sizes and margins are measured in voxels (index space).
+ *
+ * Errors: every call that can fail returns an ::isc_status (ISC_OK == 0).
+ * A failed call changes nothing: objects keep their state and no output the
+ * caller owns is written. Each handle keeps the message of its last error
+ * (isc_volume_error_message(), isc_renderer_error_message()); creation
+ * failures leave theirs in per-thread state read by isc_last_status() and
+ * isc_last_error_message(). No C++ exception ever leaves the library.
+ *
+ * Thread safety: a volume is immutable after creation and may be used by
+ * any number of renderers on any number of threads at once. A renderer may
+ * be driven by one thread at a time (calls on different renderers may run
+ * concurrently). Each renderer owns its worker threads; they are created when
+ * the thread count is set (or at the first render) and never per frame.
+ * Functions without a handle (version, status strings, camera helpers, the
+ * _init functions) may be called from any thread at any time.
+ */
+#ifndef ISOCAST_H
+#define ISOCAST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(ISC_BUILDING_LIBRARY) && defined(__GNUC__)
+#define ISC_API __attribute__((visibility("default")))
+#else
+#define ISC_API
+#endif
+
+/* ======================================================================== */
+/*  Version                                                                 */
+/* ======================================================================== */
+
+/** Major version: changes only with an ABI break. */
+#define ISC_VERSION_MAJOR 0
+/** Minor version: new API, ABI compatible. */
+#define ISC_VERSION_MINOR 1
+/** Patch version: fixes only. */
+#define ISC_VERSION_PATCH 0
+/** MAJOR*10000 + MINOR*100 + PATCH of this header. */
+#define ISC_VERSION_NUMBER \
+  (ISC_VERSION_MAJOR * 10000 + ISC_VERSION_MINOR * 100 + ISC_VERSION_PATCH)
+/** The version of this header as "MAJOR.MINOR.PATCH". */
+#define ISC_VERSION_STRING "0.1.0"
+
+/**
+ * \brief The version number of the linked library (same encoding as
+ *        ISC_VERSION_NUMBER); compare it with the header's to detect a
+ *        mismatched shared library. Thread-safe. Since v0.1.
+ */
+ISC_API unsigned isc_version_number(void);
+
+/** \brief The linked library's version as a static string. Since v0.1. */
+ISC_API const char *isc_version_string(void);
+
+/* ======================================================================== */
+/*  Status codes                                                            */
+/* ======================================================================== */
+
+/**
+ * \brief Result of every call that can fail. Values are explicit and never
+ *        renumbered.
+ */
+typedef enum isc_status {
+  /** Success. */
+  ISC_OK = 0,
+  /** An internal error the library did not expect (a bug: please report). */
+  ISC_ERROR_UNKNOWN = 1,
+  /** A NULL pointer, out-of-range value, bad dims/strides/matrix, a non-finite
+   *  number or an output buffer that is too small. */
+  ISC_ERROR_INVALID_ARGUMENT = 2,
+  /** The call is valid but not in the object's current state (e.g. rendering
+   *  with no isosurface set). */
+  ISC_ERROR_INVALID_OPERATION = 3,
+  /** Memory could not be allocated. */
+  ISC_ERROR_OUT_OF_MEMORY = 4,
+  /** The feature exists in the API but not in this build or version
+   *  (e.g. methods reserved for a later version). */
+  ISC_ERROR_UNSUPPORTED = 5,
+  /** The input exceeds a configured limit (ISC_LIMIT_*). */
+  ISC_ERROR_LIMIT = 6
+} isc_status;
+
+/**
+ * \brief A static, human-readable name for a status code ("ISC_OK",
+ *        "invalid argument", ...). Unknown codes give "unknown status".
+ *        Never NULL. Thread-safe. Since v0.1.
+ */
+ISC_API const char *isc_status_string(isc_status status);
+
+/**
+ * \brief The status of the last failed handle-creating call
+ *        (isc_volume_create(), isc_renderer_create()) on this thread,
+ *        ISC_OK after a successful one. Since v0.1.
+ */
+ISC_API isc_status isc_last_status(void);
+
+/**
+ * \brief The message of the last failed handle-creating call on this
+ *        thread ("" after a successful one). The string is owned by the
+ *        library and valid until the next create call on this thread.
+ *        Never NULL. Since v0.1.
+ */
+ISC_API const char *isc_last_error_message(void);
+
+/* ======================================================================== */
+/*  Limits                                                                  */
+/* ======================================================================== */
+
+/** Largest accepted size of one volume axis. */
+#define ISC_MAX_DIM 65536u
+/** Largest accepted viewport side. */
+#define ISC_MAX_VIEWPORT 16384u
+/** Largest number of isosurfaces per renderer. */
+#define ISC_MAX_ISOSURFACES 16u
+/** Default cap on the voxels of one volume (isc_volume_desc.max_voxels). */
+#define ISC_DEFAULT_MAX_VOXELS (1ull << 34)
+
+/* ======================================================================== */
+/*  Volume                                                                  */
+/* ======================================================================== */
+
+/** \brief An immutable voxel volume; shareable across renderers and threads. */
+typedef struct isc_volume isc_volume;
+
+/** \brief Voxel storage types. */
+typedef enum isc_voxel_type {
+  ISC_VOXEL_UINT8 = 1,
+  ISC_VOXEL_INT16 = 2,
+  ISC_VOXEL_UINT16 = 3,
+  ISC_VOXEL_FLOAT32 = 4
+} isc_voxel_type;
+
+/** \brief isc_volume_desc.flags bits. */
+typedef enum isc_volume_flags {
+  /** Copy the voxels into library-owned memory (packed, x fastest); the
+   *  caller's buffer may be freed after create. Default: zero-copy, the
+   *  caller's buffer must outlive the volume and must not change. */
+  ISC_VOLUME_COPY = 1u << 0,
+  /** Build the default min-max map (node size 8) at create instead of at
+   *  the first render that needs it. */
+  ISC_VOLUME_PREBUILD = 1u << 1,
+  /** index_to_world holds a full matrix; spacing and origin are ignored. */
+  ISC_VOLUME_MATRIX = 1u << 2
+} isc_volume_flags;
+
+/**
+ * \brief Describes a volume. Fill with isc_volume_desc_init() first, then set
+ *        the fields; fields added in later versions get defaults there.
+ */
+typedef struct isc_volume_desc {
+  /** sizeof(isc_volume_desc), set by isc_volume_desc_init(). */
+  uint32_t struct_size;
+  /** Voxel type. No default: must be set. */
+  isc_voxel_type type;
+  /** Voxel (0,0,0). Not owned (see ISC_VOLUME_COPY). Must not be NULL. */
+  const void *data;
+  /** Size of the buffer at data in bytes, or 0 if unknown. When non-zero the
+   *  volume's addressed extent must fit in it (else INVALID_ARGUMENT). */
+  uint64_t data_bytes;
+  /** Voxels along x, y, z: each in [1, ISC_MAX_DIM]. */
+  uint64_t dims[3];
+  /** Byte distance between neighbouring voxels along x, y, z. 0 (default)
+   *  means packed: sizeof(type), dims[0]*stride[0], dims[1]*stride[1]. Non-zero
+   *  strides must be positive multiples of 1 at least the voxel size; any axis
+   *  order and row padding are allowed as long as no two voxels overlap. */
+  int64_t strides[3];
+  /** Voxel spacing in world units (default 1,1,1); each finite and > 0. */
+  double spacing[3];
+  /** World position of voxel (0,0,0) (default 0,0,0). */
+  double origin[3];
+  /** Column-major 4x4 index-to-world matrix, used when ISC_VOLUME_MATRIX is
+   *  set. Must be affine (last row 0 0 0 1), finite and invertible. */
+  double index_to_world[16];
+  /** Stored value s means s * rescale_slope + rescale_intercept (e.g. HU).
+   *  Isovalues are given in rescaled units. Defaults 1 and 0; the slope must
+   *  be finite and > 0. */
+  double rescale_slope;
+  double rescale_intercept;
+  /** ISC_VOLUME_* bits; default 0. */
+  uint32_t flags;
+  /** Largest accepted dims[0]*dims[1]*dims[2] (default
+   *  ISC_DEFAULT_MAX_VOXELS); more gives ISC_ERROR_LIMIT. */
+  uint64_t max_voxels;
+} isc_volume_desc;
+
+/**
+ * \brief Fills *desc with defaults (struct_size set, packed strides, unit
+ *        spacing, identity rescale, no flags). desc NULL: no-op. Since v0.1.
+ */
+ISC_API void isc_volume_desc_init(isc_volume_desc *desc);
+
+/**
+ * \brief Creates a volume from desc (which is copied, not kept).
+ * \return the handle, or NULL: then isc_last_status() is
+ *   ISC_ERROR_INVALID_ARGUMENT (NULL desc or data, bad struct_size, type,
+ *   dims, strides, spacing, matrix or rescale, or data_bytes too small),
+ *   ISC_ERROR_LIMIT (more than max_voxels voxels) or
+ *   ISC_ERROR_OUT_OF_MEMORY; isc_last_error_message() says why.
+ * Thread-safe. Since v0.1.
+ */
+ISC_API isc_volume *isc_volume_create(const isc_volume_desc *desc);
+
+/**
+ * \brief Destroys a volume. NULL is a no-op. No renderer may be rendering
+ *        it during the call. Since v0.1.
+ */
+ISC_API void isc_volume_destroy(isc_volume *volume);
+
+/**
+ * \brief Bytes the library holds for this volume: copied voxels (when
+ *        ISC_VOLUME_COPY), min-max maps built so far, and the handle itself;
+ *        the caller's zero-copy buffer is not counted. 0 for NULL.
+ *        Thread-safe. Since v0.1.
+ */
+ISC_API uint64_t isc_volume_memory_bytes(const isc_volume *volume);
+
+/**
+ * \brief The smallest and largest voxel value, in rescaled units.
+ * \return ISC_ERROR_INVALID_ARGUMENT if any pointer is NULL. Since v0.1.
+ */
+ISC_API isc_status isc_volume_value_range(const isc_volume *volume,
+                                          double *min_value,
+                                          double *max_value);
+
+/**
+ * \brief The message of the volume's last error ("" if none). Owned by the
+ *        volume; valid until its next failing call. NULL volume gives "".
+ *        Since v0.1.
+ */
+ISC_API const char *isc_volume_error_message(const isc_volume *volume);
+
+/* ======================================================================== */
+/*  Camera                                                                  */
+/* ======================================================================== */
+
+/** \brief View and projection matrices, OpenGL conventions, column-major. */
+typedef struct isc_camera {
+  /** World to eye; the eye looks down -z. */
+  double view[16];
+  /** Eye to clip (as glFrustum/glOrtho/gluPerspective build it). */
+  double projection[16];
+} isc_camera;
+
+/**
+ * \brief Builds a perspective camera like gluLookAt + gluPerspective.
+ * \param fovy_degrees vertical field of view, in (0, 180).
+ * \param aspect width / height, > 0.
+ * \param z_near, z_far clip distances, 0 < z_near < z_far.
+ * \return ISC_ERROR_INVALID_ARGUMENT for NULL pointers, non-finite values,
+ *   eye == center, up parallel to the view direction, or bad fovy, aspect,
+ *   near or far; *camera is then left unchanged. Thread-safe. Since v0.1.
+ */
+ISC_API isc_status isc_camera_look_at(isc_camera *camera, const double eye[3],
+                                      const double center[3],
+                                      const double up[3], double fovy_degrees,
+                                      double aspect, double z_near,
+                                      double z_far);
+
+/**
+ * \brief Builds an orthographic camera like gluLookAt + glOrtho.
+ * \param half_height half the height of the view volume in world units (> 0);
+ *        its half width is half_height * aspect.
+ * \return as isc_camera_look_at() (z_near may be <= 0 but < z_far).
+ *   Thread-safe. Since v0.1.
+ */
+ISC_API isc_status isc_camera_ortho(isc_camera *camera, const double eye[3],
+                                    const double center[3], const double up[3],
+                                    double half_height, double aspect,
+                                    double z_near, double z_far);
+
+/* ======================================================================== */
+/*  Renderer                                                                */
+/* ======================================================================== */
+
+/** \brief One view: viewport, camera, isosurfaces, method and knobs. */
+typedef struct isc_renderer isc_renderer;
+
+/** \brief Rendering methods (ISC_PARAM_METHOD). */
+typedef enum isc_method {
+  /** Fixed step from box entry to exit, no skipping (the paper's case 1). */
+  ISC_METHOD_BRUTE = 0,
+  /** Hierarchical LF min-max map skipping (the paper's section 4). */
+  ISC_METHOD_MINMAX = 1,
+  /** Polygon-assisted ray casting. Reserved: ISC_ERROR_UNSUPPORTED. */
+  ISC_METHOD_PARC = 2,
+  /** Image-space bounding surface. Reserved: ISC_ERROR_UNSUPPORTED. */
+  ISC_METHOD_ISBS = 3,
+  /** ISBS + min-max + bricking. Reserved: ISC_ERROR_UNSUPPORTED. */
+  ISC_METHOD_ISBS_FULL = 4
+} isc_method;
+
+/** \brief How a crossing between two samples is located (ISC_PARAM_INTERSECT). */
+typedef enum isc_intersect {
+  /** The first sample past the isovalue (as VTK's sampled ray cast). */
+  ISC_INTERSECT_SAMPLE = 0,
+  /** One linear interpolation between the bracketing samples (the paper). */
+  ISC_INTERSECT_LINEAR = 1,
+  /** ISC_PARAM_SECANT_STEPS false-position refinements of the bracket. */
+  ISC_INTERSECT_SECANT = 2,
+  /** The first root of the exact trilinear field along the ray, cell by
+   *  cell (cubic split at its extrema: two crossings in a cell are found). */
+  ISC_INTERSECT_EXACT = 3
+} isc_intersect;
+
+/**
+ * \brief Renderer parameters. Explicit values, grouped by hundreds; never
+ *        renumbered. Each says its type (int or float), default and bounds
+ *        (also available from isc_renderer_param_bounds()).
+ */
+typedef enum isc_param {
+  /* --- traversal, 100s --- */
+  /** int isc_method; default ISC_METHOD_MINMAX. */
+  ISC_PARAM_METHOD = 100,
+  /** int isc_intersect; default ISC_INTERSECT_LINEAR. */
+  ISC_PARAM_INTERSECT = 101,
+  /** int, refinements of ISC_INTERSECT_SECANT; default 2, bounds [1, 16]. */
+  ISC_PARAM_SECANT_STEPS = 102,
+  /** float, sampling step in voxels; default 1, bounds [1/64, 16].
+   *  Unused by ISC_INTERSECT_EXACT, which visits every cell. */
+  ISC_PARAM_STEP = 103,
+  /** int, finest min-max node size m (cells per side); default 8, bounds
+   *  [2, 64]. Coarser levels use 4m, 16m, ... */
+  ISC_PARAM_MINMAX_NODE = 104,
+  /** float, min-max apron beta of the finest level in voxels; 0 (default)
+   *  means m/2. Bounds [0, 64]. Skipping stays conservative for any beta:
+   *  the test step of each level is derived from it (docs/minmax.md). */
+  ISC_PARAM_MINMAX_BETA = 105,
+  /** int, worker threads; 0 (default) = all cores, 1 = the calling thread
+   *  only. Bounds [0, 256]. */
+  ISC_PARAM_THREADS = 106,
+
+  /* --- shading, 200s --- */
+  /** float, ambient coefficient; default 0.15, bounds [0, 1]. */
+  ISC_PARAM_AMBIENT = 200,
+  /** float, diffuse coefficient; default 0.75, bounds [0, 1]. */
+  ISC_PARAM_DIFFUSE = 201,
+  /** float, specular coefficient; default 0.25, bounds [0, 1]. */
+  ISC_PARAM_SPECULAR = 202,
+  /** float, Blinn-Phong exponent; default 32, bounds [1, 1024]. */
+  ISC_PARAM_SHININESS = 203
+} isc_param;
+
+/**
+ * \brief Creates a renderer with a width x height viewport (each in
+ *        [1, ISC_MAX_VIEWPORT]), a default camera looking down -z at the
+ *        origin, no isosurface, a transparent black background and the
+ *        defaults of every ::isc_param.
+ * \return the handle or NULL; then isc_last_status() is
+ *   ISC_ERROR_INVALID_ARGUMENT or ISC_ERROR_OUT_OF_MEMORY. Since v0.1.
+ */
+ISC_API isc_renderer *isc_renderer_create(uint32_t width, uint32_t height);
+
+/** \brief Destroys a renderer and joins its threads. NULL: no-op. Since v0.1. */
+ISC_API void isc_renderer_destroy(isc_renderer *renderer);
+
+/**
+ * \brief Resizes the viewport (each side in [1, ISC_MAX_VIEWPORT]);
+ *        per-frame buffers are reallocated here, not in render.
+ * \return ISC_ERROR_INVALID_ARGUMENT, ISC_ERROR_OUT_OF_MEMORY. Since v0.1.
+ */
+ISC_API isc_status isc_renderer_set_viewport(isc_renderer *renderer,
+                                             uint32_t width, uint32_t height);
+
+/**
+ * \brief Sets the camera (copied). Matrices must be finite and view*projection
+ *        invertible. \return ISC_ERROR_INVALID_ARGUMENT. Since v0.1.
+ */
+ISC_API isc_status isc_renderer_set_camera(isc_renderer *renderer,
+                                           const isc_camera *camera);
+
+/** \brief One isosurface: value in rescaled units, straight RGBA in [0,1]. */
+typedef struct isc_isosurface {
+  float value;
+  float rgba[4];
+} isc_isosurface;
+
+/**
+ * \brief Sets the isosurfaces (copied). count in [0, ISC_MAX_ISOSURFACES];
+ *        values and colours finite, colours in [0,1]. This version renders
+ *        count == 1; more give ISC_ERROR_UNSUPPORTED (multi-surface
+ *        rendering comes in a later version with no new entry point).
+ *        surfaces may be NULL when count is 0.
+ * \return ISC_ERROR_INVALID_ARGUMENT, ISC_ERROR_UNSUPPORTED. Since v0.1.
+ */
+ISC_API isc_status isc_renderer_set_isosurfaces(isc_renderer *renderer,
+                                                const isc_isosurface *surfaces,
+                                                uint32_t count);
+
+/**
+ * \brief Sets the background (straight RGBA in [0,1], default 0,0,0,0).
+ * \return ISC_ERROR_INVALID_ARGUMENT. Since v0.1.
+ */
+ISC_API isc_status isc_renderer_set_background(isc_renderer *renderer,
+                                               const float rgba[4]);
+
+/**
+ * \brief Sets an integer parameter.
+ * \return ISC_ERROR_INVALID_ARGUMENT for a NULL renderer, an unknown or
+ *   float parameter, or a value out of bounds (the renderer keeps its old
+ *   value); ISC_ERROR_UNSUPPORTED for a method this version reserves;
+ *   ISC_ERROR_OUT_OF_MEMORY if worker threads cannot be started.
+ *   Since v0.1.
+ */
+ISC_API isc_status isc_renderer_set_int(isc_renderer *renderer,
+                                        isc_param param, int32_t value);
+
+/**
+ * \brief Sets a float parameter.
+ * \return ISC_ERROR_INVALID_ARGUMENT for a NULL renderer, an unknown or
+ *   integer parameter, or a value out of bounds or not finite. Since v0.1.
+ */
+ISC_API isc_status isc_renderer_set_float(isc_renderer *renderer,
+                                          isc_param param, float value);
+
+/** \brief Reads an integer parameter. \return ISC_ERROR_INVALID_ARGUMENT. */
+ISC_API isc_status isc_renderer_get_int(const isc_renderer *renderer,
+                                        isc_param param, int32_t *value);
+
+/** \brief Reads a float parameter. \return ISC_ERROR_INVALID_ARGUMENT. */
+ISC_API isc_status isc_renderer_get_float(const isc_renderer *renderer,
+                                          isc_param param, float *value);
+
+/**
+ * \brief The bounds and default of any parameter (int ones as doubles);
+ *        is_float tells its type. Any output pointer may be NULL.
+ * \return ISC_ERROR_INVALID_ARGUMENT for an unknown parameter. Thread-safe.
+ *   Since v0.1.
+ */
+ISC_API isc_status isc_param_bounds(isc_param param, double *min_value,
+                                    double *max_value, double *default_value,
+                                    int *is_float);
+
+/**
+ * \brief The message of the renderer's last error ("" if none). Owned by the
+ *        renderer, valid until its next failing call. NULL gives "".
+ */
+ISC_API const char *isc_renderer_error_message(const isc_renderer *renderer);
+
+/* ======================================================================== */
+/*  Rendering                                                               */
+/* ======================================================================== */
+
+/** \brief Depth conventions (isc_frame_buffers.depth_mode). */
+typedef enum isc_depth_mode {
+  /** GL window z in [0,1] under the camera's projection; 1 = no surface. */
+  ISC_DEPTH_WINDOW_Z = 0,
+  /** Linear eye depth -z_eye in world units; +inf = no surface. */
+  ISC_DEPTH_EYE = 1
+} isc_depth_mode;
+
+/** \brief isc_frame_buffers.flags bits. */
+typedef enum isc_frame_flags {
+  /** Row 0 of the outputs is the bottom row (glReadPixels order). */
+  ISC_FRAME_BOTTOM_UP = 1u << 0
+} isc_frame_flags;
+
+/**
+ * \brief Caller-owned outputs of one render. Fill with
+ *        isc_frame_buffers_init() first. Both outputs are optional.
+ */
+typedef struct isc_frame_buffers {
+  /** sizeof(isc_frame_buffers), set by isc_frame_buffers_init(). */
+  uint32_t struct_size;
+  /** width*height RGBA8 pixels or NULL; rows rgba_pitch bytes apart. */
+  uint8_t *rgba;
+  /** Bytes between rows, >= 4*width. */
+  size_t rgba_pitch;
+  /** width*height floats or NULL; rows depth_pitch bytes apart. */
+  float *depth;
+  /** Bytes between rows, >= 4*width. */
+  size_t depth_pitch;
+  /** isc_depth_mode; default ISC_DEPTH_WINDOW_Z. */
+  int32_t depth_mode;
+  /** ISC_FRAME_* bits; default 0 (top-down). */
+  uint32_t flags;
+} isc_frame_buffers;
+
+/** \brief Fills *fb with defaults (no outputs). NULL: no-op. Since v0.1. */
+ISC_API void isc_frame_buffers_init(isc_frame_buffers *fb);
+
+/**
+ * \brief What one frame cost. Fill with isc_frame_stats_init() first (or
+ *        set struct_size); the library writes only fields within it.
+ *        Times in milliseconds, in the terms of the paper's Table 1.
+ */
+typedef struct isc_frame_stats {
+  uint32_t struct_size;
+  /** Bounding-surface generation (0 for brute and minmax). */
+  double ms_surface;
+  /** Polygon rendering: GL draw + read-back (0 for brute and minmax). */
+  double ms_polygon;
+  /** Ray casting, including shading. */
+  double ms_raycast;
+  /** The whole render call, including building lazily built structures. */
+  double ms_total;
+  /** Rays traced (pixels whose ray met the volume box). */
+  uint64_t rays_cast;
+  /** Pixels not traced (ray missing the box, or ruled out). */
+  uint64_t rays_ruled_out;
+  /** Rays that hit a surface. */
+  uint64_t rays_hit;
+  /** Field samples taken by the sampled modes (trilinear evaluations). */
+  uint64_t samples;
+  /** Cells tested for a root by ISC_INTERSECT_EXACT. */
+  uint64_t cells_tested;
+  /** Min-max node tests that skipped a segment. */
+  uint64_t nodes_skipped;
+  /** Min-max node tests that failed and descended a level. */
+  uint64_t nodes_descended;
+  /** Polygons drawn (0 for brute and minmax). */
+  uint64_t polygons;
+  /** 1 if the frame was rendered without reuse of a previous frame. */
+  uint32_t full_frame;
+  /** Worker threads that took part (including the caller's). */
+  uint32_t threads;
+} isc_frame_stats;
+
+/** \brief Fills *stats with zeros and sets struct_size. NULL: no-op. */
+ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
+
+/**
+ * \brief Renders volume with the renderer's state into the caller's buffers.
+ * \param fb outputs (copied at entry; none written on failure).
+ * \param stats NULL or filled on success.
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, volume or fb, bad
+ *   struct_size, pitch too small, unknown depth mode or flags),
+ *   ISC_ERROR_INVALID_OPERATION (no isosurface set),
+ *   ISC_ERROR_UNSUPPORTED (a reserved method),
+ *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map on first use).
+ * After the first frame of a viewport, a render performs no heap allocation.
+ * The volume may be shared; the renderer must not be used concurrently.
+ * Since v0.1.
+ */
+ISC_API isc_status isc_renderer_render(isc_renderer *renderer,
+                                       const isc_volume *volume,
+                                       const isc_frame_buffers *fb,
+                                       isc_frame_stats *stats);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ISOCAST_H */

@@ -1,0 +1,246 @@
+/// \file minmax_map.cpp
+/// \brief Building the LF min-max map: separable windowed min/max passes,
+/// x then y then z, so each voxel is read about (m + 2a + 1) / m times.
+#include "accel/minmax_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "common/error.h"
+#include "volume/volume.h"
+
+namespace isc {
+
+bool MinMaxKey::operator==(const MinMaxKey& o) const noexcept {
+  if (node != o.node || levels != o.levels) return false;
+  for (int l = 0; l < levels; ++l)
+    if (apron[l] != o.apron[l]) return false;
+  return true;
+}
+
+MinMaxKey MinMaxKey::forTraversal(int node, float beta, float step,
+                                  const int dims[3]) {
+  MinMaxKey key;
+  key.node = node;
+  // The apron must at least cover half a sampling step plus rounding slack,
+  // or a level's test step could not be made conservative (docs/minmax.md).
+  const int minApron = int(std::ceil(double(step) / 2.0 + 1.0 / 64.0));
+  const double beta1 = beta > 0.0f ? double(beta) : node / 2.0;
+  int size = node;
+  for (int l = 0; l < kMaxMinMaxLevels; ++l, size *= 4) {
+    int maxCount = 0;
+    for (int a = 0; a < 3; ++a)
+      maxCount = std::max(maxCount, nodeCount(dims[a], size));
+    if (l > 0 && maxCount < 2) break;  // a single node never skips anything
+    const double scaled = beta1 * double(size) / double(node);
+    key.apron[l] = std::max(minApron, int(std::ceil(scaled - 1e-9)));
+    key.levels = l + 1;
+  }
+  return key;
+}
+
+template <class T>
+uint64_t MinMaxMapT<T>::memoryBytes() const noexcept {
+  uint64_t bytes = sizeof(*this);
+  for (int l = 0; l < mKey.levels; ++l)
+    bytes += mNodes[l].capacity() * sizeof(MinMaxRange<T>);
+  return bytes;
+}
+
+namespace {
+
+struct Window {
+  int first, last;  // inclusive input indices
+};
+
+/// Runs body(begin, end) over [0, count) split across up to `threads`.
+template <class F>
+void parallelFor(int count, int threads, F body) {
+  threads = std::max(1, std::min(threads, count));
+  if (threads == 1) {
+    body(0, count);
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(size_t(threads - 1));
+  const int chunk = (count + threads - 1) / threads;
+  for (int t = 1; t < threads; ++t) {
+    const int b = t * chunk, e = std::min(count, b + chunk);
+    if (b < e) pool.emplace_back([=] { body(b, e); });
+  }
+  body(0, std::min(count, chunk));
+  for (auto& th : pool) th.join();
+}
+
+template <class T>
+MinMaxRange<T> emptyRange() {
+  if constexpr (std::numeric_limits<T>::has_infinity)
+    return {std::numeric_limits<T>::infinity(),
+            -std::numeric_limits<T>::infinity()};
+  else
+    return {std::numeric_limits<T>::max(), std::numeric_limits<T>::lowest()};
+}
+
+template <class T>
+inline void widen(MinMaxRange<T>& r, T v) {
+  if (v < r.lo) r.lo = v;  // NaN compares false: ignored
+  if (v > r.hi) r.hi = v;
+}
+
+template <class T>
+inline void widen(MinMaxRange<T>& r, const MinMaxRange<T>& o) {
+  if (o.lo < r.lo) r.lo = o.lo;
+  if (o.hi > r.hi) r.hi = o.hi;
+}
+
+/// Windows of voxels for nodes of `size` with `apron` along an axis.
+std::vector<Window> voxelWindows(int dim, int size, int apron) {
+  std::vector<Window> w(size_t(nodeCount(dim, size)));
+  for (size_t n = 0; n < w.size(); ++n) {
+    const int64_t lo = int64_t(n) * size - apron;
+    const int64_t hi = int64_t(n + 1) * size + apron;
+    w[n] = {int(std::max<int64_t>(0, lo)),
+            int(std::min<int64_t>(dim - 1, hi))};
+  }
+  return w;
+}
+
+/// Windows of finest-level nodes covering a coarse level's widened boxes.
+std::vector<Window> nodeWindows(int dim, int fine, int fineCount, int size,
+                                int apron) {
+  std::vector<Window> w(size_t(nodeCount(dim, size)));
+  for (size_t n = 0; n < w.size(); ++n) {
+    const int64_t lo = int64_t(n) * size - apron;
+    const int64_t hi = int64_t(n + 1) * size + apron;
+    const int64_t first = lo < 0 ? 0 : lo / fine;
+    w[n] = {int(first), int(std::min<int64_t>(fineCount - 1, hi / fine))};
+  }
+  return w;
+}
+
+/// in has dims d (x fastest); reduces along `axis` with windows w.
+template <class T>
+std::vector<MinMaxRange<T>> reduceAxis(const std::vector<MinMaxRange<T>>& in,
+                                       const int d[3], int axis,
+                                       const std::vector<Window>& w,
+                                       int threads) {
+  int od[3] = {d[0], d[1], d[2]};
+  od[axis] = int(w.size());
+  std::vector<MinMaxRange<T>> out(size_t(od[0]) * od[1] * od[2]);
+  const int64_t inStride[3] = {1, d[0], int64_t(d[0]) * d[1]};
+  parallelFor(od[2], threads, [&](int zb, int ze) {
+    for (int z = zb; z < ze; ++z)
+      for (int y = 0; y < od[1]; ++y)
+        for (int x = 0; x < od[0]; ++x) {
+          int c[3] = {x, y, z};
+          const Window win = w[size_t(c[axis])];
+          c[axis] = 0;
+          const int64_t base =
+              c[0] * inStride[0] + c[1] * inStride[1] + c[2] * inStride[2];
+          MinMaxRange<T> r = emptyRange<T>();
+          for (int i = win.first; i <= win.last; ++i)
+            widen(r, in[size_t(base + i * inStride[axis])]);
+          out[size_t(x + int64_t(od[0]) * (y + int64_t(od[1]) * z))] = r;
+        }
+  });
+  return out;
+}
+
+}  // namespace
+
+namespace detail {
+template <class T>
+std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
+                                       int threads) {
+  auto map = std::make_unique<MinMaxMapT<T>>();
+  const VoxelGrid<T> g = vol.grid<T>();
+  const int* dims = vol.dims();
+
+  // Level 1, pass x: straight from the voxels.
+  const int m = key.node, a = key.apron[0];
+  const std::vector<Window> wx = voxelWindows(dims[0], m, a);
+  int d[3] = {int(wx.size()), dims[1], dims[2]};
+  std::vector<MinMaxRange<T>> rows(size_t(d[0]) * d[1] * d[2]);
+  parallelFor(dims[2], threads, [&](int zb, int ze) {
+    for (int z = zb; z < ze; ++z)
+      for (int y = 0; y < dims[1]; ++y) {
+        MinMaxRange<T>* out = &rows[size_t(int64_t(d[0]) * (y + int64_t(d[1]) * z))];
+        const unsigned char* row = g.base + y * g.sy + z * g.sz;
+        for (size_t n = 0; n < wx.size(); ++n) {
+          MinMaxRange<T> r = emptyRange<T>();
+          for (int x = wx[n].first; x <= wx[n].last; ++x) {
+            T v;
+            std::memcpy(&v, row + x * g.sx, sizeof(T));
+            widen(r, v);
+          }
+          out[n] = r;
+        }
+      }
+  });
+  std::vector<MinMaxRange<T>> xy =
+      reduceAxis(rows, d, 1, voxelWindows(dims[1], m, a), threads);
+  rows = {};
+  d[1] = nodeCount(dims[1], m);
+  std::vector<MinMaxRange<T>> fine =
+      reduceAxis(xy, d, 2, voxelWindows(dims[2], m, a), threads);
+  xy = {};
+  d[2] = nodeCount(dims[2], m);
+  const int fineCount[3] = {d[0], d[1], d[2]};
+
+  auto setLevel = [&](int l, int size, int apron) {
+    MinMaxLevel& lv = map->mLevels[l];
+    lv.size = size;
+    lv.apron = apron;
+    for (int ax = 0; ax < 3; ++ax) lv.count[ax] = nodeCount(dims[ax], size);
+    lv.strideY = lv.count[0];
+    lv.strideZ = int64_t(lv.count[0]) * lv.count[1];
+  };
+  setLevel(0, m, a);
+
+  // Coarser levels: unions of finest-level nodes (conservative: each
+  // finest node's range covers its own box, so the union covers the box).
+  int size = m;
+  for (int l = 1; l < key.levels; ++l) {
+    size *= 4;
+    const int ap = key.apron[l];
+    setLevel(l, size, ap);
+    int cd[3] = {fineCount[0], fineCount[1], fineCount[2]};
+    std::vector<MinMaxRange<T>> cur = fine;
+    for (int ax = 0; ax < 3; ++ax) {
+      cur = reduceAxis(cur, cd, ax,
+                       nodeWindows(dims[ax], m, fineCount[ax], size, ap),
+                       threads);
+      cd[ax] = nodeCount(dims[ax], size);
+    }
+    cur.shrink_to_fit();
+    map->mNodes[l] = std::move(cur);
+  }
+  fine.shrink_to_fit();
+  map->mNodes[0] = std::move(fine);
+  map->mKey = key;
+  return map;
+}
+}  // namespace detail
+
+std::unique_ptr<MinMaxMap> MinMaxMap::build(const Volume& volume,
+                                            const MinMaxKey& key,
+                                            int threads) {
+  if (key.levels < 1 || key.node < 2)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "min-max map: bad node size %d", key.node);
+  switch (volume.type()) {
+    case ISC_VOXEL_UINT8: return detail::buildMinMax<uint8_t>(volume, key, threads);
+    case ISC_VOXEL_INT16: return detail::buildMinMax<int16_t>(volume, key, threads);
+    case ISC_VOXEL_UINT16: return detail::buildMinMax<uint16_t>(volume, key, threads);
+    case ISC_VOXEL_FLOAT32: return detail::buildMinMax<float>(volume, key, threads);
+  }
+  fail(ISC_ERROR_UNKNOWN, "min-max map: unknown voxel type");
+}
+
+template class MinMaxMapT<uint8_t>;
+template class MinMaxMapT<int16_t>;
+template class MinMaxMapT<uint16_t>;
+template class MinMaxMapT<float>;
+
+}  // namespace isc

@@ -1,0 +1,105 @@
+/// \file minmax_map.h
+/// \brief The hierarchical LF (loose-fitting) min-max map of the paper's
+/// section 4, independent of the isovalue.
+///
+/// Level L (1 = finest) has nodes of m_L^3 cells, m_L = m * 4^(L-1). Node n
+/// (per axis) owns the box [m_L*n, m_L*(n+1)] of index space but stores the
+/// range of the voxels in the widened box [m_L*n - a_L, m_L*(n+1) + a_L]
+/// (a_L = the apron, whole voxels), clamped to the volume:
+///
+///      a_L     m_L      a_L
+///   |<---->|<------->|<---->|     voxels covered by node n (per axis)
+///          ^ m_L*n   ^ m_L*(n+1)
+///
+/// A traversal tests a ray segment of length s_L by looking up the node that
+/// holds its midpoint; docs/minmax.md derives why s_L <= 2*a_L - 1/32 makes
+/// the test conservative for any ray direction.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "isocast.h"
+
+namespace isc {
+
+class Volume;
+class MinMaxMap;
+struct MinMaxKey;
+namespace detail {
+template <class T>
+std::unique_ptr<MinMaxMap> buildMinMax(const Volume&, const MinMaxKey&, int);
+}
+
+constexpr int kMaxMinMaxLevels = 6;
+
+/// What a map is built for: the finest node size and each level's apron.
+struct MinMaxKey {
+  int node = 8;
+  int levels = 0;
+  int apron[kMaxMinMaxLevels] = {};
+
+  bool operator==(const MinMaxKey& o) const noexcept;
+  /// The key a traversal with sampling step `step` and finest-level apron
+  /// `beta` (0 = node/2) needs, for a volume of the given dims.
+  static MinMaxKey forTraversal(int node, float beta, float step,
+                                const int dims[3]);
+};
+
+/// Per-level geometry, shared by all voxel types.
+struct MinMaxLevel {
+  int size = 0;    // m_L, cells per node side
+  int apron = 0;   // a_L, voxels
+  int count[3] = {0, 0, 0};
+  int64_t strideY = 0, strideZ = 0;  // node index strides
+};
+
+template <class T>
+struct MinMaxRange {
+  T lo, hi;
+};
+
+class MinMaxMap {
+ public:
+  virtual ~MinMaxMap() = default;
+  const MinMaxKey& key() const noexcept { return mKey; }
+  int levelCount() const noexcept { return mKey.levels; }
+  const MinMaxLevel& level(int l) const noexcept { return mLevels[l]; }
+  virtual uint64_t memoryBytes() const noexcept = 0;
+
+  /// Builds the map for volume (uses up to `threads` threads).
+  static std::unique_ptr<MinMaxMap> build(const Volume& volume,
+                                          const MinMaxKey& key, int threads);
+
+ protected:
+  template <class T>
+  friend std::unique_ptr<MinMaxMap> detail::buildMinMax(const Volume&,
+                                                        const MinMaxKey&, int);
+  MinMaxKey mKey;
+  MinMaxLevel mLevels[kMaxMinMaxLevels];
+};
+
+/// The typed node storage; level l's nodes in x-fastest order.
+template <class T>
+class MinMaxMapT final : public MinMaxMap {
+ public:
+  const MinMaxRange<T>* nodes(int l) const noexcept {
+    return mNodes[l].data();
+  }
+  uint64_t memoryBytes() const noexcept override;
+
+ private:
+  template <class U>
+  friend std::unique_ptr<MinMaxMap> detail::buildMinMax(const Volume&,
+                                                        const MinMaxKey&, int);
+  std::vector<MinMaxRange<T>> mNodes[kMaxMinMaxLevels];
+};
+
+/// Number of nodes along an axis of `dim` voxels for node size m.
+inline int nodeCount(int dim, int m) noexcept {
+  int cells = dim > 1 ? dim - 1 : 1;
+  return (cells + m - 1) / m;
+}
+
+}  // namespace isc

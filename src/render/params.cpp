@@ -1,0 +1,28 @@
+/// \file params.cpp
+#include "render/params.h"
+
+namespace isc {
+
+namespace {
+const ParamInfo kParams[] = {
+    {ISC_PARAM_METHOD, "method", false, 0, 4, ISC_METHOD_MINMAX},
+    {ISC_PARAM_INTERSECT, "intersect", false, 0, 3, ISC_INTERSECT_LINEAR},
+    {ISC_PARAM_SECANT_STEPS, "secant_steps", false, 1, 16, 2},
+    {ISC_PARAM_STEP, "step", true, 1.0 / 64.0, 16, 1},
+    {ISC_PARAM_MINMAX_NODE, "minmax_node", false, 2, 64, 8},
+    {ISC_PARAM_MINMAX_BETA, "minmax_beta", true, 0, 64, 0},
+    {ISC_PARAM_THREADS, "threads", false, 0, 256, 0},
+    {ISC_PARAM_AMBIENT, "ambient", true, 0, 1, 0.15},
+    {ISC_PARAM_DIFFUSE, "diffuse", true, 0, 1, 0.75},
+    {ISC_PARAM_SPECULAR, "specular", true, 0, 1, 0.25},
+    {ISC_PARAM_SHININESS, "shininess", true, 1, 1024, 32},
+};
+}  // namespace
+
+const ParamInfo* findParam(int id) noexcept {
+  for (const ParamInfo& p : kParams)
+    if (p.id == id) return &p;
+  return nullptr;
+}
+
+}  // namespace isc

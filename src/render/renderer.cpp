@@ -1,0 +1,467 @@
+/// \file renderer.cpp
+/// \brief Frame orchestration: validate, fetch (or lazily build) the
+/// min-max map, then trace 16x16 pixel tiles on the renderer's threads,
+/// taken from an atomic counter so slow tiles do not stall a thread.
+#include "render/renderer.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "accel/minmax_map.h"
+#include "common/error.h"
+#include "render/params.h"
+#include "volume/volume.h"
+
+namespace isc {
+
+namespace {
+
+constexpr int kTile = 16;
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+bool finite16(const double* m) {
+  for (int i = 0; i < 16; ++i)
+    if (!std::isfinite(m[i])) return false;
+  return true;
+}
+
+glm::dmat4 toMat(const double* m) {
+  glm::dmat4 r;
+  for (int c = 0; c < 4; ++c)
+    for (int row = 0; row < 4; ++row) r[c][row] = m[c * 4 + row];
+  return r;
+}
+
+/// Everything a tile task needs, for voxel type T.
+template <class T>
+struct FrameT {
+  Sampler<T> sampler;
+  LevelStack<T> levels;
+  const LevelStack<T>* levelsOrNull;
+  TraceParams params;
+  int dims[3];
+  // Homogeneous index-space points of the near and far plane at window
+  // (x, y) are base + x*dx + y*dy (before the divide).
+  glm::dvec4 nearBase, nearDx, nearDy, farBase, farDx, farDy;
+  glm::dmat4 indexToEye, indexToClip;
+  glm::mat3 gradToWorld;
+  glm::mat3 indexDirToWorld;
+  glm::vec3 color;
+  float alpha;
+  glm::vec4 background;
+  Material material;
+  int width, height;
+  uint8_t* rgba;
+  size_t rgbaPitch;
+  float* depth;
+  size_t depthPitch;
+  bool depthEye;
+  bool bottomUp;
+  int tilesX, tileCount;
+  std::atomic<int> nextTile{0};
+  ThreadStats* stats;
+
+  explicit FrameT(const Volume& v) : sampler(v) {}
+};
+
+template <class T>
+void tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st) noexcept {
+  const double wx = x + 0.5, wy = y + 0.5;
+  const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
+  const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
+  const glm::dvec3 pn = glm::dvec3(hn) / hn.w, pf = glm::dvec3(hf) / hf.w;
+  glm::dvec3 dir = pf - pn;
+  const double len = glm::length(dir);
+
+  glm::vec4 out = f.background;
+  float depthOut = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
+  Ray ray;
+  bool inBox = false;
+  if (len > 0.0 && std::isfinite(len)) {
+    dir /= len;
+    for (int a = 0; a < 3; ++a) {
+      ray.o[a] = pn[a];
+      ray.d[a] = dir[a];
+    }
+    inBox = clipToBox(ray, f.dims, 0.0, len);
+  }
+  if (inBox) {
+    ++st.raysCast;
+    double t;
+    const bool hit =
+        f.params.mode == ISC_INTERSECT_EXACT
+            ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
+            : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace,
+                           t);
+    if (hit) {
+      ++st.raysHit;
+      const glm::dvec3 p = pn + t * dir;
+      const glm::vec3 pf3(p);
+      const glm::vec3 g = gradientAt(f.sampler, pf3.x, pf3.y, pf3.z);
+      const glm::vec3 toEye =
+          -glm::normalize(f.indexDirToWorld * glm::vec3(dir));
+      const glm::vec3 rgb =
+          shadeHeadlight(f.gradToWorld * g, toEye, f.color, f.material);
+      out = compositeOver(glm::vec4(rgb, f.alpha), f.background);
+      const glm::dvec4 ph(p, 1.0);
+      if (f.depthEye) {
+        depthOut = float(-(f.indexToEye * ph).z);
+      } else {
+        const glm::dvec4 c = f.indexToClip * ph;
+        depthOut = float(0.5 * c.z / c.w + 0.5);
+      }
+    }
+  }
+  const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
+  if (f.rgba) {
+    uint8_t* px = f.rgba + row * f.rgbaPitch + size_t(x) * 4;
+    px[0] = toByte(out.r);
+    px[1] = toByte(out.g);
+    px[2] = toByte(out.b);
+    px[3] = toByte(out.a);
+  }
+  if (f.depth) {
+    float* d = reinterpret_cast<float*>(reinterpret_cast<uint8_t*>(f.depth) +
+                                        row * f.depthPitch);
+    d[x] = depthOut;
+  }
+}
+
+template <class T>
+void tileTask(void* context, int thread) {
+  FrameT<T>& f = *static_cast<FrameT<T>*>(context);
+  ThreadStats& st = f.stats[thread];
+  for (;;) {
+    const int tile = f.nextTile.fetch_add(1, std::memory_order_relaxed);
+    if (tile >= f.tileCount) return;
+    const int x0 = (tile % f.tilesX) * kTile, y0 = (tile / f.tilesX) * kTile;
+    const int x1 = std::min(x0 + kTile, f.width);
+    const int y1 = std::min(y0 + kTile, f.height);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) tracePixel(f, x, y, st);
+  }
+}
+
+template <class T>
+void buildLevels(const MinMaxMap& map, float step, LevelStack<T>& out) {
+  const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
+  out.count = map.levelCount();
+  for (int l = 0; l < out.count; ++l) {
+    const MinMaxLevel& lv = map.level(l);
+    LevelView<T>& v = out.level[l];
+    v.nodes = typed.nodes(l);
+    v.invSize = 1.0f / float(lv.size);
+    for (int a = 0; a < 3; ++a) v.last[a] = lv.count[a] - 1;
+    v.sy = lv.strideY;
+    v.sz = lv.strideZ;
+    // Conservative test step (docs/minmax.md): s <= 2*apron - 1/32, on the
+    // sampling lattice so skipping keeps brute force's sample positions.
+    const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
+    v.q = std::max<int64_t>(1, int64_t(std::floor(maxStep / step)));
+    v.s = double(v.q) * step;
+  }
+}
+
+}  // namespace
+
+Renderer::Renderer(uint32_t width, uint32_t height) {
+  mWidth = mHeight = 0;
+  setViewport(width, height);
+  mSurfaces.reserve(ISC_MAX_ISOSURFACES);
+  applyThreads();
+}
+
+void Renderer::setViewport(uint32_t width, uint32_t height) {
+  if (width < 1 || height < 1 || width > ISC_MAX_VIEWPORT ||
+      height > ISC_MAX_VIEWPORT)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "viewport %ux%u is outside [1, %u]",
+         width, height, ISC_MAX_VIEWPORT);
+  mWidth = width;
+  mHeight = height;
+}
+
+void Renderer::setCamera(const isc_camera& camera) {
+  if (!finite16(camera.view) || !finite16(camera.projection))
+    fail(ISC_ERROR_INVALID_ARGUMENT, "camera matrices must be finite");
+  const glm::dmat4 v = toMat(camera.view), p = toMat(camera.projection);
+  const glm::dmat4 vp = p * v;
+  const double det = glm::determinant(vp);
+  if (!std::isfinite(det) || det == 0.0)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "projection * view is singular");
+  const glm::dmat4 inv = glm::inverse(vp);
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(inv[c][r]))
+        fail(ISC_ERROR_INVALID_ARGUMENT, "projection * view is singular");
+  mView = v;
+  mProjection = p;
+  mClipToWorld = inv;
+}
+
+void Renderer::setIsosurfaces(const isc_isosurface* s, uint32_t count) {
+  if (count > ISC_MAX_ISOSURFACES)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "%u isosurfaces exceed the maximum of %u",
+         count, ISC_MAX_ISOSURFACES);
+  if (count > 0 && !s)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "surfaces is NULL with count %u", count);
+  for (uint32_t i = 0; i < count; ++i) {
+    if (!std::isfinite(s[i].value))
+      fail(ISC_ERROR_INVALID_ARGUMENT, "isosurface %u: value is not finite", i);
+    for (int c = 0; c < 4; ++c)
+      if (!(s[i].rgba[c] >= 0.0f && s[i].rgba[c] <= 1.0f))
+        fail(ISC_ERROR_INVALID_ARGUMENT,
+             "isosurface %u: rgba[%d] is outside [0, 1]", i, c);
+  }
+  if (count > 1)
+    fail(ISC_ERROR_UNSUPPORTED,
+         "%u isosurfaces: this version renders one isosurface", count);
+  mSurfaces.assign(s, s + count);
+}
+
+void Renderer::setBackground(const float rgba[4]) {
+  for (int c = 0; c < 4; ++c)
+    if (!(rgba[c] >= 0.0f && rgba[c] <= 1.0f))
+      fail(ISC_ERROR_INVALID_ARGUMENT, "background rgba[%d] is outside [0, 1]",
+           c);
+  mBackground = glm::vec4(rgba[0], rgba[1], rgba[2], rgba[3]);
+}
+
+static const ParamInfo& checkParam(isc_param param, bool isFloat) {
+  const ParamInfo* info = findParam(param);
+  if (!info) fail(ISC_ERROR_INVALID_ARGUMENT, "unknown parameter %d", int(param));
+  if (info->isFloat != isFloat)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "parameter %s is %s, not %s", info->name,
+         info->isFloat ? "a float" : "an int", isFloat ? "a float" : "an int");
+  return *info;
+}
+
+void Renderer::setInt(isc_param param, int32_t value) {
+  const ParamInfo& info = checkParam(param, false);
+  if (value < info.min || value > info.max)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "%s = %d is outside [%g, %g]", info.name,
+         value, info.min, info.max);
+  switch (param) {
+    case ISC_PARAM_METHOD:
+      if (value != ISC_METHOD_BRUTE && value != ISC_METHOD_MINMAX)
+        fail(ISC_ERROR_UNSUPPORTED,
+             "method %d (parc/isbs/isbs-full) is reserved: not in this version",
+             value);
+      mMethod = isc_method(value);
+      break;
+    case ISC_PARAM_INTERSECT: mIntersect = isc_intersect(value); break;
+    case ISC_PARAM_SECANT_STEPS: mSecantSteps = value; break;
+    case ISC_PARAM_MINMAX_NODE: mNode = value; break;
+    case ISC_PARAM_THREADS: {
+      const int old = mThreads;
+      mThreads = value;
+      try {
+        applyThreads();
+      } catch (...) {
+        mThreads = old;
+        throw;
+      }
+      break;
+    }
+    default: break;
+  }
+}
+
+void Renderer::setFloat(isc_param param, float value) {
+  const ParamInfo& info = checkParam(param, true);
+  if (!std::isfinite(value) || value < info.min || value > info.max)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "%s = %g is outside [%g, %g]", info.name,
+         double(value), info.min, info.max);
+  switch (param) {
+    case ISC_PARAM_STEP: mStep = value; break;
+    case ISC_PARAM_MINMAX_BETA: mBeta = value; break;
+    case ISC_PARAM_AMBIENT: mMaterial.ambient = value; break;
+    case ISC_PARAM_DIFFUSE: mMaterial.diffuse = value; break;
+    case ISC_PARAM_SPECULAR: mMaterial.specular = value; break;
+    case ISC_PARAM_SHININESS: mMaterial.shininess = value; break;
+    default: break;
+  }
+}
+
+int32_t Renderer::getInt(isc_param param) const {
+  checkParam(param, false);
+  switch (param) {
+    case ISC_PARAM_METHOD: return mMethod;
+    case ISC_PARAM_INTERSECT: return mIntersect;
+    case ISC_PARAM_SECANT_STEPS: return mSecantSteps;
+    case ISC_PARAM_MINMAX_NODE: return mNode;
+    case ISC_PARAM_THREADS: return mThreads;
+    default: return 0;
+  }
+}
+
+float Renderer::getFloat(isc_param param) const {
+  checkParam(param, true);
+  switch (param) {
+    case ISC_PARAM_STEP: return mStep;
+    case ISC_PARAM_MINMAX_BETA: return mBeta;
+    case ISC_PARAM_AMBIENT: return mMaterial.ambient;
+    case ISC_PARAM_DIFFUSE: return mMaterial.diffuse;
+    case ISC_PARAM_SPECULAR: return mMaterial.specular;
+    case ISC_PARAM_SHININESS: return mMaterial.shininess;
+    default: return 0.0f;
+  }
+}
+
+void Renderer::applyThreads() {
+  int n = mThreads;
+  if (n == 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<ThreadStats> stats(static_cast<size_t>(n));
+  mPool.resize(n);
+  mThreadStats.swap(stats);
+}
+
+namespace {
+
+template <class T>
+void renderTyped(const Volume& vol, const MinMaxMap* map,
+                 const TraceParams& params, const Renderer& r,
+                 const glm::dmat4& clipToWorld, const glm::dmat4& view,
+                 const glm::dmat4& projection, const isc_isosurface& surf,
+                 const glm::vec4& background, const Material& material,
+                 const isc_frame_buffers& fb, ThreadPool& pool,
+                 ThreadStats* stats) {
+  FrameT<T> f(vol);
+  f.params = params;
+  f.levelsOrNull = nullptr;
+  if (map) {
+    buildLevels(*map, params.step, f.levels);
+    f.levelsOrNull = &f.levels;
+  }
+  for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);
+  const double w = r.width(), h = r.height();
+  // Window (x,y) -> ndc (2x/w - 1, 2y/h - 1); clip -> index space.
+  const glm::dmat4 clipToIndex = vol.worldToIndex() * clipToWorld;
+  auto plane = [&](double z, glm::dvec4& base, glm::dvec4& dx,
+                   glm::dvec4& dy) {
+    base = clipToIndex * glm::dvec4(-1.0, -1.0, z, 1.0);
+    dx = clipToIndex * glm::dvec4(2.0 / w, 0.0, 0.0, 0.0);
+    dy = clipToIndex * glm::dvec4(0.0, 2.0 / h, 0.0, 0.0);
+  };
+  plane(-1.0, f.nearBase, f.nearDx, f.nearDy);
+  plane(1.0, f.farBase, f.farDx, f.farDy);
+  f.indexToEye = view * vol.indexToWorld();
+  f.indexToClip = projection * f.indexToEye;
+  f.gradToWorld = glm::mat3(vol.gradientToWorld());
+  f.indexDirToWorld = glm::mat3(glm::dmat3(vol.indexToWorld()));
+  f.color = glm::vec3(surf.rgba[0], surf.rgba[1], surf.rgba[2]);
+  f.alpha = surf.rgba[3];
+  f.background = background;
+  f.material = material;
+  f.width = int(r.width());
+  f.height = int(r.height());
+  f.rgba = fb.rgba;
+  f.rgbaPitch = fb.rgba_pitch;
+  f.depth = fb.depth;
+  f.depthPitch = fb.depth_pitch;
+  f.depthEye = fb.depth_mode == ISC_DEPTH_EYE;
+  f.bottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
+  f.tilesX = (f.width + kTile - 1) / kTile;
+  f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
+  f.stats = stats;
+  pool.run(&tileTask<T>, &f);
+}
+
+}  // namespace
+
+void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
+                      isc_frame_stats* stats) {
+  const auto tStart = Clock::now();
+  if (fb.struct_size != sizeof(isc_frame_buffers))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "fb.struct_size = %u, expected %zu (call isc_frame_buffers_init)",
+         fb.struct_size, sizeof(isc_frame_buffers));
+  if (fb.rgba && fb.rgba_pitch < size_t(mWidth) * 4)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "rgba_pitch %zu < 4 * width (%u)",
+         fb.rgba_pitch, 4 * mWidth);
+  if (fb.depth && fb.depth_pitch < size_t(mWidth) * 4)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "depth_pitch %zu < 4 * width (%u)",
+         fb.depth_pitch, 4 * mWidth);
+  if (fb.depth && (fb.depth_pitch % alignof(float) != 0 ||
+                   reinterpret_cast<uintptr_t>(fb.depth) % alignof(float) != 0))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "depth buffer and depth_pitch must be 4-byte aligned");
+  if (fb.depth_mode != ISC_DEPTH_WINDOW_Z && fb.depth_mode != ISC_DEPTH_EYE)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown depth_mode %d", fb.depth_mode);
+  if (fb.flags & ~uint32_t(ISC_FRAME_BOTTOM_UP))
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown bits in fb.flags (0x%x)",
+         fb.flags);
+  if (stats && stats->struct_size != sizeof(isc_frame_stats))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "stats.struct_size = %u, expected %zu (call isc_frame_stats_init)",
+         stats->struct_size, sizeof(isc_frame_stats));
+  if (mSurfaces.empty())
+    fail(ISC_ERROR_INVALID_OPERATION,
+         "no isosurface set (call isc_renderer_set_isosurfaces first)");
+
+  const isc_isosurface& surf = mSurfaces[0];
+  TraceParams params;
+  const double stored = vol.toStored(surf.value);
+  params.iso = float(stored);
+  // Float voxels: lerps may round an ulp past their corners; never skip a
+  // node whose range comes within a few ulps of the isovalue.
+  const float tol = vol.type() == ISC_VOXEL_FLOAT32
+                        ? 4.0f * std::numeric_limits<float>::epsilon() *
+                              std::max(1.0f, std::fabs(params.iso))
+                        : 0.0f;
+  params.isoLo = params.iso - tol;
+  params.isoHi = params.iso + tol;
+  params.step = mStep;
+  params.secantSteps = mSecantSteps;
+  params.mode = mIntersect;
+
+  const MinMaxMap* map = nullptr;
+  if (mMethod == ISC_METHOD_MINMAX)
+    map = &vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
+
+  for (ThreadStats& s : mThreadStats) s = ThreadStats();
+  const auto tCast = Clock::now();
+  const isc_frame_buffers out = fb;
+  switch (vol.type()) {
+#define ISC_RENDER_CASE(E, T)                                                 \
+  case E:                                                                     \
+    renderTyped<T>(vol, map, params, *this, mClipToWorld, mView, mProjection, \
+                   surf, mBackground, mMaterial, out, mPool,                  \
+                   mThreadStats.data());                                      \
+    break;
+    ISC_RENDER_CASE(ISC_VOXEL_UINT8, uint8_t)
+    ISC_RENDER_CASE(ISC_VOXEL_INT16, int16_t)
+    ISC_RENDER_CASE(ISC_VOXEL_UINT16, uint16_t)
+    ISC_RENDER_CASE(ISC_VOXEL_FLOAT32, float)
+#undef ISC_RENDER_CASE
+  }
+  const double msCast = msSince(tCast);
+
+  if (stats) {
+    isc_frame_stats s;
+    std::memset(&s, 0, sizeof s);
+    s.struct_size = sizeof s;
+    for (const ThreadStats& t : mThreadStats) {
+      s.rays_cast += t.raysCast;
+      s.rays_hit += t.raysHit;
+      s.samples += t.trace.samples;
+      s.cells_tested += t.trace.cells;
+      s.nodes_skipped += t.trace.skipped;
+      s.nodes_descended += t.trace.descended;
+    }
+    s.rays_ruled_out = uint64_t(mWidth) * mHeight - s.rays_cast;
+    s.ms_raycast = msCast;
+    s.ms_total = msSince(tStart);
+    s.full_frame = 1;
+    s.threads = uint32_t(mPool.size());
+    *stats = s;
+  }
+}
+
+}  // namespace isc

@@ -1,0 +1,26 @@
+/// \file shade.cpp
+#include "shade/shade.h"
+
+namespace isc {
+
+glm::vec3 shadeHeadlight(const glm::vec3& gradWorld, const glm::vec3& toEye,
+                         const glm::vec3& color, const Material& m) noexcept {
+  const float len = glm::length(gradWorld);
+  float nd = 1.0f;  // zero gradient: treat the surface as facing the eye
+  if (len > 1e-30f && std::isfinite(len))
+    nd = std::fabs(glm::dot(gradWorld, toEye)) / len;  // two-sided
+  nd = nd > 1.0f ? 1.0f : nd;
+  const float spec = m.specular * std::pow(nd, m.shininess);
+  return glm::min(color * (m.ambient + m.diffuse * nd) + glm::vec3(spec),
+                  glm::vec3(1.0f));
+}
+
+glm::vec4 compositeOver(const glm::vec4& f, const glm::vec4& b) noexcept {
+  const float a = f.a + b.a * (1.0f - f.a);
+  if (a <= 0.0f) return glm::vec4(0.0f);
+  const glm::vec3 rgb =
+      (glm::vec3(f) * f.a + glm::vec3(b) * b.a * (1.0f - f.a)) / a;
+  return glm::vec4(rgb, a);
+}
+
+}  // namespace isc

@@ -1,0 +1,46 @@
+/// \file ray.h
+/// \brief A ray in index space and its clipping to the volume's box.
+#pragma once
+
+#include <cmath>
+
+namespace isc {
+
+/// o + t d in index space, d of unit length (so t counts voxels);
+/// [tEnter, tExit] is the part inside the box [0,n-1]^3 and the clip range.
+struct Ray {
+  double o[3];
+  double d[3];
+  double tEnter;
+  double tExit;
+};
+
+/// Clips [tMin, tMax] to the box [0, dims-1]; false if nothing is left.
+/// A zero direction component keeps the ray only if its origin lies
+/// within that axis' slab (no 0 * inf NaNs).
+inline bool clipToBox(Ray& r, const int dims[3], double tMin,
+                      double tMax) noexcept {
+  double t0 = tMin, t1 = tMax;
+  for (int a = 0; a < 3; ++a) {
+    const double hi = double(dims[a] - 1);
+    if (r.d[a] == 0.0) {
+      if (r.o[a] < 0.0 || r.o[a] > hi) return false;
+      continue;
+    }
+    const double inv = 1.0 / r.d[a];
+    double ta = (0.0 - r.o[a]) * inv, tb = (hi - r.o[a]) * inv;
+    if (ta > tb) {
+      const double s = ta;
+      ta = tb;
+      tb = s;
+    }
+    t0 = ta > t0 ? ta : t0;
+    t1 = tb < t1 ? tb : t1;
+  }
+  if (!(t0 <= t1)) return false;
+  r.tEnter = t0;
+  r.tExit = t1;
+  return true;
+}
+
+}  // namespace isc

@@ -1,0 +1,318 @@
+/// \file traverse.h
+/// \brief Per-ray traversal: brute-force stepping and hierarchical LF
+/// min-max skipping, for the sampled intersection modes (float, fixed
+/// step lattice) and the exact mode (double, cell by cell).
+///
+/// Brute force and min-max skipping visit the same sample lattice
+/// t_k = tEnter + k*step (and the same cells in exact mode): skipping only
+/// removes samples from segments whose node range excludes the isovalue, so
+/// both find the same first crossing (tests/analytic checks this).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "accel/minmax_map.h"
+#include "isocast.h"
+#include "trace/cell_root.h"
+#include "trace/ray.h"
+#include "volume/volume.h"
+
+namespace isc {
+
+struct TraceCounters {
+  uint64_t samples = 0;
+  uint64_t cells = 0;
+  uint64_t skipped = 0;
+  uint64_t descended = 0;
+};
+
+/// One min-max level as a traversal sees it.
+template <class T>
+struct LevelView {
+  const MinMaxRange<T>* nodes;
+  float invSize;       // 1 / m_L
+  int last[3];         // count - 1 per axis
+  int64_t sy, sz;      // node strides
+  int64_t q;           // test step in lattice steps (sampled modes)
+  double s;            // test step in voxels
+};
+
+template <class T>
+struct LevelStack {
+  int count = 0;
+  LevelView<T> level[kMaxMinMaxLevels];
+};
+
+/// What every ray of a frame shares.
+struct TraceParams {
+  float iso;        // stored units
+  float isoLo;      // skip only if a node's range lies outside
+  float isoHi;      //   [isoLo, isoHi] (widened for float rounding)
+  float step;       // sampling step, voxels
+  int secantSteps;
+  isc_intersect mode;
+};
+
+/// Trilinear sampling in float with the position clamped to the domain.
+template <class T>
+struct Sampler {
+  VoxelGrid<T> g;
+  float hi[3];      // n - 1
+  int cellMax[3];   // max(n - 2, 0)
+  int64_t next[3];  // byte offset to the next voxel (0 on a flat axis)
+
+  explicit Sampler(const Volume& v) : g(v.grid<T>()) {
+    for (int a = 0; a < 3; ++a) {
+      hi[a] = float(v.dim(a) - 1);
+      cellMax[a] = std::max(v.dim(a) - 2, 0);
+      next[a] = v.dim(a) > 1 ? v.stride(a) : 0;
+    }
+  }
+
+  float operator()(float x, float y, float z) const noexcept {
+    x = std::min(std::max(x, 0.0f), hi[0]);
+    y = std::min(std::max(y, 0.0f), hi[1]);
+    z = std::min(std::max(z, 0.0f), hi[2]);
+    const int i = std::min(int(x), cellMax[0]);
+    const int j = std::min(int(y), cellMax[1]);
+    const int k = std::min(int(z), cellMax[2]);
+    const float fx = x - float(i), fy = y - float(j), fz = z - float(k);
+    const int64_t o = i * g.sx + j * g.sy + k * g.sz;
+    const int64_t ox = next[0], oy = next[1], oz = next[2];
+    const float c000 = g.atOffset(o), c100 = g.atOffset(o + ox);
+    const float c010 = g.atOffset(o + oy), c110 = g.atOffset(o + ox + oy);
+    const float c001 = g.atOffset(o + oz), c101 = g.atOffset(o + ox + oz);
+    const float c011 = g.atOffset(o + oy + oz);
+    const float c111 = g.atOffset(o + ox + oy + oz);
+    const float x00 = c000 + fx * (c100 - c000), x10 = c010 + fx * (c110 - c010);
+    const float x01 = c001 + fx * (c101 - c001), x11 = c011 + fx * (c111 - c011);
+    const float y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
+    return y0 + fz * (y1 - y0);
+  }
+};
+
+/// The node of `lv` holding index-space point p (clamped to the domain).
+template <class T>
+inline const MinMaxRange<T>& nodeAt(const LevelView<T>& lv, const float hi[3],
+                                    float x, float y, float z) noexcept {
+  x = std::min(std::max(x, 0.0f), hi[0]);
+  y = std::min(std::max(y, 0.0f), hi[1]);
+  z = std::min(std::max(z, 0.0f), hi[2]);
+  const int i = std::min(int(x * lv.invSize), lv.last[0]);
+  const int j = std::min(int(y * lv.invSize), lv.last[1]);
+  const int k = std::min(int(z * lv.invSize), lv.last[2]);
+  return lv.nodes[i + j * lv.sy + k * lv.sz];
+}
+
+template <class T>
+inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
+  return float(r.hi) < p.isoLo || float(r.lo) > p.isoHi;
+}
+
+/// Locates the crossing inside [tLo, tHi] (values vLo, vHi on opposite
+/// sides of the isovalue) as the intersection mode asks.
+template <class T>
+double refineSampled(const Sampler<T>& S, const float o[3], const float d[3],
+                     float tLo, float vLo, float tHi, float vHi,
+                     const TraceParams& p, TraceCounters& c) noexcept {
+  if (p.mode == ISC_INTERSECT_SAMPLE) return tHi;
+  const bool inLo = vLo >= p.iso;
+  int steps = p.mode == ISC_INTERSECT_SECANT ? p.secantSteps : 0;
+  for (;;) {
+    float t = tLo + (p.iso - vLo) / (vHi - vLo) * (tHi - tLo);
+    if (!(t >= tLo && t <= tHi)) t = tHi;  // NaN voxels: keep the sample
+    if (steps-- <= 0) return t;
+    const float v = S(o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]);
+    ++c.samples;
+    if ((v >= p.iso) == inLo) {
+      tLo = t;
+      vLo = v;
+    } else {
+      tHi = t;
+      vHi = v;
+    }
+  }
+}
+
+/// Sampled modes. levels == nullptr means brute force. Returns true and the
+/// index-space t of the first crossing.
+template <class T>
+bool traceSampled(const Sampler<T>& S, const Ray& ray,
+                  const LevelStack<T>* levels, const TraceParams& p,
+                  TraceCounters& c, double& tHit) noexcept {
+  const float o[3] = {float(ray.o[0]), float(ray.o[1]), float(ray.o[2])};
+  const float d[3] = {float(ray.d[0]), float(ray.d[1]), float(ray.d[2])};
+  const float t0 = float(ray.tEnter), tExit = float(ray.tExit);
+  const float step = p.step;
+  const float span = tExit - t0;
+  const int64_t kMax = span > 0.0f ? int64_t(span / step) : 0;
+  // One extra sample at the exit when the lattice stops short of it.
+  const int64_t kLast = kMax + ((span - float(kMax) * step) > 1e-4f ? 1 : 0);
+  auto tAt = [&](int64_t k) { return k <= kMax ? t0 + float(k) * step : tExit; };
+  auto valueAt = [&](float t) {
+    ++c.samples;
+    return S(o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]);
+  };
+
+  float vPrev = valueAt(tAt(0));
+  const bool inside = vPrev >= p.iso;
+  auto crossing = [&](int64_t k, float v) {
+    tHit = refineSampled(S, o, d, tAt(k - 1), vPrev, tAt(k), v, p, c);
+    return true;
+  };
+
+  if (!levels || levels->count == 0) {
+    for (int64_t k = 1; k <= kLast; ++k) {
+      const float v = valueAt(tAt(k));
+      if ((v >= p.iso) != inside) return crossing(k, v);
+      vPrev = v;
+    }
+    return false;
+  }
+
+  // Hierarchical skipping: `level` 1..count tests nodes, 0 samples.
+  const int top = levels->count;
+  int level = top;
+  int64_t k = 0;
+  bool haveValue = true;  // vPrev is the value at lattice point k
+  while (k < kLast) {
+    if (level > 0) {
+      const LevelView<T>& lv = levels->level[level - 1];
+      const float tm = t0 + (float(k) + 0.5f * float(lv.q)) * step;
+      if (excludes(nodeAt(lv, S.hi, o[0] + tm * d[0], o[1] + tm * d[1],
+                          o[2] + tm * d[2]),
+                   p)) {
+        k += lv.q;
+        haveValue = false;
+        ++c.skipped;
+        if (level < top) ++level;
+      } else {
+        --level;
+        ++c.descended;
+      }
+      continue;
+    }
+    if (!haveValue) vPrev = valueAt(tAt(k));  // same side as before the skip
+    const int64_t kEnd = std::min(k + levels->level[0].q, kLast);
+    for (int64_t kk = k + 1; kk <= kEnd; ++kk) {
+      const float v = valueAt(tAt(kk));
+      if ((v >= p.iso) != inside) return crossing(kk, v);
+      vPrev = v;
+    }
+    k = kEnd;
+    haveValue = true;
+    level = 1;
+  }
+  return false;
+}
+
+/// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
+/// holding p(tFrom); each cell is examined over its whole span inside the
+/// box, so the answer never depends on where a walk started.
+template <class T>
+bool walkCells(const VoxelGrid<T>& g, const int cellMax[3], const Ray& r,
+               double iso, double tFrom, double tTo, TraceCounters& c,
+               double& tHit, double& tDone) noexcept {
+  int cell[3];
+  for (int a = 0; a < 3; ++a) {
+    const double x = std::floor(r.o[a] + tFrom * r.d[a]);
+    cell[a] = int(std::min(std::max(x, 0.0), double(cellMax[a])));
+  }
+  const int maxSteps = cellMax[0] + cellMax[1] + cellMax[2] + 4;
+  for (int stepCount = 0; stepCount <= maxSteps; ++stepCount) {
+    double t0 = -HUGE_VAL, t1 = HUGE_VAL;
+    int exitAxis = -1;
+    for (int a = 0; a < 3; ++a) {
+      if (r.d[a] == 0.0) continue;
+      const double inv = 1.0 / r.d[a];
+      double ta = (double(cell[a]) - r.o[a]) * inv;
+      double tb = (double(cell[a] + 1) - r.o[a]) * inv;
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      if (tb < t1) {
+        t1 = tb;
+        exitAxis = a;
+      }
+    }
+    const double lo = std::max(t0, r.tEnter), hi = std::min(t1, r.tExit);
+    if (hi >= lo) {
+      ++c.cells;
+      int64_t off[2][3];
+      for (int a = 0; a < 3; ++a) {
+        const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
+        const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
+        off[0][a] = cell[a] * st;
+        off[1][a] = std::min(cell[a] + 1, n - 1) * st;
+      }
+      double corner[8];
+      double mn = HUGE_VAL, mx = -HUGE_VAL;
+      for (int n = 0; n < 8; ++n) {
+        corner[n] = g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] +
+                               off[(n >> 2) & 1][2]);
+        mn = std::min(mn, corner[n]);
+        mx = std::max(mx, corner[n]);
+      }
+      if (mn <= iso && mx >= iso) {
+        double u0[3];
+        for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
+        double tau;
+        if (cellFirstRoot(corner, iso, u0, r.d, hi - lo, tau)) {
+          tHit = lo + tau;
+          return true;
+        }
+      }
+    }
+    tDone = t1;
+    if (t1 >= tTo || t1 >= r.tExit || exitAxis < 0) return false;
+    cell[exitAxis] += r.d[exitAxis] > 0.0 ? 1 : -1;
+    if (cell[exitAxis] < 0 || cell[exitAxis] > cellMax[exitAxis]) {
+      tDone = r.tExit;
+      return false;
+    }
+  }
+  tDone = r.tExit;
+  return false;
+}
+
+template <class T>
+bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
+                const TraceParams& p, TraceCounters& c,
+                double& tHit) noexcept {
+  const double iso = p.iso;
+  double tDone = r.tEnter;
+  if (!levels || levels->count == 0)
+    return walkCells(S.g, S.cellMax, r, iso, r.tEnter, r.tExit, c, tHit,
+                     tDone);
+  const int top = levels->count;
+  int level = top;
+  double a = r.tEnter;
+  while (a < r.tExit) {
+    if (level > 0) {
+      const LevelView<T>& lv = levels->level[level - 1];
+      const double tm = a + 0.5 * lv.s;
+      if (excludes(nodeAt(lv, S.hi, float(r.o[0] + tm * r.d[0]),
+                          float(r.o[1] + tm * r.d[1]),
+                          float(r.o[2] + tm * r.d[2])),
+                   p)) {
+        a += lv.s;
+        ++c.skipped;
+        if (level < top) ++level;
+      } else {
+        --level;
+        ++c.descended;
+      }
+      continue;
+    }
+    // Start a hair early: rounding must not drop a sliver of the segment.
+    if (walkCells(S.g, S.cellMax, r, iso, std::max(r.tEnter, a - 1e-4),
+                  a + levels->level[0].s, c, tHit, tDone))
+      return true;
+    a = std::max(tDone, a + levels->level[0].s);
+    level = 1;
+  }
+  return false;
+}
+
+}  // namespace isc

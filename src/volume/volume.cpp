@@ -1,0 +1,234 @@
+/// \file volume.cpp
+/// \brief Volume validation and creation. Every check names the field at
+/// fault, so a caller reading isc_last_error_message() can fix the input.
+#include "volume/volume.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "accel/minmax_map.h"
+#include "common/error.h"
+
+namespace isc {
+
+size_t voxelSize(isc_voxel_type type) noexcept {
+  switch (type) {
+    case ISC_VOXEL_UINT8: return 1;
+    case ISC_VOXEL_INT16:
+    case ISC_VOXEL_UINT16: return 2;
+    case ISC_VOXEL_FLOAT32: return 4;
+  }
+  return 0;
+}
+
+Volume::~Volume() = default;
+
+size_t Volume::voxelBytes() const noexcept {
+  return size_t(voxelCount()) * voxelSize(mType);
+}
+
+namespace {
+
+bool finite3(const double v[3]) {
+  return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+/// Checks that strides address every voxel exactly once and returns the
+/// extent in bytes (offset of the last voxel + its size).
+uint64_t checkStrides(const uint64_t dims[3], const int64_t strides[3],
+                      size_t esize) {
+  int order[3] = {0, 1, 2};
+  std::sort(order, order + 3,
+            [&](int a, int b) { return strides[a] < strides[b]; });
+  uint64_t extent = esize;
+  for (int n = 0; n < 3; ++n) {
+    const int a = order[n];
+    if (dims[a] == 1) continue;
+    if (uint64_t(strides[a]) < extent)
+      fail(ISC_ERROR_INVALID_ARGUMENT,
+           "strides[%d] = %lld makes voxels overlap (needs >= %llu)", a,
+           (long long)strides[a], (unsigned long long)extent);
+    uint64_t span;
+    if (__builtin_mul_overflow(uint64_t(strides[a]), dims[a] - 1, &span) ||
+        __builtin_add_overflow(span, extent, &extent) ||
+        extent > uint64_t(std::numeric_limits<int64_t>::max()))
+      fail(ISC_ERROR_INVALID_ARGUMENT, "strides and dims overflow 63 bits");
+  }
+  return extent;
+}
+
+glm::dmat4 matrixFromDesc(const isc_volume_desc& d) {
+  glm::dmat4 m(1.0);
+  if (d.flags & ISC_VOLUME_MATRIX) {
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) {
+        const double v = d.index_to_world[c * 4 + r];
+        if (!std::isfinite(v))
+          fail(ISC_ERROR_INVALID_ARGUMENT,
+               "index_to_world[%d] is not finite", c * 4 + r);
+        m[c][r] = v;
+      }
+    if (m[0][3] != 0.0 || m[1][3] != 0.0 || m[2][3] != 0.0 || m[3][3] != 1.0)
+      fail(ISC_ERROR_INVALID_ARGUMENT,
+           "index_to_world is not affine (last row must be 0 0 0 1)");
+  } else {
+    if (!finite3(d.spacing) || !finite3(d.origin))
+      fail(ISC_ERROR_INVALID_ARGUMENT, "spacing or origin is not finite");
+    for (int a = 0; a < 3; ++a) {
+      if (!(d.spacing[a] > 0.0))
+        fail(ISC_ERROR_INVALID_ARGUMENT, "spacing[%d] = %g must be > 0", a,
+             d.spacing[a]);
+      m[a][a] = d.spacing[a];
+      m[3][a] = d.origin[a];
+    }
+  }
+  // Invertible, relative to the matrix's scale (so 1e-6 mm spacing passes).
+  const glm::dmat3 l(m);
+  const double scale = glm::length(l[0]) * glm::length(l[1]) * glm::length(l[2]);
+  const double det = glm::determinant(l);
+  if (!(scale > 0.0) || !std::isfinite(det) || std::fabs(det) <= 1e-12 * scale)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "index_to_world is singular");
+  return m;
+}
+
+}  // namespace
+
+std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
+  if (d.struct_size != sizeof(isc_volume_desc))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "desc.struct_size = %u, expected %zu (call isc_volume_desc_init)",
+         d.struct_size, sizeof(isc_volume_desc));
+  const size_t esize = voxelSize(d.type);
+  if (esize == 0)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown voxel type %d", int(d.type));
+  if (!d.data) fail(ISC_ERROR_INVALID_ARGUMENT, "desc.data is NULL");
+  if (d.flags & ~uint32_t(ISC_VOLUME_COPY | ISC_VOLUME_PREBUILD |
+                          ISC_VOLUME_MATRIX))
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown bits in desc.flags (0x%x)",
+         d.flags);
+  for (int a = 0; a < 3; ++a)
+    if (d.dims[a] < 1 || d.dims[a] > ISC_MAX_DIM)
+      fail(ISC_ERROR_INVALID_ARGUMENT, "dims[%d] = %llu is outside [1, %u]", a,
+           (unsigned long long)d.dims[a], ISC_MAX_DIM);
+  const uint64_t voxels = d.dims[0] * d.dims[1] * d.dims[2];  // < 2^49
+  const uint64_t maxVoxels = d.max_voxels ? d.max_voxels : ISC_DEFAULT_MAX_VOXELS;
+  if (voxels > maxVoxels)
+    fail(ISC_ERROR_LIMIT, "%llu voxels exceed the limit of %llu (max_voxels)",
+         (unsigned long long)voxels, (unsigned long long)maxVoxels);
+
+  int64_t strides[3];
+  const bool packed = !d.strides[0] && !d.strides[1] && !d.strides[2];
+  if (packed) {
+    strides[0] = int64_t(esize);
+    strides[1] = strides[0] * int64_t(d.dims[0]);
+    strides[2] = strides[1] * int64_t(d.dims[1]);
+  } else {
+    for (int a = 0; a < 3; ++a) {
+      if (d.strides[a] <= 0)
+        fail(ISC_ERROR_INVALID_ARGUMENT,
+             "strides[%d] = %lld must be > 0 (or all three 0 for packed)", a,
+             (long long)d.strides[a]);
+      strides[a] = d.strides[a];
+    }
+  }
+  const uint64_t extent = checkStrides(d.dims, strides, esize);
+  if (d.data_bytes && extent > d.data_bytes)
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "the volume addresses %llu bytes but data_bytes is %llu",
+         (unsigned long long)extent, (unsigned long long)d.data_bytes);
+  if (!std::isfinite(d.rescale_slope) || !(d.rescale_slope > 0.0) ||
+      !std::isfinite(d.rescale_intercept))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "rescale slope must be finite and > 0 and the intercept finite");
+
+  std::unique_ptr<Volume> v(new Volume());
+  v->mType = d.type;
+  for (int a = 0; a < 3; ++a) v->mDims[a] = int(d.dims[a]);
+  v->mIndexToWorld = matrixFromDesc(d);
+  v->mWorldToIndex = glm::inverse(v->mIndexToWorld);
+  v->mGradToWorld = glm::transpose(glm::inverse(glm::dmat3(v->mIndexToWorld)));
+  v->mSlope = d.rescale_slope;
+  v->mIntercept = d.rescale_intercept;
+
+  if (d.flags & ISC_VOLUME_COPY) {
+    // Packed copy, x fastest, whatever the caller's strides were.
+    v->mOwned.resize(size_t(voxels * esize));
+    const auto* src = static_cast<const unsigned char*>(d.data);
+    unsigned char* dst = v->mOwned.data();
+    for (uint64_t k = 0; k < d.dims[2]; ++k)
+      for (uint64_t j = 0; j < d.dims[1]; ++j)
+        for (uint64_t i = 0; i < d.dims[0]; ++i, dst += esize)
+          std::memcpy(dst, src + i * strides[0] + j * strides[1] + k * strides[2],
+                      esize);
+    v->mData = v->mOwned.data();
+    v->mStrides[0] = int64_t(esize);
+    v->mStrides[1] = v->mStrides[0] * int64_t(d.dims[0]);
+    v->mStrides[2] = v->mStrides[1] * int64_t(d.dims[1]);
+  } else {
+    v->mData = static_cast<const unsigned char*>(d.data);
+    for (int a = 0; a < 3; ++a) v->mStrides[a] = strides[a];
+  }
+  v->computeRange();
+  if (d.flags & ISC_VOLUME_PREBUILD) {
+    const float step = 1.0f;
+    v->minMaxMap(MinMaxKey::forTraversal(8, 0.0f, step, v->mDims));
+  }
+  return v;
+}
+
+namespace {
+template <class T>
+void scanRange(const VoxelGrid<T>& g, float& lo, float& hi) {
+  float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j) {
+      const unsigned char* row = g.base + j * g.sy + k * g.sz;
+      T rlo = std::numeric_limits<T>::max(), rhi = std::numeric_limits<T>::lowest();
+      bool any = false;
+      for (int i = 0; i < g.nx; ++i) {
+        T v;
+        std::memcpy(&v, row + i * g.sx, sizeof(T));
+        if (v != v) continue;  // NaN
+        rlo = v < rlo ? v : rlo;
+        rhi = v > rhi ? v : rhi;
+        any = true;
+      }
+      if (any) {
+        mn = std::min(mn, float(rlo));
+        mx = std::max(mx, float(rhi));
+      }
+    }
+  if (!(mn <= mx)) mn = mx = 0.0f;  // all NaN
+  lo = mn;
+  hi = mx;
+}
+}  // namespace
+
+void Volume::computeRange() {
+  switch (mType) {
+    case ISC_VOXEL_UINT8: scanRange(grid<uint8_t>(), mMin, mMax); break;
+    case ISC_VOXEL_INT16: scanRange(grid<int16_t>(), mMin, mMax); break;
+    case ISC_VOXEL_UINT16: scanRange(grid<uint16_t>(), mMin, mMax); break;
+    case ISC_VOXEL_FLOAT32: scanRange(grid<float>(), mMin, mMax); break;
+  }
+}
+
+const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
+  std::lock_guard<std::mutex> lock(mMapMutex);
+  for (const auto& m : mMaps)
+    if (m->key() == key) return *m;
+  const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  mMaps.reserve(mMaps.size() + 1);  // so push_back below cannot throw
+  std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, threads);
+  mMapBytes += map->memoryBytes();
+  mMaps.push_back(std::move(map));
+  return *mMaps.back();
+}
+
+uint64_t Volume::memoryBytes() const noexcept {
+  return sizeof(Volume) + mOwned.capacity() + mMapBytes.load();
+}
+
+}  // namespace isc

@@ -1,0 +1,111 @@
+/// \file volume.h
+/// \brief The immutable voxel volume: typed strided access, the
+/// index-to-world matrix, and a cache of the min-max maps built for it.
+///
+/// A Volume never changes after create, so many renderers on many threads
+/// may read it; the only mutable part is the map cache, guarded by a mutex.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "isocast.h"
+
+namespace isc {
+
+class MinMaxMap;
+struct MinMaxKey;
+
+/// Strided read access to voxels of type T, returning floats.
+/// Out-of-range indices are the caller's responsibility.
+template <class T>
+struct VoxelGrid {
+  const unsigned char* base;
+  int64_t sx, sy, sz;  // byte strides
+  int nx, ny, nz;
+
+  float at(int i, int j, int k) const noexcept {
+    T v;
+    std::memcpy(&v, base + i * sx + j * sy + k * sz, sizeof(T));
+    return static_cast<float>(v);
+  }
+  float atOffset(int64_t offset) const noexcept {
+    T v;
+    std::memcpy(&v, base + offset, sizeof(T));
+    return static_cast<float>(v);
+  }
+};
+
+class Volume {
+ public:
+  /// Validates desc (throws isc::Error) and creates the volume.
+  static std::unique_ptr<Volume> create(const isc_volume_desc& desc);
+  ~Volume();
+
+  isc_voxel_type type() const noexcept { return mType; }
+  int dim(int axis) const noexcept { return mDims[axis]; }
+  const int* dims() const noexcept { return mDims; }
+  int64_t stride(int axis) const noexcept { return mStrides[axis]; }
+  const unsigned char* data() const noexcept { return mData; }
+  uint64_t voxelCount() const noexcept {
+    return uint64_t(mDims[0]) * uint64_t(mDims[1]) * uint64_t(mDims[2]);
+  }
+  size_t voxelBytes() const noexcept;
+
+  template <class T>
+  VoxelGrid<T> grid() const noexcept {
+    return {mData, mStrides[0], mStrides[1], mStrides[2],
+            mDims[0], mDims[1], mDims[2]};
+  }
+
+  /// Index to world and back; the inverse transpose of the 3x3 part maps
+  /// index-space gradients to world-space gradients.
+  const glm::dmat4& indexToWorld() const noexcept { return mIndexToWorld; }
+  const glm::dmat4& worldToIndex() const noexcept { return mWorldToIndex; }
+  const glm::dmat3& gradientToWorld() const noexcept { return mGradToWorld; }
+
+  /// Stored value <-> rescaled (user) units.
+  double slope() const noexcept { return mSlope; }
+  double intercept() const noexcept { return mIntercept; }
+  double toStored(double userValue) const noexcept {
+    return (userValue - mIntercept) / mSlope;
+  }
+  /// Smallest and largest stored value (NaN voxels ignored).
+  float minStored() const noexcept { return mMin; }
+  float maxStored() const noexcept { return mMax; }
+
+  /// The map for this key, built on first request (thread-safe; throws
+  /// isc::Error or std::bad_alloc when it cannot be built).
+  const MinMaxMap& minMaxMap(const MinMaxKey& key) const;
+
+  uint64_t memoryBytes() const noexcept;
+
+ private:
+  Volume() = default;
+  void computeRange();
+
+  isc_voxel_type mType = ISC_VOXEL_UINT8;
+  int mDims[3] = {1, 1, 1};
+  int64_t mStrides[3] = {1, 1, 1};
+  const unsigned char* mData = nullptr;
+  std::vector<unsigned char> mOwned;
+  glm::dmat4 mIndexToWorld{1.0};
+  glm::dmat4 mWorldToIndex{1.0};
+  glm::dmat3 mGradToWorld{1.0};
+  double mSlope = 1.0, mIntercept = 0.0;
+  float mMin = 0.0f, mMax = 0.0f;
+
+  mutable std::mutex mMapMutex;
+  mutable std::vector<std::unique_ptr<MinMaxMap>> mMaps;
+  mutable std::atomic<uint64_t> mMapBytes{0};
+};
+
+size_t voxelSize(isc_voxel_type type) noexcept;
+
+}  // namespace isc
