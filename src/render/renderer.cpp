@@ -166,6 +166,9 @@ void buildLevels(const MinMaxMap& map, float step, LevelStack<T>& out) {
     const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
     v.q = std::max<int64_t>(1, int64_t(std::floor(maxStep / step)));
     v.s = double(v.q) * step;
+    v.size = float(lv.size);
+    v.apron = float(lv.apron);
+    v.span = float(lv.size + 2 * lv.apron);
   }
 }
 

@@ -37,6 +37,9 @@ struct LevelView {
   int64_t sy, sz;      // node strides
   int64_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
+  float size;          // m_L
+  float apron;         // a_L
+  float span;          // m_L + 2 a_L, the widened box's side
 };
 
 template <class T>
@@ -95,16 +98,50 @@ struct Sampler {
 
 /// The node of `lv` holding index-space point p (clamped to the domain).
 template <class T>
-inline const MinMaxRange<T>& nodeAt(const LevelView<T>& lv, const float hi[3],
-                                    float x, float y, float z) noexcept {
-  x = std::min(std::max(x, 0.0f), hi[0]);
-  y = std::min(std::max(y, 0.0f), hi[1]);
-  z = std::min(std::max(z, 0.0f), hi[2]);
-  const int i = std::min(int(x * lv.invSize), lv.last[0]);
-  const int j = std::min(int(y * lv.invSize), lv.last[1]);
-  const int k = std::min(int(z * lv.invSize), lv.last[2]);
-  return lv.nodes[i + j * lv.sy + k * lv.sz];
+struct NodeRef {
+  const MinMaxRange<T>* range;
+  int n[3];
+};
+
+template <class T>
+inline NodeRef<T> nodeAt(const LevelView<T>& lv, float x, float y,
+                         float z) noexcept {
+  // Truncation sends points a hair outside the domain to node 0; points
+  // past the far side (a segment's midpoint may be) clamp to the last node.
+  NodeRef<T> r;
+  r.n[0] = std::min(std::max(int(x * lv.invSize), 0), lv.last[0]);
+  r.n[1] = std::min(std::max(int(y * lv.invSize), 0), lv.last[1]);
+  r.n[2] = std::min(std::max(int(z * lv.invSize), 0), lv.last[2]);
+  r.range = &lv.nodes[r.n[0] + r.n[1] * lv.sy + r.n[2] * lv.sz];
+  return r;
 }
+
+/// Per-ray data for leaving a node's widened box: 1/d (huge where d == 0)
+/// and which face each axis leaves through.
+struct BoxExit {
+  float inv[3];
+  float up[3];  // 1 if the ray leaves through the upper face, else 0
+
+  explicit BoxExit(const float d[3]) noexcept {
+    for (int a = 0; a < 3; ++a) {
+      inv[a] = d[a] != 0.0f ? 1.0f / d[a] : 1e30f;
+      up[a] = d[a] >= 0.0f ? 1.0f : 0.0f;
+    }
+  }
+  /// Distance from p (inside node n's core box) to the widened box's exit.
+  /// The whole widened box holds no crossing once its range excluded the
+  /// isovalue, so a ray may jump that far, not just one test step.
+  template <class T>
+  float distance(const LevelView<T>& lv, const NodeRef<T>& node,
+                 const float p[3]) const noexcept {
+    float t = 1e30f;
+    for (int a = 0; a < 3; ++a) {
+      const float face = float(node.n[a]) * lv.size - lv.apron + up[a] * lv.span;
+      t = std::min(t, (face - p[a]) * inv[a]);
+    }
+    return t;
+  }
+};
 
 template <class T>
 inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
@@ -145,7 +182,7 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
   const float o[3] = {float(ray.o[0]), float(ray.o[1]), float(ray.o[2])};
   const float d[3] = {float(ray.d[0]), float(ray.d[1]), float(ray.d[2])};
   const float t0 = float(ray.tEnter), tExit = float(ray.tExit);
-  const float step = p.step;
+  const float step = p.step, invStep = 1.0f / p.step;
   const float span = tExit - t0;
   const int64_t kMax = span > 0.0f ? int64_t(span / step) : 0;
   // One extra sample at the exit when the lattice stops short of it.
@@ -156,49 +193,64 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
     return S(o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]);
   };
 
-  float vPrev = valueAt(tAt(0));
-  const bool inside = vPrev >= p.iso;
-  auto crossing = [&](int64_t k, float v) {
-    tHit = refineSampled(S, o, d, tAt(k - 1), vPrev, tAt(k), v, p, c);
-    return true;
-  };
-
   if (!levels || levels->count == 0) {
+    float vPrev = valueAt(tAt(0));
+    const bool inside = vPrev >= p.iso;
     for (int64_t k = 1; k <= kLast; ++k) {
       const float v = valueAt(tAt(k));
-      if ((v >= p.iso) != inside) return crossing(k, v);
+      if ((v >= p.iso) != inside) {
+        tHit = refineSampled(S, o, d, tAt(k - 1), vPrev, tAt(k), v, p, c);
+        return true;
+      }
       vPrev = v;
     }
     return false;
   }
 
-  // Hierarchical skipping: `level` 1..count tests nodes, 0 samples.
+  // Hierarchical skipping: `level` 1..count tests nodes, 0 samples. A level
+  // whose test failed is not tried again before the end of the failed
+  // segment (blocked), so a ray does not bounce between two levels.
   const int top = levels->count;
+  const BoxExit exits(d);
+  int64_t blocked[kMaxMinMaxLevels + 1] = {};
   int level = top;
   int64_t k = 0;
-  bool haveValue = true;  // vPrev is the value at lattice point k
+  float vPrev = 0.0f;
+  bool haveValue = false;  // vPrev holds the value at lattice point k
+  int side = -1;           // -1 unknown, else whether the ray is inside
   while (k < kLast) {
     if (level > 0) {
       const LevelView<T>& lv = levels->level[level - 1];
       const float tm = t0 + (float(k) + 0.5f * float(lv.q)) * step;
-      if (excludes(nodeAt(lv, S.hi, o[0] + tm * d[0], o[1] + tm * d[1],
-                          o[2] + tm * d[2]),
-                   p)) {
-        k += lv.q;
+      const float pm[3] = {o[0] + tm * d[0], o[1] + tm * d[1], o[2] + tm * d[2]};
+      const NodeRef<T> node = nodeAt(lv, pm[0], pm[1], pm[2]);
+      if (excludes(*node.range, p)) {
+        if (side < 0) side = float(node.range->lo) > p.isoHi ? 1 : 0;
+        // Jump to the last lattice point inside the widened box (1/64 voxel
+        // of slack for rounding), and at least one test step.
+        const float tx = tm + exits.distance(lv, node, pm) - 1.0f / 64.0f;
+        const int64_t kx = int64_t((tx - t0) * invStep);
+        k = std::max(k + lv.q, kx);
         haveValue = false;
         ++c.skipped;
-        if (level < top) ++level;
+        if (level < top && k >= blocked[level + 1]) ++level;
       } else {
+        blocked[level] = k + lv.q;
         --level;
         ++c.descended;
       }
       continue;
     }
-    if (!haveValue) vPrev = valueAt(tAt(k));  // same side as before the skip
+    if (!haveValue) vPrev = valueAt(tAt(k));  // same side as before a skip
+    if (side < 0) side = vPrev >= p.iso ? 1 : 0;
+    const bool inside = side == 1;
     const int64_t kEnd = std::min(k + levels->level[0].q, kLast);
     for (int64_t kk = k + 1; kk <= kEnd; ++kk) {
       const float v = valueAt(tAt(kk));
-      if ((v >= p.iso) != inside) return crossing(kk, v);
+      if ((v >= p.iso) != inside) {
+        tHit = refineSampled(S, o, d, tAt(kk - 1), vPrev, tAt(kk), v, p, c);
+        return true;
+      }
       vPrev = v;
     }
     k = kEnd;
@@ -286,17 +338,21 @@ bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
     return walkCells(S.g, S.cellMax, r, iso, r.tEnter, r.tExit, c, tHit,
                      tDone);
   const int top = levels->count;
+  const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
+  const BoxExit exits(df);
   int level = top;
   double a = r.tEnter;
   while (a < r.tExit) {
     if (level > 0) {
       const LevelView<T>& lv = levels->level[level - 1];
       const double tm = a + 0.5 * lv.s;
-      if (excludes(nodeAt(lv, S.hi, float(r.o[0] + tm * r.d[0]),
-                          float(r.o[1] + tm * r.d[1]),
-                          float(r.o[2] + tm * r.d[2])),
-                   p)) {
-        a += lv.s;
+      const float pm[3] = {float(r.o[0] + tm * r.d[0]),
+                           float(r.o[1] + tm * r.d[1]),
+                           float(r.o[2] + tm * r.d[2])};
+      const NodeRef<T> node = nodeAt(lv, pm[0], pm[1], pm[2]);
+      if (excludes(*node.range, p)) {
+        const double tx = tm + exits.distance(lv, node, pm) - 1.0 / 64.0;
+        a = std::max(a + lv.s, tx);
         ++c.skipped;
         if (level < top) ++level;
       } else {
