@@ -32,16 +32,16 @@ find_package(PkgConfig REQUIRED)
 
 # --- the library -----------------------------------------------------------
 file(GLOB ISC_CORE_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/src/volume/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/accel/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/trace/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/shade/*.cpp
-  ${CMAKE_SOURCE_DIR}/src/render/*.cpp)
-file(GLOB ISC_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/capi/*.cpp)
+  ${PROJECT_SOURCE_DIR}/src/volume/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/accel/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/trace/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/shade/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/render/*.cpp)
+file(GLOB ISC_CAPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/capi/*.cpp)
 
-# The core as an object library, so unit tests can link it statically.
+# The core as a static library, so unit tests can link its internals.
 add_library(isocast_core STATIC ${ISC_CORE_SOURCES})
-target_include_directories(isocast_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
+target_include_directories(isocast_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(isocast_core PUBLIC ISC_BUILDING_LIBRARY)
 set_target_properties(isocast_core PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
@@ -51,13 +51,13 @@ target_link_libraries(isocast_core PUBLIC Threads::Threads)
 
 add_library(isocast SHARED ${ISC_CAPI_SOURCES})
 target_link_libraries(isocast PRIVATE isocast_core)
-target_include_directories(isocast PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_include_directories(isocast PUBLIC ${PROJECT_SOURCE_DIR}/include)
 set_target_properties(isocast PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
-  LINK_DEPENDS ${CMAKE_SOURCE_DIR}/capi/isocast.map)
+  LINK_DEPENDS ${PROJECT_SOURCE_DIR}/capi/isocast.map)
 target_link_options(isocast PRIVATE
-  -Wl,--version-script=${CMAKE_SOURCE_DIR}/capi/isocast.map -Wl,--no-undefined)
+  -Wl,--version-script=${PROJECT_SOURCE_DIR}/capi/isocast.map -Wl,--no-undefined)
 
 # --- the CLI, on the public header only -------------------------------------
 add_subdirectory(src/cli)

@@ -91,13 +91,7 @@ isc_status isc_last_status(void) { return tLastStatus; }
 const char* isc_last_error_message(void) { return tLastMessage.c_str(); }
 
 void isc_volume_desc_init(isc_volume_desc* d) {
-  if (!d) return;
-  std::memset(d, 0, sizeof *d);
-  d->struct_size = sizeof *d;
-  for (int a = 0; a < 3; ++a) d->spacing[a] = 1.0;
-  for (int i = 0; i < 4; ++i) d->index_to_world[i * 5] = 1.0;
-  d->rescale_slope = 1.0;
-  d->max_voxels = ISC_DEFAULT_MAX_VOXELS;
+  if (d) isc::initVolumeDesc(*d);
 }
 
 isc_volume* isc_volume_create(const isc_volume_desc* desc) {

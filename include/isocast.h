@@ -17,7 +17,7 @@
  *
  *     isc_renderer *r = isc_renderer_create(512, 512);
  *     isc_camera cam;
- *     isc_camera_look_at(&cam, eye, center, up, 30.0, 1.0, 2000.0, 1.0);
+ *     isc_camera_look_at(&cam, eye, center, up, 30.0, 1.0, 1.0, 2000.0);
  *     isc_renderer_set_camera(r, &cam);
  *     isc_isosurface s = { 83.0f, { 1.0f, 1.0f, 0.9f, 1.0f } };
  *     isc_renderer_set_isosurfaces(r, &s, 1);
@@ -207,10 +207,11 @@ typedef struct isc_volume_desc {
   uint64_t data_bytes;
   /** Voxels along x, y, z: each in [1, ISC_MAX_DIM]. */
   uint64_t dims[3];
-  /** Byte distance between neighbouring voxels along x, y, z. 0 (default)
-   *  means packed: sizeof(type), dims[0]*stride[0], dims[1]*stride[1]. Non-zero
-   *  strides must be positive multiples of 1 at least the voxel size; any axis
-   *  order and row padding are allowed as long as no two voxels overlap. */
+  /** Byte distance between neighbouring voxels along x, y, z. All three 0
+   *  (default) means packed: sizeof(type), dims[0]*strides[0],
+   *  dims[1]*strides[1]. Otherwise all three must be > 0 (mixing 0 and
+   *  non-zero is INVALID_ARGUMENT); any axis order, row and slice padding and
+   *  unaligned strides are allowed as long as no two voxels overlap. */
   int64_t strides[3];
   /** Voxel spacing in world units (default 1,1,1); each finite and > 0. */
   double spacing[3];

@@ -23,6 +23,15 @@ size_t voxelSize(isc_voxel_type type) noexcept {
   return 0;
 }
 
+void initVolumeDesc(isc_volume_desc& d) noexcept {
+  std::memset(&d, 0, sizeof d);
+  d.struct_size = sizeof d;
+  for (int a = 0; a < 3; ++a) d.spacing[a] = 1.0;
+  for (int i = 0; i < 4; ++i) d.index_to_world[i * 5] = 1.0;
+  d.rescale_slope = 1.0;
+  d.max_voxels = ISC_DEFAULT_MAX_VOXELS;
+}
+
 Volume::~Volume() = default;
 
 size_t Volume::voxelBytes() const noexcept {

@@ -108,4 +108,7 @@ class Volume {
 
 size_t voxelSize(isc_voxel_type type) noexcept;
 
+/// The defaults isc_volume_desc_init() documents.
+void initVolumeDesc(isc_volume_desc& desc) noexcept;
+
 }  // namespace isc

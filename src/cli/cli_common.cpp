@@ -1,0 +1,139 @@
+#include "cli_common.h"
+
+#include "error.h"
+
+namespace iscli {
+
+isc_voxel_type to_isc(VoxelType type) {
+  switch (type) {
+    case VoxelType::UInt8: return ISC_VOXEL_UINT8;
+    case VoxelType::Int16: return ISC_VOXEL_INT16;
+    case VoxelType::UInt16: return ISC_VOXEL_UINT16;
+    case VoxelType::Float32: return ISC_VOXEL_FLOAT32;
+  }
+  return ISC_VOXEL_UINT8;
+}
+
+void load_volume(const VolumeSpec &spec, uint32_t extra_flags, LoadedVolume &out) {
+  if (!spec.have_dims) throw Error("--dims X Y Z is required with a volume file");
+  if (!spec.have_type) throw Error("--type uint8|int16|uint16|float32 is required with a volume file");
+  auto t0 = std::chrono::steady_clock::now();
+  out.data = read_volume_file(spec.path, spec.dims, spec.type);
+  out.read_ms = ms_since(t0);
+
+  isc_volume_desc vd;
+  isc_volume_desc_init(&vd);
+  vd.type = to_isc(spec.type);
+  vd.data = out.data.voxels.data();
+  vd.data_bytes = out.data.voxels.size();
+  for (int a = 0; a < 3; ++a) {
+    vd.dims[a] = spec.dims[a];
+    vd.spacing[a] = spec.spacing[a];
+  }
+  vd.rescale_slope = spec.rescale_slope;
+  vd.rescale_intercept = spec.rescale_intercept;
+  vd.flags = extra_flags;
+  t0 = std::chrono::steady_clock::now();
+  out.handle.reset(isc_volume_create(&vd));
+  out.create_ms = ms_since(t0);
+  if (!out.handle)
+    check(isc_last_status() == ISC_OK ? ISC_ERROR_UNKNOWN : isc_last_status(),
+          "cannot create the volume", isc_last_error_message());
+  // Voxel centres sit at index * spacing (origin 0): the world box is
+  // [0, (n-1)*s] per axis.
+  for (int a = 0; a < 3; ++a) {
+    out.box.lo[a] = 0;
+    out.box.hi[a] = double(spec.dims[a] - 1) * spec.spacing[a];
+  }
+}
+
+isc_method parse_method(const std::string &name) {
+  if (name == "brute") return ISC_METHOD_BRUTE;
+  if (name == "minmax") return ISC_METHOD_MINMAX;
+  if (name == "parc") return ISC_METHOD_PARC;
+  if (name == "isbs") return ISC_METHOD_ISBS;
+  if (name == "isbs-full") return ISC_METHOD_ISBS_FULL;
+  throw Error("unknown method '" + name + "' (expected brute, minmax, parc, isbs or isbs-full)");
+}
+
+const char *method_name(isc_method m) {
+  switch (m) {
+    case ISC_METHOD_BRUTE: return "brute";
+    case ISC_METHOD_MINMAX: return "minmax";
+    case ISC_METHOD_PARC: return "parc";
+    case ISC_METHOD_ISBS: return "isbs";
+    case ISC_METHOD_ISBS_FULL: return "isbs-full";
+  }
+  return "?";
+}
+
+IsectMode parse_isect(const std::string &name) {
+  IsectMode m;
+  if (name == "sample") {
+    m.mode = ISC_INTERSECT_SAMPLE;
+  } else if (name == "linear") {
+    m.mode = ISC_INTERSECT_LINEAR;
+  } else if (name == "exact") {
+    m.mode = ISC_INTERSECT_EXACT;
+  } else if (name == "secant") {
+    m.mode = ISC_INTERSECT_SECANT;
+  } else if (name.compare(0, 7, "secant:") == 0) {
+    m.mode = ISC_INTERSECT_SECANT;
+    std::string n = name.substr(7);
+    bool digits = !n.empty() && n.size() <= 4;
+    for (char c : n) digits = digits && c >= '0' && c <= '9';
+    if (!digits) throw Error("intersection mode '" + name + "': N in secant:N must be an integer");
+    m.secant_steps = std::stoi(n);
+    double lo = 1, hi = 16;
+    isc_param_bounds(ISC_PARAM_SECANT_STEPS, &lo, &hi, nullptr, nullptr);
+    if (m.secant_steps < lo || m.secant_steps > hi)
+      throw Error("intersection mode '" + name + "': N must be in [" + std::to_string(int(lo)) +
+                  ", " + std::to_string(int(hi)) + "]");
+  } else {
+    throw Error("unknown intersection mode '" + name +
+                "' (expected sample, linear, secant:N or exact)");
+  }
+  return m;
+}
+
+std::string isect_name(const IsectMode &m) {
+  switch (m.mode) {
+    case ISC_INTERSECT_SAMPLE: return "sample";
+    case ISC_INTERSECT_LINEAR: return "linear";
+    case ISC_INTERSECT_SECANT: return "secant:" + std::to_string(m.secant_steps);
+    case ISC_INTERSECT_EXACT: return "exact";
+  }
+  return "?";
+}
+
+std::string one_line(const std::string &s) {
+  std::string out = s;
+  for (char &c : out)
+    if (c == '\n' || c == '\r') c = ' ';
+  return out;
+}
+
+void check(isc_status status, const std::string &what, const char *message) {
+  if (status == ISC_OK) return;
+  std::string msg = what + ": " + isc_status_string(status);
+  if (message && *message) msg += ": " + std::string(message);
+  throw Error(one_line(msg));
+}
+
+void check(isc_status status, const isc_renderer *renderer, const std::string &what) {
+  if (status == ISC_OK) return;
+  check(status, what, renderer ? isc_renderer_error_message(renderer) : nullptr);
+}
+
+void set_isect(isc_renderer *r, const IsectMode &m) {
+  check(isc_renderer_set_int(r, ISC_PARAM_INTERSECT, m.mode), r, "cannot set --isect");
+  if (m.mode == ISC_INTERSECT_SECANT)
+    check(isc_renderer_set_int(r, ISC_PARAM_SECANT_STEPS, m.secant_steps), r,
+          "cannot set the secant steps");
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace iscli

@@ -1,0 +1,132 @@
+#include "json.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+
+namespace iscli {
+
+std::string json_quote(const std::string &s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += char(c);
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+void JsonWriter::newline_indent() {
+  out_ += '\n';
+  out_.append(stack_.size() * 2, ' ');
+}
+
+void JsonWriter::before_value() {
+  if (after_key_) {
+    after_key_ = false;
+    return;
+  }
+  if (stack_.empty()) return;
+  Level &top = stack_.back();
+  if (!top.empty) out_ += top.inline_ ? ", " : ",";
+  if (!top.inline_) newline_indent();
+  top.empty = false;
+}
+
+void JsonWriter::raw(const std::string &text) {
+  before_value();
+  out_ += text;
+}
+
+JsonWriter &JsonWriter::begin_object() {
+  before_value();
+  out_ += '{';
+  stack_.push_back({true, false});
+  return *this;
+}
+
+JsonWriter &JsonWriter::end_object() {
+  bool empty = stack_.back().empty;
+  stack_.pop_back();
+  if (!empty) newline_indent();
+  out_ += '}';
+  return *this;
+}
+
+JsonWriter &JsonWriter::begin_array() {
+  before_value();
+  out_ += '[';
+  stack_.push_back({false, false});
+  return *this;
+}
+
+JsonWriter &JsonWriter::inline_array() {
+  before_value();
+  out_ += '[';
+  stack_.push_back({false, true});
+  return *this;
+}
+
+JsonWriter &JsonWriter::end_array() {
+  Level top = stack_.back();
+  stack_.pop_back();
+  if (!top.empty && !top.inline_) newline_indent();
+  out_ += ']';
+  return *this;
+}
+
+JsonWriter &JsonWriter::key(const std::string &name) {
+  before_value();
+  out_ += json_quote(name) + ": ";
+  after_key_ = true;
+  return *this;
+}
+
+JsonWriter &JsonWriter::value(const std::string &s) {
+  raw(json_quote(s));
+  return *this;
+}
+JsonWriter &JsonWriter::value(const char *s) { return value(std::string(s ? s : "")); }
+JsonWriter &JsonWriter::value(double v) {
+  raw(json_number(v));
+  return *this;
+}
+JsonWriter &JsonWriter::value(int64_t v) {
+  raw(std::to_string(v));
+  return *this;
+}
+JsonWriter &JsonWriter::value(uint64_t v) {
+  raw(std::to_string(v));
+  return *this;
+}
+JsonWriter &JsonWriter::value(bool v) {
+  raw(v ? "true" : "false");
+  return *this;
+}
+JsonWriter &JsonWriter::null() {
+  raw("null");
+  return *this;
+}
+
+std::string JsonWriter::str() const { return stack_.empty() ? out_ + "\n" : out_; }
+
+}  // namespace iscli

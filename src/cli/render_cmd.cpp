@@ -1,0 +1,355 @@
+// `isocast render`: one image of one isosurface, written as PNG, with
+// optional linear eye depth (PFM) and frame statistics (JSON).
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "atomic_file.h"
+#include "cli_common.h"
+#include "commands.h"
+#include "error.h"
+#include "image_io.h"
+#include "json.h"
+#include "orbit.h"
+
+namespace iscli {
+
+const char *const kRenderHelp =
+    "usage: isocast render VOLUME.raw[.gz] --dims X Y Z --type uint8|int16|uint16|float32\n"
+    "                      --iso V [options]\n"
+    "\n"
+    "Renders the isosurface V of a headerless raw volume (x fastest, little-endian;\n"
+    "NAME.raw.gz is read through zlib). The file must hold exactly X*Y*Z voxels.\n"
+    "\n"
+    "volume:\n"
+    "  --dims X Y Z            voxels per axis (also X,Y,Z)\n"
+    "  --type T                uint8, int16, uint16 or float32\n"
+    "  --spacing SX SY SZ      voxel spacing in world units (default 1 1 1)\n"
+    "  --rescale SLOPE,ICPT    stored s means s*SLOPE+ICPT (e.g. HU); --iso is in\n"
+    "                          rescaled units (default 1,0)\n"
+    "surface and image:\n"
+    "  --iso V                 isovalue (required)\n"
+    "  --color R,G,B[,A]       surface colour in [0,1] (default 1,0.94,0.86,1)\n"
+    "  --background R,G,B,A    background in [0,1] (default 0,0,0,1: opaque black)\n"
+    "  --material KA,KD,KS,N   ambient, diffuse, specular, shininess (library defaults)\n"
+    "  --size WxH              image size (default 512x512)\n"
+    "camera (world units):\n"
+    "  --azimuth A             orbit camera azimuth in degrees (default 30)\n"
+    "  --elevation E           orbit camera elevation in degrees (default 20)\n"
+    "  --eye X,Y,Z             explicit eye position instead of the orbit camera\n"
+    "  --center X,Y,Z          point looked at (with --eye; default: volume centre)\n"
+    "  --up X,Y,Z              up vector (with --eye; default 0,0,1)\n"
+    "  --fovy DEG              vertical field of view (default 30)\n"
+    "  --near N --far F        clip distances (default: fitted around the volume)\n"
+    "  --ortho                 orthographic projection (the view volume fits the volume)\n"
+    "  Orbit convention: +z of the volume is up (these medical volumes run from\n"
+    "  feet/neck at z=0 toward the head). Azimuth turns the eye about the z axis\n"
+    "  through the volume centre, starting on the -y side (anterior for these CTs,\n"
+    "  so azimuth 0 looks at the face) and reaching +x at 90. Elevation lifts the\n"
+    "  eye toward +z. The camera frames the whole volume: its bounding sphere fits\n"
+    "  the vertical and the horizontal field of view.\n"
+    "method and accuracy:\n"
+    "  --method M              brute, minmax (default), parc, isbs, isbs-full\n"
+    "                          (parc and isbs* are reserved: the library refuses them)\n"
+    "  --isect I               sample, linear (default), secant:N, exact\n"
+    "  --step S                sampling step in voxels (library default 1)\n"
+    "  --node M                min-max node size in cells (library default 8)\n"
+    "  --beta B                min-max apron in voxels (library default m/2)\n"
+    "  --threads N             worker threads; 0 = all cores (default 0)\n"
+    "outputs (each written to a temporary file, renamed into place on success):\n"
+    "  --out IMAGE.png         RGBA8 image, rows top-down\n"
+    "  --depth-out DEPTH.pfm   linear eye depth in world units, +inf where nothing is\n"
+    "                          hit; little-endian PFM (\"Pf\", scale -1.0, rows\n"
+    "                          bottom-to-top)\n"
+    "  --stats STATS.json      the frame statistics\n"
+    "  -q, --quiet             no summary line on stdout\n"
+    "\n"
+    "Errors print one line \"isocast: error: ...\" on stderr and exit with status 2.\n"
+    "example:\n"
+    "  isocast render head.raw.gz --dims 64 64 93 --type int16 --spacing 3.2 3.2 1.5 \\\n"
+    "      --iso 500 --azimuth 0 --elevation 10 --out head.png\n";
+
+namespace {
+
+struct RenderOptions {
+  VolumeSpec volume;
+  bool have_iso = false;
+  float iso = 0;
+  float color[4] = {1.0f, 0.94f, 0.86f, 1.0f};
+  float background[4] = {0, 0, 0, 1};
+  bool have_material = false;
+  double material[4] = {0, 0, 0, 0};
+  uint32_t width = 512, height = 512;
+  // camera
+  bool have_eye = false, have_center = false, have_up = false;
+  double eye[3] = {0, 0, 0}, center[3] = {0, 0, 0}, up[3] = {0, 0, 1};
+  bool have_near = false, have_far = false;
+  double z_near = 0, z_far = 0;
+  double fovy = 30;
+  bool have_orbit = false;
+  double azimuth = 30, elevation = 20;
+  bool ortho = false;
+  // method
+  isc_method method = ISC_METHOD_MINMAX;
+  IsectMode isect;
+  bool have_step = false, have_node = false, have_beta = false;
+  float step = 1, beta = 0;
+  int node = 8;
+  int threads = 0;
+  // outputs
+  std::string out, depth_out, stats;
+  bool quiet = false;
+};
+
+void copy3(const std::vector<double> &v, double out[3]) {
+  for (int a = 0; a < 3; ++a) out[a] = v[a];
+}
+
+RenderOptions parse_render_args(Args &args) {
+  RenderOptions o;
+  std::vector<std::string> positional;
+  while (!args.done()) {
+    std::string f = args.next();
+    if (!is_flag(f)) {
+      positional.push_back(f);
+    } else if (f == "--dims") {
+      std::vector<std::string> d = args.values(f, 3);
+      for (int a = 0; a < 3; ++a) o.volume.dims[a] = parse_uint(d[a], f, 1, kMaxVolumeDim);
+      o.volume.have_dims = true;
+    } else if (f == "--type") {
+      o.volume.type = parse_voxel_type(args.value(f));
+      o.volume.have_type = true;
+    } else if (f == "--spacing") {
+      copy3(args.numbers(f, 3), o.volume.spacing);
+      for (double s : o.volume.spacing)
+        if (!(s > 0)) throw Error("--spacing: each spacing must be > 0");
+    } else if (f == "--rescale") {
+      std::vector<double> v = parse_number_list(args.value(f), f, 2, 2);
+      if (!(v[0] > 0)) throw Error("--rescale: the slope must be > 0");
+      o.volume.rescale_slope = v[0];
+      o.volume.rescale_intercept = v[1];
+    } else if (f == "--iso") {
+      o.iso = parse_float(args.value(f), f);
+      o.have_iso = true;
+    } else if (f == "--color") {
+      parse_rgba(args.value(f), f, o.color);
+    } else if (f == "--background") {
+      parse_rgba(args.value(f), f, o.background);
+    } else if (f == "--material") {
+      std::vector<double> v = parse_number_list(args.value(f), f, 4, 4);
+      for (int i = 0; i < 4; ++i) o.material[i] = v[i];
+      o.have_material = true;
+    } else if (f == "--size") {
+      parse_size(args.value(f), f, ISC_MAX_VIEWPORT, o.width, o.height);
+    } else if (f == "--eye") {
+      copy3(args.numbers(f, 3), o.eye);
+      o.have_eye = true;
+    } else if (f == "--center") {
+      copy3(args.numbers(f, 3), o.center);
+      o.have_center = true;
+    } else if (f == "--up") {
+      copy3(args.numbers(f, 3), o.up);
+      o.have_up = true;
+    } else if (f == "--fovy") {
+      o.fovy = parse_double(args.value(f), f);
+      if (!(o.fovy > 0 && o.fovy < 180)) throw Error("--fovy must be in (0, 180) degrees");
+    } else if (f == "--near") {
+      o.z_near = parse_double(args.value(f), f);
+      o.have_near = true;
+    } else if (f == "--far") {
+      o.z_far = parse_double(args.value(f), f);
+      o.have_far = true;
+    } else if (f == "--azimuth") {
+      o.azimuth = parse_double(args.value(f), f);
+      o.have_orbit = true;
+    } else if (f == "--elevation") {
+      o.elevation = parse_double(args.value(f), f);
+      o.have_orbit = true;
+    } else if (f == "--ortho") {
+      o.ortho = true;
+    } else if (f == "--method") {
+      o.method = parse_method(args.value(f));
+    } else if (f == "--isect") {
+      o.isect = parse_isect(args.value(f));
+    } else if (f == "--step") {
+      o.step = parse_float(args.value(f), f);
+      o.have_step = true;
+    } else if (f == "--node") {
+      o.node = int(parse_int(args.value(f), f, 1, 1 << 20));
+      o.have_node = true;
+    } else if (f == "--beta") {
+      o.beta = parse_float(args.value(f), f);
+      o.have_beta = true;
+    } else if (f == "--threads") {
+      o.threads = int(parse_int(args.value(f), f, 0, 1 << 16));
+    } else if (f == "--out") {
+      o.out = args.value(f);
+    } else if (f == "--depth-out") {
+      o.depth_out = args.value(f);
+    } else if (f == "--stats") {
+      o.stats = args.value(f);
+    } else if (f == "-q" || f == "--quiet") {
+      o.quiet = true;
+    } else {
+      throw Error("unknown flag '" + f + "' for render (see isocast render --help)");
+    }
+  }
+  if (positional.empty()) throw Error("render needs a VOLUME file (see isocast render --help)");
+  if (positional.size() > 1) throw Error("render takes one VOLUME file, got '" + positional[1] + "' too");
+  o.volume.path = positional[0];
+  if (!o.volume.have_dims) throw Error("--dims X Y Z is required");
+  if (!o.volume.have_type) throw Error("--type uint8|int16|uint16|float32 is required");
+  if (!o.have_iso) throw Error("--iso V is required");
+  if (!o.have_eye && (o.have_center || o.have_up))
+    throw Error("--center and --up need --eye (the orbit camera uses --azimuth/--elevation)");
+  if (o.have_eye && o.have_orbit)
+    throw Error("--azimuth/--elevation set the orbit camera; they cannot be combined with --eye");
+  // Distinct outputs, or one rename would clobber another.
+  const std::string *outs[3] = {&o.out, &o.depth_out, &o.stats};
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j)
+      if (!outs[i]->empty() && *outs[i] == *outs[j])
+        throw Error("the same file '" + *outs[i] + "' is given for two outputs");
+  return o;
+}
+
+double length3(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+CameraSetup camera_setup(const RenderOptions &o, const LoadedVolume &vol, double aspect) {
+  CameraSetup s;
+  if (!o.have_eye) {
+    s = orbit_camera(vol.box, o.azimuth, o.elevation, o.fovy, aspect, o.ortho);
+  } else {
+    s.ortho = o.ortho;
+    s.fovy_deg = o.fovy;
+    for (int a = 0; a < 3; ++a) s.eye[a] = o.eye[a];
+    if (o.have_center)
+      for (int a = 0; a < 3; ++a) s.center[a] = o.center[a];
+    else
+      vol.box.center(s.center);
+    double f[3] = {s.center[0] - s.eye[0], s.center[1] - s.eye[1], s.center[2] - s.eye[2]};
+    double flen = length3(f);
+    if (!(flen > 1e-12 * std::max(1.0, length3(s.eye))))
+      throw Error("degenerate camera: --eye equals " +
+                  std::string(o.have_center ? "--center" : "the volume centre (the default --center)"));
+    if (o.have_up) {
+      for (int a = 0; a < 3; ++a) s.up[a] = o.up[a];
+      if (!(length3(s.up) > 0)) throw Error("degenerate camera: --up is the zero vector");
+      double c[3] = {f[1] * s.up[2] - f[2] * s.up[1], f[2] * s.up[0] - f[0] * s.up[2],
+                     f[0] * s.up[1] - f[1] * s.up[0]};
+      if (!(length3(c) > 1e-9 * flen * length3(s.up)))
+        throw Error("degenerate camera: --up is parallel to the view direction");
+    } else {
+      // Default up +z; looking straight down or up, use +y or -y (as the
+      // orbit camera does at elevation +-90).
+      s.up[0] = 0, s.up[1] = 0, s.up[2] = 1;
+      if (std::hypot(f[0], f[1]) <= 1e-9 * flen) s.up[1] = f[2] < 0 ? 1 : -1, s.up[2] = 0;
+    }
+    fit_clip_to_box(s, vol.box, aspect);
+  }
+  if (o.have_near) s.z_near = o.z_near;
+  if (o.have_far) s.z_far = o.z_far;
+  if (!(s.z_near < s.z_far)) throw Error("the near clip distance must be less than the far one");
+  if (!s.ortho && !(s.z_near > 0)) throw Error("--near must be > 0 for a perspective camera");
+  return s;
+}
+
+void write_stats_json(AtomicFile &file, const isc_frame_stats &st, const RenderOptions &o) {
+  JsonWriter j;
+  j.begin_object();
+  j.field("width", o.width).field("height", o.height);
+  j.field("method", method_name(o.method)).field("isect", isect_name(o.isect));
+  j.field("iso", double(o.iso));
+  j.field("volume", o.volume.path);
+  j.field("ms_surface", st.ms_surface).field("ms_polygon", st.ms_polygon);
+  j.field("ms_raycast", st.ms_raycast).field("ms_total", st.ms_total);
+  j.field("rays_cast", st.rays_cast).field("rays_ruled_out", st.rays_ruled_out);
+  j.field("rays_hit", st.rays_hit).field("samples", st.samples);
+  j.field("cells_tested", st.cells_tested).field("nodes_skipped", st.nodes_skipped);
+  j.field("nodes_descended", st.nodes_descended).field("polygons", st.polygons);
+  j.field("full_frame", st.full_frame).field("threads", st.threads);
+  j.end_object();
+  std::string text = j.str();
+  file.write(text.data(), text.size());
+}
+
+}  // namespace
+
+int run_render(Args &args, const char *) {
+  RenderOptions o = parse_render_args(args);
+
+  // Open every output first: an unwritable one fails before any work, and
+  // all are committed together at the end.
+  std::unique_ptr<AtomicFile> out_file, depth_file, stats_file;
+  if (!o.out.empty()) out_file = std::make_unique<AtomicFile>(o.out);
+  if (!o.depth_out.empty()) depth_file = std::make_unique<AtomicFile>(o.depth_out);
+  if (!o.stats.empty()) stats_file = std::make_unique<AtomicFile>(o.stats);
+
+  LoadedVolume vol;
+  load_volume(o.volume, 0, vol);
+
+  RendererPtr r(isc_renderer_create(o.width, o.height));
+  if (!r) check(isc_last_status(), "cannot create the renderer", isc_last_error_message());
+  isc_renderer *rr = r.get();
+  const double aspect = double(o.width) / double(o.height);
+  CameraSetup cs = camera_setup(o, vol, aspect);
+  isc_camera cam;
+  check(make_camera(cs, aspect, &cam), "bad camera (check --eye, --center, --up, --near, --far)");
+  check(isc_renderer_set_camera(rr, &cam), rr, "cannot set the camera");
+  isc_isosurface surf;
+  surf.value = o.iso;
+  for (int i = 0; i < 4; ++i) surf.rgba[i] = o.color[i];
+  check(isc_renderer_set_isosurfaces(rr, &surf, 1), rr, "cannot set the isosurface");
+  check(isc_renderer_set_background(rr, o.background), rr, "cannot set --background");
+  check(isc_renderer_set_int(rr, ISC_PARAM_METHOD, o.method), rr,
+        std::string("cannot use --method ") + method_name(o.method));
+  set_isect(rr, o.isect);
+  if (o.have_step) check(isc_renderer_set_float(rr, ISC_PARAM_STEP, o.step), rr, "cannot set --step");
+  if (o.have_node)
+    check(isc_renderer_set_int(rr, ISC_PARAM_MINMAX_NODE, o.node), rr, "cannot set --node");
+  if (o.have_beta)
+    check(isc_renderer_set_float(rr, ISC_PARAM_MINMAX_BETA, o.beta), rr, "cannot set --beta");
+  if (o.have_material) {
+    const isc_param p[4] = {ISC_PARAM_AMBIENT, ISC_PARAM_DIFFUSE, ISC_PARAM_SPECULAR,
+                            ISC_PARAM_SHININESS};
+    for (int i = 0; i < 4; ++i)
+      check(isc_renderer_set_float(rr, p[i], float(o.material[i])), rr, "cannot set --material");
+  }
+  check(isc_renderer_set_int(rr, ISC_PARAM_THREADS, o.threads), rr, "cannot set --threads");
+
+  std::vector<uint8_t> rgba(size_t(o.width) * o.height * 4);
+  std::vector<float> depth(depth_file ? size_t(o.width) * o.height : 0);
+  isc_frame_buffers fb;
+  isc_frame_buffers_init(&fb);
+  fb.rgba = rgba.data();
+  fb.rgba_pitch = size_t(o.width) * 4;
+  if (depth_file) {
+    fb.depth = depth.data();
+    fb.depth_pitch = size_t(o.width) * sizeof(float);
+    fb.depth_mode = ISC_DEPTH_EYE;
+  }
+  isc_frame_stats st;
+  isc_frame_stats_init(&st);
+  check(isc_renderer_render(rr, vol.handle.get(), &fb, &st), rr, "render failed");
+
+  if (out_file) write_png_rgba(*out_file, o.width, o.height, rgba.data(), fb.rgba_pitch);
+  if (depth_file) write_pfm(*depth_file, o.width, o.height, depth.data(), fb.depth_pitch);
+  if (stats_file) write_stats_json(*stats_file, st, o);
+  if (out_file) out_file->commit();
+  if (depth_file) depth_file->commit();
+  if (stats_file) stats_file->commit();
+
+  if (!o.quiet) {
+    std::printf("isocast: %ux%u %s/%s iso %g: %.2f ms (raycast %.2f ms), %llu rays, %llu hits",
+                o.width, o.height, method_name(o.method), isect_name(o.isect).c_str(),
+                double(o.iso), st.ms_total, st.ms_raycast, (unsigned long long)st.rays_cast,
+                (unsigned long long)st.rays_hit);
+    if (!o.out.empty()) std::printf(" -> %s", o.out.c_str());
+    std::printf("\n");
+  }
+  return 0;
+}
+
+}  // namespace iscli

@@ -1,0 +1,120 @@
+/// \file test_minmax.cpp
+/// \brief The LF min-max map is conservative: every node's range holds every
+/// voxel of its widened box, at every level, and a level's test step keeps
+/// whole segments inside the widened box of the node holding their midpoint.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "accel/minmax_map.h"
+#include "trace/traverse.h"
+#include "unit_util.h"
+
+namespace isc {
+namespace {
+
+TEST(MinMaxKey, AprondsCoverHalfAStep) {
+  const int dims[3] = {200, 200, 200};
+  for (float step : {0.25f, 1.0f, 2.0f, 5.0f, 16.0f})
+    for (int node : {2, 4, 8, 16}) {
+      const MinMaxKey key = MinMaxKey::forTraversal(node, 0.0f, step, dims);
+      ASSERT_GE(key.levels, 1);
+      for (int l = 0; l < key.levels; ++l)
+        EXPECT_GE(key.apron[l], step / 2.0f + 1.0f / 64.0f)
+            << "node " << node << " step " << step << " level " << l;
+      EXPECT_GE(key.apron[0], node / 2);
+    }
+}
+
+TEST(MinMaxKey, LevelsStopBeforeASingleNode) {
+  const int dims[3] = {512, 512, 400};
+  const MinMaxKey key = MinMaxKey::forTraversal(8, 0.0f, 1.0f, dims);
+  EXPECT_EQ(key.levels, 3);  // 8, 32, 128; 512 would be one node
+}
+
+TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 12; ++trial) {
+    std::uniform_int_distribution<int> dim(1, 40);
+    const int nx = dim(rng), ny = dim(rng), nz = dim(rng);
+    const std::vector<uint8_t> vox = test::randomVoxels(rng, nx, ny, nz);
+    const auto vol = test::makeVolume(vox.data(), ISC_VOXEL_UINT8, nx, ny, nz);
+    const int node = 2 + int(rng() % 7);
+    const float beta = (rng() % 2) ? 0.0f : 0.5f + float(rng() % 6);
+    const MinMaxKey key = MinMaxKey::forTraversal(node, beta, 1.0f, vol->dims());
+    const auto& map =
+        static_cast<const MinMaxMapT<uint8_t>&>(vol->minMaxMap(key));
+    for (int l = 0; l < map.levelCount(); ++l) {
+      const MinMaxLevel& lv = map.level(l);
+      for (int k = 0; k < lv.count[2]; ++k)
+        for (int j = 0; j < lv.count[1]; ++j)
+          for (int i = 0; i < lv.count[0]; ++i) {
+            const auto& r = map.nodes(l)[i + j * lv.strideY + k * lv.strideZ];
+            const int n[3] = {i, j, k};
+            int lo[3], hi[3];
+            for (int a = 0; a < 3; ++a) {
+              lo[a] = std::max(0, n[a] * lv.size - lv.apron);
+              hi[a] = std::min(vol->dim(a) - 1, (n[a] + 1) * lv.size + lv.apron);
+            }
+            for (int z = lo[2]; z <= hi[2]; ++z)
+              for (int y = lo[1]; y <= hi[1]; ++y)
+                for (int x = lo[0]; x <= hi[0]; ++x) {
+                  const uint8_t v = vox[size_t(x + nx * (y + ny * z))];
+                  ASSERT_LE(r.lo, v) << "level " << l << " node " << i << ","
+                                     << j << "," << k;
+                  ASSERT_GE(r.hi, v);
+                }
+          }
+    }
+  }
+}
+
+TEST(MinMaxMap, SegmentsStayInsideTheWidenedBox) {
+  // The geometric half of the derivation in docs/minmax.md: a segment of
+  // length s <= 2a - 1/32 around a midpoint in node n's core box lies in
+  // the widened box, for any unit direction.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int node : {2, 4, 8, 16})
+    for (int apron : {1, 2, 4, 8}) {
+      const float s = std::floor((2.0f * apron - 1.0f / 32.0f) / 1.0f);
+      for (int trial = 0; trial < 2000; ++trial) {
+        float d[3] = {u(rng), u(rng), u(rng)};
+        if (trial % 7 == 0) d[trial % 3] = 0.0f, d[(trial + 1) % 3] = 0.0f;
+        const float len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (len == 0.0f) continue;
+        for (float& c : d) c /= len;
+        for (int a = 0; a < 3; ++a) {
+          const float m = node * 3.0f + node * 0.5f * (u(rng) + 1.0f);
+          const float lo = node * 3.0f - apron, hi = node * 4.0f + apron;
+          for (float t : {-0.5f * s, 0.5f * s}) {
+            const float x = m + t * d[a];
+            ASSERT_GE(x, lo + 1.0f / 64.0f - 1e-6f);
+            ASSERT_LE(x, hi - 1.0f / 64.0f + 1e-6f);
+          }
+        }
+      }
+    }
+}
+
+TEST(MinMaxMap, MemoryIsCountedByTheVolume) {
+  std::mt19937 rng(3);
+  const std::vector<uint8_t> vox = test::randomVoxels(rng, 64, 64, 64);
+  const auto vol = test::makeVolume(vox.data(), ISC_VOXEL_UINT8, 64, 64, 64);
+  const uint64_t before = vol->memoryBytes();
+  const MinMaxMap& map =
+      vol->minMaxMap(MinMaxKey::forTraversal(8, 0.0f, 1.0f, vol->dims()));
+  EXPECT_EQ(vol->memoryBytes(), before + map.memoryBytes());
+  // Asking again returns the same map without building another.
+  const MinMaxMap& again =
+      vol->minMaxMap(MinMaxKey::forTraversal(8, 0.0f, 1.0f, vol->dims()));
+  EXPECT_EQ(&map, &again);
+  EXPECT_EQ(vol->memoryBytes(), before + map.memoryBytes());
+  // uint8 at node 8: 2 bytes per 512 cells, well under 3% of the voxels.
+  EXPECT_LT(double(map.memoryBytes()), 0.03 * 64 * 64 * 64 + 1024);
+}
+
+}  // namespace
+}  // namespace isc

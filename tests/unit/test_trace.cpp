@@ -1,0 +1,111 @@
+/// \file test_trace.cpp
+/// \brief Box clipping and traversal internals: brute force and min-max
+/// skipping agree sample for sample on random volumes and rays.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "trace/ray.h"
+#include "trace/traverse.h"
+#include "unit_util.h"
+
+namespace isc {
+namespace {
+
+TEST(Ray, ClipsAxisAlignedAndDegenerateRays) {
+  const int dims[3] = {10, 5, 1};
+  Ray r{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};
+  ASSERT_TRUE(clipToBox(r, dims, 0.0, 100.0));
+  EXPECT_DOUBLE_EQ(r.tEnter, 3.0);
+  EXPECT_DOUBLE_EQ(r.tExit, 12.0);
+  Ray off{{-3.0, 2.0, 0.5}, {1.0, 0.0, 0.0}, 0, 0};  // z outside [0,0]
+  EXPECT_FALSE(clipToBox(off, dims, 0.0, 100.0));
+  Ray edge{{-3.0, 4.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};  // on the y = 4 face
+  EXPECT_TRUE(clipToBox(edge, dims, 0.0, 100.0));
+  Ray shortRay{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};
+  EXPECT_FALSE(clipToBox(shortRay, dims, 0.0, 2.0));
+}
+
+template <class T>
+LevelStack<T> levelsFor(const MinMaxMap& map, float step) {
+  LevelStack<T> out;
+  const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
+  out.count = map.levelCount();
+  for (int l = 0; l < out.count; ++l) {
+    const MinMaxLevel& lv = map.level(l);
+    LevelView<T>& v = out.level[l];
+    v.nodes = typed.nodes(l);
+    v.invSize = 1.0f / float(lv.size);
+    for (int a = 0; a < 3; ++a) v.last[a] = lv.count[a] - 1;
+    v.sy = lv.strideY;
+    v.sz = lv.strideZ;
+    v.q = std::max<int64_t>(1, int64_t((2.0 * lv.apron - 1.0 / 32.0) / step));
+    v.s = double(v.q) * step;
+    v.size = float(lv.size);
+    v.apron = float(lv.apron);
+    v.span = float(lv.size + 2 * lv.apron);
+  }
+  return out;
+}
+
+TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int hits = 0, rays = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int nx = 8 + int(rng() % 40), ny = 8 + int(rng() % 40),
+              nz = 8 + int(rng() % 40);
+    const std::vector<uint8_t> vox = test::randomVoxels(rng, nx, ny, nz);
+    const auto vol = test::makeVolume(vox.data(), ISC_VOXEL_UINT8, nx, ny, nz);
+    const float step = (trial % 3 == 0) ? 0.5f : (trial % 3 == 1 ? 1.0f : 1.7f);
+    const int node = 2 + int(rng() % 10);
+    const MinMaxMap& map =
+        vol->minMaxMap(MinMaxKey::forTraversal(node, 0.0f, step, vol->dims()));
+    const LevelStack<uint8_t> levels = levelsFor<uint8_t>(map, step);
+    const Sampler<uint8_t> S(*vol);
+    for (isc_intersect mode : {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR,
+                               ISC_INTERSECT_SECANT, ISC_INTERSECT_EXACT}) {
+      TraceParams p;
+      p.iso = float(60 + rng() % 140);
+      p.isoLo = p.isoHi = p.iso;
+      p.step = step;
+      p.secantSteps = 2;
+      p.mode = mode;
+      for (int n = 0; n < 200; ++n) {
+        Ray r;
+        double d[3] = {u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5};
+        if (n % 9 == 0) d[n % 3] = 0.0;
+        if (n % 13 == 0) d[(n + 1) % 3] = 0.0;
+        const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (len == 0.0) continue;
+        for (int a = 0; a < 3; ++a) {
+          r.d[a] = d[a] / len;
+          r.o[a] = u(rng) * vol->dim(a) - 2.0 * vol->dim(a) * r.d[a];
+        }
+        if (!clipToBox(r, vol->dims(), 0.0, 1e9)) continue;
+        ++rays;
+        TraceCounters c1, c2;
+        double t1 = -1.0, t2 = -1.0;
+        bool h1, h2;
+        if (mode == ISC_INTERSECT_EXACT) {
+          h1 = traceExact<uint8_t>(S, r, nullptr, p, c1, t1);
+          h2 = traceExact<uint8_t>(S, r, &levels, p, c2, t2);
+        } else {
+          h1 = traceSampled<uint8_t>(S, r, nullptr, p, c1, t1);
+          h2 = traceSampled<uint8_t>(S, r, &levels, p, c2, t2);
+        }
+        ASSERT_EQ(h1, h2) << "trial " << trial << " mode " << mode << " ray "
+                          << n;
+        if (h1) {
+          ++hits;
+          ASSERT_EQ(t1, t2) << "trial " << trial << " mode " << mode;
+        }
+      }
+    }
+  }
+  EXPECT_GT(hits, rays / 10);
+}
+
+}  // namespace
+}  // namespace isc
