@@ -1,0 +1,85 @@
+# isocast — the front door. The real build is CMake (CMakeLists.txt); this
+# file only names the everyday commands. `make help` lists them.
+
+BUILD      ?= build
+ASAN_BUILD ?= build-asan
+JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
+CMAKE_ARGS ?=
+ISOCAST    := $(BUILD)/bin/isocast
+
+# Debian packages the build and the tests need (make deps installs them).
+DEPS := cmake pkg-config libosmesa6-dev libglm-dev libpng-dev zlib1g-dev \
+        libgtest-dev clang g++ make python3
+
+# The shipped sample CT head (tests/data/README.md). Its z axis runs from the
+# neck to the vertex, and the CLI's orbit camera keeps +z up by default, so
+# the head stands upright.
+SAMPLE := tests/data/vhf_head_ct_half.raw.gz --dims 128 128 117 --type int16 \
+          --spacing 2 2 2 --size 512x512 --azimuth 30 --elevation 20
+
+# Targets run their prerequisites in order (deps before the build).
+.NOTPARALLEL:
+.PHONY: all deps demo test bench golden-update asan-test clean help
+
+all: $(BUILD)/Makefile
+	cmake --build $(BUILD) -j$(JOBS)
+
+# Configure once; later builds re-run CMake by themselves when needed.
+$(BUILD)/Makefile:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
+
+deps:
+	@missing=""; \
+	if ! command -v dpkg-query >/dev/null 2>&1; then \
+	  echo "deps: not a Debian system; install the equivalents of: $(DEPS)"; \
+	  exit 0; \
+	fi; \
+	for p in $(DEPS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'ok installed' \
+	    || missing="$$missing $$p"; \
+	done; \
+	if [ -z "$$missing" ]; then echo "deps: all packages present"; exit 0; fi; \
+	echo "deps: missing:$$missing"; \
+	if [ "$$(id -u)" -eq 0 ]; then sudo=""; \
+	elif command -v sudo >/dev/null 2>&1; then sudo="sudo"; \
+	else echo "deps: not root and no sudo; as root run: apt-get install$$missing"; \
+	  exit 1; fi; \
+	$$sudo apt-get update && \
+	$$sudo env DEBIAN_FRONTEND=noninteractive \
+	  apt-get install -y --no-install-recommends $$missing
+
+demo: deps all
+	mkdir -p out
+	$(ISOCAST) render $(SAMPLE) --iso -500 --color 0.95,0.8,0.7 --out out/demo-skin.png
+	$(ISOCAST) render $(SAMPLE) --iso 400 --color 1,1,0.95 --out out/demo-bone.png
+	@echo "demo: wrote out/demo-skin.png and out/demo-bone.png"
+
+test: deps all
+	ctest --test-dir $(BUILD) --output-on-failure -j2
+
+bench: all
+	$(ISOCAST) bench
+
+# Rewrites the golden PNGs on purpose; review the diff before committing.
+golden-update: all
+	ISC_GOLDEN_UPDATE=1 ctest --test-dir $(BUILD) -L golden --output-on-failure
+
+asan-test: deps
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug \
+	  -DISC_SANITIZE=address,undefined $(CMAKE_ARGS)
+	cmake --build $(ASAN_BUILD) -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j2
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD) out
+
+help:
+	@echo "make [all]          build into $(BUILD)/ (Release): lib/libisocast.so, bin/isocast"
+	@echo "make deps           install the Debian packages the build needs (apt-get)"
+	@echo "make demo           deps + all, render the sample CT head to out/demo-{skin,bone}.png"
+	@echo "make test           deps + all, run every test (ctest)"
+	@echo "make bench          all, run 'isocast bench' with its defaults"
+	@echo "make golden-update  all, rewrite the golden images (ISC_GOLDEN_UPDATE=1)"
+	@echo "make asan-test      Debug + ASan/UBSan build in $(ASAN_BUILD)/, run its tests"
+	@echo "make clean          remove $(BUILD)/, $(ASAN_BUILD)/ and out/"
