@@ -368,7 +368,7 @@ typedef enum isc_param {
    *  Unused by ISC_INTERSECT_EXACT, which visits every cell. */
   ISC_PARAM_STEP = 103,
   /** int, finest min-max node size m (cells per side); default 8, bounds
-   *  [2, 64]. Coarser levels use 4m, 16m, ... */
+   *  [2, 64]. Coarser levels use 2m, 4m, ... */
   ISC_PARAM_MINMAX_NODE = 104,
   /** float, min-max apron beta of the finest level in voxels; 0 (default)
    *  means m/2. Bounds [0, 64]. Skipping stays conservative for any beta:

@@ -29,7 +29,7 @@ MinMaxKey MinMaxKey::forTraversal(int node, float beta, float step,
   const int minApron = int(std::ceil(double(step) / 2.0 + 1.0 / 64.0));
   const double beta1 = beta > 0.0f ? double(beta) : node / 2.0;
   int size = node;
-  for (int l = 0; l < kMaxMinMaxLevels; ++l, size *= 4) {
+  for (int l = 0; l < kMaxMinMaxLevels; ++l, size *= kMinMaxLevelFactor) {
     int maxCount = 0;
     for (int a = 0; a < 3; ++a)
       maxCount = std::max(maxCount, nodeCount(dims[a], size));
@@ -203,7 +203,7 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
   // finest node's range covers its own box, so the union covers the box).
   int size = m;
   for (int l = 1; l < key.levels; ++l) {
-    size *= 4;
+    size *= kMinMaxLevelFactor;
     const int ap = key.apron[l];
     setLevel(l, size, ap);
     int cd[3] = {fineCount[0], fineCount[1], fineCount[2]};

@@ -2,7 +2,7 @@
 /// \brief The hierarchical LF (loose-fitting) min-max map of the paper's
 /// section 4, independent of the isovalue.
 ///
-/// Level L (1 = finest) has nodes of m_L^3 cells, m_L = m * 4^(L-1). Node n
+/// Level L (1 = finest) has nodes of m_L^3 cells, m_L = m * 2^(L-1). Node n
 /// (per axis) owns the box [m_L*n, m_L*(n+1)] of index space but stores the
 /// range of the voxels in the widened box [m_L*n - a_L, m_L*(n+1) + a_L]
 /// (a_L = the apron, whole voxels), clamped to the volume:
@@ -33,6 +33,8 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume&, const MinMaxKey&, int);
 }
 
 constexpr int kMaxMinMaxLevels = 6;
+/// Node size ratio between neighbouring levels.
+constexpr int kMinMaxLevelFactor = 2;
 
 /// What a map is built for: the finest node size and each level's apron.
 struct MinMaxKey {

@@ -158,7 +158,11 @@ void buildLevels(const MinMaxMap& map, float step, LevelStack<T>& out) {
     LevelView<T>& v = out.level[l];
     v.nodes = typed.nodes(l);
     v.invSize = 1.0f / float(lv.size);
-    for (int a = 0; a < 3; ++a) v.last[a] = lv.count[a] - 1;
+    for (int a = 0; a < 3; ++a) {
+      v.last[a] = lv.count[a] - 1;
+      v.lastF[a] = float(v.last[a]);
+    }
+    v.lastF[3] = 0.0f;
     v.sy = lv.strideY;
     v.sz = lv.strideZ;
     // Conservative test step (docs/minmax.md): s <= 2*apron - 1/32, on the

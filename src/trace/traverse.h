@@ -21,6 +21,11 @@
 
 namespace isc {
 
+/// Four-lane float/int vectors (GCC/Clang vector extensions: SSE on x86,
+/// NEON on ARM, scalar code elsewhere); lane 3 is padding.
+using v4f = float __attribute__((vector_size(16)));
+using v4i = int32_t __attribute__((vector_size(16)));
+
 struct TraceCounters {
   uint64_t samples = 0;
   uint64_t cells = 0;
@@ -34,6 +39,7 @@ struct LevelView {
   const MinMaxRange<T>* nodes;
   float invSize;       // 1 / m_L
   int last[3];         // count - 1 per axis
+  v4f lastF;           // float(last), lane 3 zero
   int64_t sy, sz;      // node strides
   int64_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
@@ -96,52 +102,50 @@ struct Sampler {
   }
 };
 
-/// The node of `lv` holding index-space point p (clamped to the domain).
-template <class T>
-struct NodeRef {
-  const MinMaxRange<T>* range;
-  int n[3];
+/// What a ray needs to probe nodes and leave their widened boxes.
+struct RayLanes {
+  v4f o, d;
+  v4f inv;  // 1/d, huge where d == 0 (and in lane 3)
+  v4f up;   // 1 where the ray leaves a box through its upper face
+
+  RayLanes(const float o3[3], const float d3[3]) noexcept {
+    for (int a = 0; a < 3; ++a) {
+      o[a] = o3[a];
+      d[a] = d3[a];
+      inv[a] = d3[a] != 0.0f ? 1.0f / d3[a] : 1e30f;
+      up[a] = d3[a] >= 0.0f ? 1.0f : 0.0f;
+    }
+    o[3] = d[3] = up[3] = 0.0f;
+    inv[3] = 1e30f;
+  }
 };
 
+/// The node of `lv` holding point p (clamped to the grid: truncation sends
+/// points a hair outside the domain to node 0, and a segment's midpoint
+/// past the far side to the last node), and its index.
 template <class T>
-inline NodeRef<T> nodeAt(const LevelView<T>& lv, float x, float y,
-                         float z) noexcept {
-  // Truncation sends points a hair outside the domain to node 0; points
-  // past the far side (a segment's midpoint may be) clamp to the last node.
-  NodeRef<T> r;
-  r.n[0] = std::min(std::max(int(x * lv.invSize), 0), lv.last[0]);
-  r.n[1] = std::min(std::max(int(y * lv.invSize), 0), lv.last[1]);
-  r.n[2] = std::min(std::max(int(z * lv.invSize), 0), lv.last[2]);
-  r.range = &lv.nodes[r.n[0] + r.n[1] * lv.sy + r.n[2] * lv.sz];
-  return r;
+inline const MinMaxRange<T>& nodeAt(const LevelView<T>& lv, v4f p,
+                                    v4i& n) noexcept {
+  const v4f zero = {0.0f, 0.0f, 0.0f, 0.0f};
+  v4f q = p * lv.invSize;
+  q = q < zero ? zero : q;
+  q = q > lv.lastF ? lv.lastF : q;
+  n = __builtin_convertvector(q, v4i);
+  return lv.nodes[n[0] + n[1] * lv.sy + n[2] * lv.sz];
 }
 
-/// Per-ray data for leaving a node's widened box: 1/d (huge where d == 0)
-/// and which face each axis leaves through.
-struct BoxExit {
-  float inv[3];
-  float up[3];  // 1 if the ray leaves through the upper face, else 0
-
-  explicit BoxExit(const float d[3]) noexcept {
-    for (int a = 0; a < 3; ++a) {
-      inv[a] = d[a] != 0.0f ? 1.0f / d[a] : 1e30f;
-      up[a] = d[a] >= 0.0f ? 1.0f : 0.0f;
-    }
-  }
-  /// Distance from p (inside node n's core box) to the widened box's exit.
-  /// The whole widened box holds no crossing once its range excluded the
-  /// isovalue, so a ray may jump that far, not just one test step.
-  template <class T>
-  float distance(const LevelView<T>& lv, const NodeRef<T>& node,
-                 const float p[3]) const noexcept {
-    float t = 1e30f;
-    for (int a = 0; a < 3; ++a) {
-      const float face = float(node.n[a]) * lv.size - lv.apron + up[a] * lv.span;
-      t = std::min(t, (face - p[a]) * inv[a]);
-    }
-    return t;
-  }
-};
+/// Distance along the ray from p (inside node n's core box) to where it
+/// leaves the node's widened box. Once the node's range excluded the
+/// isovalue the whole widened box holds no crossing, so a ray may jump that
+/// far, not just one test step.
+template <class T>
+inline float exitDistance(const LevelView<T>& lv, const RayLanes& r, v4f p,
+                          v4i n) noexcept {
+  const v4f face = __builtin_convertvector(n, v4f) * lv.size - lv.apron +
+                   r.up * lv.span;
+  const v4f t = (face - p) * r.inv;
+  return std::min(std::min(t[0], t[1]), t[2]);
+}
 
 template <class T>
 inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
@@ -211,7 +215,7 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
   // whose test failed is not tried again before the end of the failed
   // segment (blocked), so a ray does not bounce between two levels.
   const int top = levels->count;
-  const BoxExit exits(d);
+  const RayLanes lanes(o, d);
   int64_t blocked[kMaxMinMaxLevels + 1] = {};
   int level = top;
   int64_t k = 0;
@@ -222,13 +226,14 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
     if (level > 0) {
       const LevelView<T>& lv = levels->level[level - 1];
       const float tm = t0 + (float(k) + 0.5f * float(lv.q)) * step;
-      const float pm[3] = {o[0] + tm * d[0], o[1] + tm * d[1], o[2] + tm * d[2]};
-      const NodeRef<T> node = nodeAt(lv, pm[0], pm[1], pm[2]);
-      if (excludes(*node.range, p)) {
-        if (side < 0) side = float(node.range->lo) > p.isoHi ? 1 : 0;
+      const v4f pm = lanes.o + tm * lanes.d;
+      v4i n;
+      const MinMaxRange<T>& range = nodeAt(lv, pm, n);
+      if (excludes(range, p)) {
+        if (side < 0) side = float(range.lo) > p.isoHi ? 1 : 0;
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
-        const float tx = tm + exits.distance(lv, node, pm) - 1.0f / 64.0f;
+        const float tx = tm + exitDistance(lv, lanes, pm, n) - 1.0f / 64.0f;
         const int64_t kx = int64_t((tx - t0) * invStep);
         k = std::max(k + lv.q, kx);
         haveValue = false;
@@ -339,23 +344,25 @@ bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
                      tDone);
   const int top = levels->count;
   const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
-  const BoxExit exits(df);
+  const float of[3] = {float(r.o[0]), float(r.o[1]), float(r.o[2])};
+  const RayLanes lanes(of, df);
+  double blocked[kMaxMinMaxLevels + 1] = {};
   int level = top;
   double a = r.tEnter;
   while (a < r.tExit) {
     if (level > 0) {
       const LevelView<T>& lv = levels->level[level - 1];
       const double tm = a + 0.5 * lv.s;
-      const float pm[3] = {float(r.o[0] + tm * r.d[0]),
-                           float(r.o[1] + tm * r.d[1]),
-                           float(r.o[2] + tm * r.d[2])};
-      const NodeRef<T> node = nodeAt(lv, pm[0], pm[1], pm[2]);
-      if (excludes(*node.range, p)) {
-        const double tx = tm + exits.distance(lv, node, pm) - 1.0 / 64.0;
+      const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
+                      float(r.o[2] + tm * r.d[2]), 0.0f};
+      v4i n;
+      if (excludes(nodeAt(lv, pm, n), p)) {
+        const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
         a = std::max(a + lv.s, tx);
         ++c.skipped;
-        if (level < top) ++level;
+        if (level < top && a >= blocked[level + 1]) ++level;
       } else {
+        blocked[level] = a + lv.s;
         --level;
         ++c.descended;
       }

@@ -37,7 +37,11 @@ LevelStack<T> levelsFor(const MinMaxMap& map, float step) {
     LevelView<T>& v = out.level[l];
     v.nodes = typed.nodes(l);
     v.invSize = 1.0f / float(lv.size);
-    for (int a = 0; a < 3; ++a) v.last[a] = lv.count[a] - 1;
+    for (int a = 0; a < 3; ++a) {
+      v.last[a] = lv.count[a] - 1;
+      v.lastF[a] = float(v.last[a]);
+    }
+    v.lastF[3] = 0.0f;
     v.sy = lv.strideY;
     v.sz = lv.strideZ;
     v.q = std::max<int64_t>(1, int64_t((2.0 * lv.apron - 1.0 / 32.0) / step));
