@@ -31,7 +31,11 @@ TEST(MinMaxKey, AprondsCoverHalfAStep) {
 TEST(MinMaxKey, LevelsStopBeforeASingleNode) {
   const int dims[3] = {512, 512, 400};
   const MinMaxKey key = MinMaxKey::forTraversal(8, 0.0f, 1.0f, dims);
-  EXPECT_EQ(key.levels, 3);  // 8, 32, 128; 512 would be one node
+  // 8, 16, ..., 256; 512 would be one node per axis and never skip.
+  EXPECT_EQ(key.levels, 6);
+  const int dims2[3] = {100, 20, 20};
+  const MinMaxKey small = MinMaxKey::forTraversal(8, 0.0f, 1.0f, dims2);
+  EXPECT_EQ(small.levels, 4);  // 8, 16, 32, 64 (two nodes along x)
 }
 
 TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
