@@ -168,7 +168,7 @@ void buildLevels(const MinMaxMap& map, float step, LevelStack<T>& out) {
     // Conservative test step (docs/minmax.md): s <= 2*apron - 1/32, on the
     // sampling lattice so skipping keeps brute force's sample positions.
     const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
-    v.q = std::max<int64_t>(1, int64_t(std::floor(maxStep / step)));
+    v.q = int32_t(std::max(1.0, std::floor(maxStep / step)));
     v.s = double(v.q) * step;
     v.size = float(lv.size);
     v.apron = float(lv.apron);

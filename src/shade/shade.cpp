@@ -3,6 +3,19 @@
 
 namespace isc {
 
+namespace {
+/// x^n; integer exponents (the common case) by repeated squaring, which is
+/// several times cheaper than std::pow.
+float specularPower(float x, float n) noexcept {
+  const int k = int(n);
+  if (float(k) != n) return std::pow(x, n);
+  float r = 1.0f;
+  for (int e = k; e; e >>= 1, x *= x)
+    if (e & 1) r *= x;
+  return r;
+}
+}  // namespace
+
 glm::vec3 shadeHeadlight(const glm::vec3& gradWorld, const glm::vec3& toEye,
                          const glm::vec3& color, const Material& m) noexcept {
   const float len = glm::length(gradWorld);
@@ -10,7 +23,7 @@ glm::vec3 shadeHeadlight(const glm::vec3& gradWorld, const glm::vec3& toEye,
   if (len > 1e-30f && std::isfinite(len))
     nd = std::fabs(glm::dot(gradWorld, toEye)) / len;  // two-sided
   nd = nd > 1.0f ? 1.0f : nd;
-  const float spec = m.specular * std::pow(nd, m.shininess);
+  const float spec = m.specular * specularPower(nd, m.shininess);
   return glm::min(color * (m.ambient + m.diffuse * nd) + glm::vec3(spec),
                   glm::vec3(1.0f));
 }

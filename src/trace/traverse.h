@@ -12,6 +12,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <type_traits>
 
 #include "accel/minmax_map.h"
 #include "isocast.h"
@@ -41,7 +43,7 @@ struct LevelView {
   int last[3];         // count - 1 per axis
   v4f lastF;           // float(last), lane 3 zero
   int64_t sy, sz;      // node strides
-  int64_t q;           // test step in lattice steps (sampled modes)
+  int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
   float size;          // m_L
   float apron;         // a_L
@@ -71,34 +73,60 @@ struct Sampler {
   float hi[3];      // n - 1
   int cellMax[3];   // max(n - 2, 0)
   int64_t next[3];  // byte offset to the next voxel (0 on a flat axis)
+  v4f hiV;          // hi, lane 3 zero
+  v4i cellMaxV;     // cellMax, lane 3 zero
 
   explicit Sampler(const Volume& v) : g(v.grid<T>()) {
     for (int a = 0; a < 3; ++a) {
       hi[a] = float(v.dim(a) - 1);
       cellMax[a] = std::max(v.dim(a) - 2, 0);
       next[a] = v.dim(a) > 1 ? v.stride(a) : 0;
+      hiV[a] = hi[a];
+      cellMaxV[a] = cellMax[a];
     }
+    hiV[3] = 0.0f;
+    cellMaxV[3] = 0;
   }
 
   float operator()(float x, float y, float z) const noexcept {
-    x = std::min(std::max(x, 0.0f), hi[0]);
-    y = std::min(std::max(y, 0.0f), hi[1]);
-    z = std::min(std::max(z, 0.0f), hi[2]);
-    const int i = std::min(int(x), cellMax[0]);
-    const int j = std::min(int(y), cellMax[1]);
-    const int k = std::min(int(z), cellMax[2]);
-    const float fx = x - float(i), fy = y - float(j), fz = z - float(k);
-    const int64_t o = i * g.sx + j * g.sy + k * g.sz;
+    const v4f p = {x, y, z, 0.0f};
+    return at(p);
+  }
+
+  /// The field at p (lanes x, y, z), clamped to the domain.
+  float at(v4f p) const noexcept {
+    const v4f zero = {0.0f, 0.0f, 0.0f, 0.0f};
+    p = p < zero ? zero : p;
+    p = p > hiV ? hiV : p;
+    v4i c = __builtin_convertvector(p, v4i);
+    c = c > cellMaxV ? cellMaxV : c;
+    const v4f f = p - __builtin_convertvector(c, v4f);
+    const unsigned char* b = g.base + (c[0] * g.sx + c[1] * g.sy + c[2] * g.sz);
     const int64_t ox = next[0], oy = next[1], oz = next[2];
-    const float c000 = g.atOffset(o), c100 = g.atOffset(o + ox);
-    const float c010 = g.atOffset(o + oy), c110 = g.atOffset(o + ox + oy);
-    const float c001 = g.atOffset(o + oz), c101 = g.atOffset(o + ox + oz);
-    const float c011 = g.atOffset(o + oy + oz);
-    const float c111 = g.atOffset(o + ox + oy + oz);
-    const float x00 = c000 + fx * (c100 - c000), x10 = c010 + fx * (c110 - c010);
-    const float x01 = c001 + fx * (c101 - c001), x11 = c011 + fx * (c111 - c011);
-    const float y0 = x00 + fy * (x10 - x00), y1 = x01 + fy * (x11 - x01);
-    return y0 + fz * (y1 - y0);
+    // Corners in lanes (c000, c010, c001, c011) and the same +x.
+    v4f lo, hi;
+    if constexpr (std::is_integral_v<T>) {
+      const v4i l = {load(b), load(b + oy), load(b + oz), load(b + oy + oz)};
+      const v4i h = {load(b + ox), load(b + ox + oy), load(b + ox + oz),
+                     load(b + ox + oy + oz)};
+      lo = __builtin_convertvector(l, v4f);
+      hi = __builtin_convertvector(h, v4f);
+    } else {
+      lo = v4f{load(b), load(b + oy), load(b + oz), load(b + oy + oz)};
+      hi = v4f{load(b + ox), load(b + ox + oy), load(b + ox + oz),
+               load(b + ox + oy + oz)};
+    }
+    const v4f x = lo + f[0] * (hi - lo);  // x00, x10, x01, x11
+    const float y0 = x[0] + f[1] * (x[1] - x[0]);
+    const float y1 = x[2] + f[1] * (x[3] - x[2]);
+    return y0 + f[2] * (y1 - y0);
+  }
+
+ private:
+  static T load(const unsigned char* p) noexcept {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    return v;
   }
 };
 
@@ -188,19 +216,20 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
   const float t0 = float(ray.tEnter), tExit = float(ray.tExit);
   const float step = p.step, invStep = 1.0f / p.step;
   const float span = tExit - t0;
-  const int64_t kMax = span > 0.0f ? int64_t(span / step) : 0;
+  const int32_t kMax = span > 0.0f ? int32_t(span / step) : 0;
   // One extra sample at the exit when the lattice stops short of it.
-  const int64_t kLast = kMax + ((span - float(kMax) * step) > 1e-4f ? 1 : 0);
-  auto tAt = [&](int64_t k) { return k <= kMax ? t0 + float(k) * step : tExit; };
+  const int32_t kLast = kMax + ((span - float(kMax) * step) > 1e-4f ? 1 : 0);
+  auto tAt = [&](int32_t k) { return k <= kMax ? t0 + float(k) * step : tExit; };
+  const RayLanes lanes(o, d);
   auto valueAt = [&](float t) {
     ++c.samples;
-    return S(o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]);
+    return S.at(lanes.o + t * lanes.d);
   };
 
   if (!levels || levels->count == 0) {
     float vPrev = valueAt(tAt(0));
     const bool inside = vPrev >= p.iso;
-    for (int64_t k = 1; k <= kLast; ++k) {
+    for (int32_t k = 1; k <= kLast; ++k) {
       const float v = valueAt(tAt(k));
       if ((v >= p.iso) != inside) {
         tHit = refineSampled(S, o, d, tAt(k - 1), vPrev, tAt(k), v, p, c);
@@ -215,10 +244,9 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
   // whose test failed is not tried again before the end of the failed
   // segment (blocked), so a ray does not bounce between two levels.
   const int top = levels->count;
-  const RayLanes lanes(o, d);
-  int64_t blocked[kMaxMinMaxLevels + 1] = {};
+  int32_t blocked[kMaxMinMaxLevels + 1] = {};
   int level = top;
-  int64_t k = 0;
+  int32_t k = 0;
   float vPrev = 0.0f;
   bool haveValue = false;  // vPrev holds the value at lattice point k
   int side = -1;           // -1 unknown, else whether the ray is inside
@@ -233,8 +261,9 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
         if (side < 0) side = float(range.lo) > p.isoHi ? 1 : 0;
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
-        const float tx = tm + exitDistance(lv, lanes, pm, n) - 1.0f / 64.0f;
-        const int64_t kx = int64_t((tx - t0) * invStep);
+        const float tx = std::min(
+            tm + exitDistance(lv, lanes, pm, n) - 1.0f / 64.0f, tExit);
+        const int32_t kx = int32_t((tx - t0) * invStep);
         k = std::max(k + lv.q, kx);
         haveValue = false;
         ++c.skipped;
@@ -249,8 +278,8 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
     if (!haveValue) vPrev = valueAt(tAt(k));  // same side as before a skip
     if (side < 0) side = vPrev >= p.iso ? 1 : 0;
     const bool inside = side == 1;
-    const int64_t kEnd = std::min(k + levels->level[0].q, kLast);
-    for (int64_t kk = k + 1; kk <= kEnd; ++kk) {
+    const int32_t kEnd = std::min(k + levels->level[0].q, kLast);
+    for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
       const float v = valueAt(tAt(kk));
       if ((v >= p.iso) != inside) {
         tHit = refineSampled(S, o, d, tAt(kk - 1), vPrev, tAt(kk), v, p, c);

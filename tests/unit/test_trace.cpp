@@ -44,7 +44,7 @@ LevelStack<T> levelsFor(const MinMaxMap& map, float step) {
     v.lastF[3] = 0.0f;
     v.sy = lv.strideY;
     v.sz = lv.strideZ;
-    v.q = std::max<int64_t>(1, int64_t((2.0 * lv.apron - 1.0 / 32.0) / step));
+    v.q = int32_t(std::max(1.0, std::floor((2.0 * lv.apron - 1.0 / 32.0) / step)));
     v.s = double(v.q) * step;
     v.size = float(lv.size);
     v.apron = float(lv.apron);
