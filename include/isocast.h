@@ -529,7 +529,8 @@ ISC_API void isc_frame_buffers_init(isc_frame_buffers *fb);
 
 /**
  * \brief What one frame cost. Fill with isc_frame_stats_init() first (or
- *        set struct_size); the library writes only fields within it.
+ *        set struct_size); the library writes only the first struct_size
+ *        bytes, so a caller built against an older, shorter struct is safe.
  *        Times in milliseconds, in the terms of the paper's Table 1.
  */
 typedef struct isc_frame_stats {
@@ -572,9 +573,9 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  * \param fb outputs (copied at entry; none written on failure).
  * \param stats NULL or filled on success.
  * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, volume or fb, bad
- *   struct_size, pitch too small, unknown depth mode or flags),
+ *   fb or stats struct_size, pitch too small, misaligned depth buffer,
+ *   unknown depth mode or flags),
  *   ISC_ERROR_INVALID_OPERATION (no isosurface set),
- *   ISC_ERROR_UNSUPPORTED (a reserved method),
  *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map on first use).
  * After the first frame of a viewport, a render performs no heap allocation.
  * The volume may be shared; the renderer must not be used concurrently.

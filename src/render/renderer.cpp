@@ -404,10 +404,11 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   if (fb.flags & ~uint32_t(ISC_FRAME_BOTTOM_UP))
     fail(ISC_ERROR_INVALID_ARGUMENT, "unknown bits in fb.flags (0x%x)",
          fb.flags);
-  if (stats && stats->struct_size != sizeof(isc_frame_stats))
+  // Older callers may pass a shorter struct; only its prefix is written.
+  if (stats && stats->struct_size < sizeof(uint32_t))
     fail(ISC_ERROR_INVALID_ARGUMENT,
-         "stats.struct_size = %u, expected %zu (call isc_frame_stats_init)",
-         stats->struct_size, sizeof(isc_frame_stats));
+         "stats.struct_size = %u is too small (call isc_frame_stats_init)",
+         stats->struct_size);
   if (mSurfaces.empty())
     fail(ISC_ERROR_INVALID_OPERATION,
          "no isosurface set (call isc_renderer_set_isosurfaces first)");
@@ -467,7 +468,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     s.ms_total = msSince(tStart);
     s.full_frame = 1;
     s.threads = uint32_t(mPool.size());
-    *stats = s;
+    s.struct_size = stats->struct_size;
+    std::memcpy(stats, &s, std::min<size_t>(stats->struct_size, sizeof s));
   }
 }
 

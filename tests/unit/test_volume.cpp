@@ -55,7 +55,9 @@ TEST(Volume, PaddedRowsAndPermutedAxesAddressTheRightVoxels) {
         for (int k = 0; k < 2; ++k) EXPECT_EQ(g.at(i, j, k), at(i, j, k));
     EXPECT_EQ(v->minStored(), 0.0f);
     EXPECT_EQ(v->maxStored(), 211.0f);
-    if (flags) EXPECT_GE(v->memoryBytes(), 24u);  // the packed copy counts
+    if (flags) {
+      EXPECT_GE(v->memoryBytes(), 24u);  // the packed copy counts
+    }
   }
 }
 

@@ -1,0 +1,105 @@
+# isocast tests: unit (internals), analytic (closed forms and the reference
+# tracer, through the C API), capi (C99 header, status codes, allocation),
+# golden (PNG images). Labels: unit, analytic, capi, golden
+# (e.g. `ctest -L golden`).
+#
+# Test data paths are derived from the source tree, never from the machine:
+#   tests/data            shipped samples (ISC_TEST_DATA_DIR)
+#   ../shared/data        large volumes beside the checkout, optional
+#                         (ISC_SHARED_DATA_DIR; tests skip when absent)
+
+find_package(GTest REQUIRED)
+find_package(Threads REQUIRED)
+include(GoogleTest)
+
+set(ISC_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+set(ISC_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data")
+set(ISC_TEST_DEFINITIONS
+  "ISC_TEST_DATA_DIR=\"${ISC_TEST_DATA_DIR}\""
+  "ISC_SHARED_DATA_DIR=\"${ISC_SHARED_DATA_DIR}\"")
+
+# gtest_discover_tests runs each binary at build time to list its tests;
+# give slow machines (and sanitizer builds) time to start it.
+set(ISC_DISCOVERY_TIMEOUT 120)
+
+# --- unit tests of the internals (tests/unit/test_*.cpp, one binary) -----------
+file(GLOB ISC_UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
+if(ISC_UNIT_TEST_SOURCES)
+  add_executable(isocast_unit_tests ${ISC_UNIT_TEST_SOURCES})
+  target_link_libraries(isocast_unit_tests PRIVATE isocast_core GTest::gtest_main Threads::Threads)
+  if(GLM_INCLUDE_DIR)
+    target_include_directories(isocast_unit_tests PRIVATE ${GLM_INCLUDE_DIR})
+  endif()
+  target_include_directories(isocast_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+  target_compile_definitions(isocast_unit_tests PRIVATE ${ISC_TEST_DEFINITIONS})
+  gtest_discover_tests(isocast_unit_tests
+    PROPERTIES LABELS unit
+    DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+endif()
+
+# --- shared test code: reference tracer, analytic volumes, PNG/gzip I/O ---------
+add_library(isocast_test_common STATIC
+  common/reference_tracer.cpp
+  common/volumes.cpp
+  common/capi_util.cpp
+  common/test_io.cpp)
+target_include_directories(isocast_test_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_compile_definitions(isocast_test_common PUBLIC ${ISC_TEST_DEFINITIONS})
+# PNG and raw/.raw.gz I/O come from the CLI's isocast_cli_io (src/cli).
+target_link_libraries(isocast_test_common PUBLIC isocast isocast_cli_io)
+
+# --- analytic: closed forms and the reference tracer, through the C API ---------
+file(GLOB ISC_ANALYTIC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analytic/*.cpp)
+add_executable(isocast_analytic_tests ${ISC_ANALYTIC_SOURCES})
+target_link_libraries(isocast_analytic_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_analytic_tests
+  PROPERTIES LABELS analytic
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# --- capi ------------------------------------------------------------------------
+# The public header as strict C99, and a real C program rendering through it.
+add_executable(isocast_c99_header capi/c99_header.c)
+set_target_properties(isocast_c99_header PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+set_source_files_properties(capi/c99_header.c PROPERTIES
+  COMPILE_OPTIONS "-std=c99;-pedantic;-Werror;-Wall;-Wextra")
+target_link_libraries(isocast_c99_header PRIVATE isocast m)
+add_test(NAME capi.c99_header COMMAND isocast_c99_header)
+set_tests_properties(capi.c99_header PROPERTIES LABELS capi)
+
+# Every documented status code, bounds, versions, struct layout.
+add_executable(isocast_capi_tests capi/test_status_codes.cpp)
+target_compile_options(isocast_capi_tests PRIVATE -pedantic)
+target_link_libraries(isocast_capi_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_capi_tests
+  PROPERTIES LABELS capi
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# OUT_OF_MEMORY and UNKNOWN: this executable replaces the global operator
+# new, which interposes on the shared library's allocations.
+add_executable(isocast_capi_oom_tests capi/test_oom.cpp)
+target_link_libraries(isocast_capi_oom_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_capi_oom_tests
+  PROPERTIES LABELS capi
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# Zero heap allocations per frame after the first: counting operator new and
+# malloc. LD_BIND_NOW keeps lazy symbol binding out of the count.
+add_executable(isocast_capi_no_alloc_tests capi/test_no_alloc.cpp)
+target_link_libraries(isocast_capi_no_alloc_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_capi_no_alloc_tests
+  PROPERTIES LABELS capi ENVIRONMENT "LD_BIND_NOW=1"
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# --- golden images ---------------------------------------------------------------
+# Compared with tests/golden/*.png (per-channel tolerance 2/255, at most 0.1%
+# of the pixels may differ). ISC_GOLDEN_UPDATE=1 rewrites them instead
+# (`make golden-update`). On failure the actual and diff images go to
+# <build>/tests/golden_out/.
+add_executable(isocast_golden_tests golden/test_golden.cpp)
+target_link_libraries(isocast_golden_tests PRIVATE isocast_test_common GTest::gtest_main)
+target_compile_definitions(isocast_golden_tests PRIVATE
+  "ISC_GOLDEN_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/golden\""
+  "ISC_GOLDEN_OUT_DIR=\"${CMAKE_CURRENT_BINARY_DIR}/golden_out\"")
+gtest_discover_tests(isocast_golden_tests
+  PROPERTIES LABELS golden
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})

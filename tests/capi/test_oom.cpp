@@ -1,0 +1,381 @@
+/**
+ * \file test_oom.cpp
+ * \brief ISC_ERROR_OUT_OF_MEMORY and ISC_ERROR_UNKNOWN, provoked.
+ *
+ * This executable replaces the global operator new/new[] (every form). The
+ * library is a shared object, so its allocations resolve to these. Armed
+ * with a countdown n, the n-th allocation from then on fails once: by
+ * throwing std::bad_alloc (the library must answer ISC_ERROR_OUT_OF_MEMORY)
+ * or an exception of a type not derived from std::exception (the library's
+ * catch-all must answer ISC_ERROR_UNKNOWN); nothrow forms return NULL.
+ * Each call is swept over n = 1, 2, ... until it no longer reaches the n-th
+ * allocation, so every allocation point in it fails once. After each
+ * failure the objects must be as before and usable. (malloc-only paths are
+ * not covered.)
+ */
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <new>
+#include <string>
+
+#include "capi_util.h"
+#include "isocast.h"
+#include "volumes.h"
+
+namespace {
+
+std::atomic<long> gCountdown{0};
+std::atomic<int> gKind{1};  // 1: std::bad_alloc, 2: a foreign exception
+std::atomic<long> gInjected{0};
+
+struct ForeignException {  // deliberately not a std::exception
+  int code = 42;
+};
+
+bool shouldFail() {
+  if (gCountdown.load(std::memory_order_relaxed) <= 0) return false;
+  if (gCountdown.fetch_sub(1) == 1) {
+    gInjected.fetch_add(1);
+    return true;
+  }
+  return false;
+}
+
+void *allocate(std::size_t n) {
+  if (shouldFail()) {
+    if (gKind.load() == 2) throw ForeignException{};
+    throw std::bad_alloc();
+  }
+  void *p = std::malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+
+void *allocateAligned(std::size_t n, std::align_val_t al) {
+  if (shouldFail()) {
+    if (gKind.load() == 2) throw ForeignException{};
+    throw std::bad_alloc();
+  }
+  std::size_t a = static_cast<std::size_t>(al);
+  if (a < sizeof(void *)) a = sizeof(void *);
+  void *p = nullptr;
+  if (posix_memalign(&p, a, n ? n : 1) != 0) throw std::bad_alloc();
+  return p;
+}
+
+}  // namespace
+
+void *operator new(std::size_t n) { return allocate(n); }
+void *operator new[](std::size_t n) { return allocate(n); }
+void *operator new(std::size_t n, const std::nothrow_t &) noexcept {
+  if (shouldFail()) return nullptr;
+  return std::malloc(n ? n : 1);
+}
+void *operator new[](std::size_t n, const std::nothrow_t &) noexcept {
+  if (shouldFail()) return nullptr;
+  return std::malloc(n ? n : 1);
+}
+void *operator new(std::size_t n, std::align_val_t a) { return allocateAligned(n, a); }
+void *operator new[](std::size_t n, std::align_val_t a) { return allocateAligned(n, a); }
+void *operator new(std::size_t n, std::align_val_t a, const std::nothrow_t &) noexcept {
+  try {
+    return allocateAligned(n, a);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void *operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t &) noexcept {
+  try {
+    return allocateAligned(n, a);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void operator delete(void *p) noexcept { std::free(p); }
+void operator delete[](void *p) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
+void operator delete(void *p, const std::nothrow_t &) noexcept { std::free(p); }
+void operator delete[](void *p, const std::nothrow_t &) noexcept { std::free(p); }
+void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void *p, std::align_val_t, const std::nothrow_t &) noexcept { std::free(p); }
+void operator delete[](void *p, std::align_val_t, const std::nothrow_t &) noexcept { std::free(p); }
+
+using namespace isct;
+
+namespace {
+
+struct Armed {
+  Armed(long n, int kind) {
+    gInjected = 0;
+    gKind = kind;
+    gCountdown = n;
+  }
+  ~Armed() { gCountdown = 0; }
+};
+
+struct SweepResult {
+  int reported = 0;   // failures mapped to a status
+  int absorbed = 0;   // the call succeeded although an allocation failed
+  long allocations = 0;
+};
+
+// Runs call(n) for n = 1, 2, ...: call arms the n-th allocation, makes the
+// library call and returns its status; check(n, st) then verifies the state
+// (unarmed). Stops when the call did not reach the n-th allocation.
+SweepResult sweep(const std::string &what, int kind, isc_status expected,
+                  const std::function<isc_status(long)> &call,
+                  const std::function<void(long, isc_status)> &check) {
+  SweepResult r;
+  for (long n = 1; n <= 5000; ++n) {
+    isc_status st = call(n);
+    bool injected = gInjected.load() > 0;
+    gInjected = 0;
+    if (!injected) {
+      EXPECT_EQ(st, ISC_OK) << what << ": fails with no allocation failure";
+      r.allocations = n - 1;
+      break;
+    }
+    if (st == ISC_OK) {
+      ++r.absorbed;
+    } else {
+      ++r.reported;
+      EXPECT_EQ(st, expected) << what << " with allocation #" << n << " failing ("
+                              << (kind == 1 ? "std::bad_alloc" : "a foreign exception") << ")";
+    }
+    check(n, st);
+    if (::testing::Test::HasFatalFailure()) break;
+  }
+  std::printf("[oom] %s, %s: %ld allocations, %d failures reported, %d absorbed\n", what.c_str(),
+              kind == 1 ? "bad_alloc" : "foreign exception", r.allocations, r.reported, r.absorbed);
+  return r;
+}
+
+::testing::AssertionResult goodMessage(const char *m, int kind) {
+  if (!m || !*m) return ::testing::AssertionFailure() << "empty message";
+  std::string s(m);
+  for (char &c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (kind == 1 && s.find("memory") == std::string::npos && s.find("alloc") == std::string::npos)
+    return ::testing::AssertionFailure() << "message \"" << m << "\" does not say memory ran out";
+  return ::testing::AssertionSuccess();
+}
+
+AnalyticVolume &sphere() {
+  static AnalyticVolume s = sphereField(20, 18, 16, {1, 1, 1}, {9.4, 8.6, 7.5}, 6.5);
+  return s;
+}
+
+isc_volume_desc sphereDesc(uint32_t flags) {
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = ISC_VOXEL_FLOAT32;
+  d.data = sphere().data.data();
+  d.data_bytes = sphere().data.size() * 4;
+  for (int k = 0; k < 3; ++k) d.dims[k] = uint64_t(sphere().dims[k]);
+  d.flags = flags;
+  return d;
+}
+
+void setupRenderer(isc_renderer *r) {
+  Vec3 lo, hi;
+  sphere().worldBounds(&lo, &hi);
+  isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0, 3.0);
+  ASSERT_EQ(isc_renderer_set_camera(r, &cam), ISC_OK);
+  ASSERT_EQ(setSurface(r, 0.0), ISC_OK);
+}
+
+class Oom : public ::testing::TestWithParam<int> {};
+
+TEST_P(Oom, VolumeCreateCopy) {
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  for (uint32_t flags : {uint32_t(ISC_VOLUME_COPY), uint32_t(ISC_VOLUME_COPY | ISC_VOLUME_PREBUILD)}) {
+    isc_volume_desc d = sphereDesc(flags);
+    SweepResult r = sweep(std::string("isc_volume_create(COPY") + (flags & ISC_VOLUME_PREBUILD ? "|PREBUILD)" : ")"),
+                          kind, expected,
+                          [&](long n) {
+                            isc_volume *v;
+                            {
+                              Armed a(n, kind);
+                              v = isc_volume_create(&d);
+                            }
+                            isc_status st = v ? ISC_OK : isc_last_status();
+                            if (!v) {
+                              EXPECT_TRUE(goodMessage(isc_last_error_message(), kind));
+                            }
+                            isc_volume_destroy(v);
+                            return st;
+                          },
+                          [](long, isc_status) {});
+    EXPECT_GT(r.reported, 0) << "no allocation failure in isc_volume_create was reported";
+  }
+}
+
+TEST_P(Oom, RendererCreate) {
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  SweepResult r = sweep("isc_renderer_create(64, 48)", kind, expected,
+                        [&](long n) {
+                          isc_renderer *ren;
+                          {
+                            Armed a(n, kind);
+                            ren = isc_renderer_create(64, 48);
+                          }
+                          isc_status st = ren ? ISC_OK : isc_last_status();
+                          if (!ren) {
+                            EXPECT_TRUE(goodMessage(isc_last_error_message(), kind));
+                          }
+                          isc_renderer_destroy(ren);
+                          return st;
+                        },
+                        [](long, isc_status) {});
+  EXPECT_GT(r.reported, 0);
+}
+
+TEST_P(Oom, SetViewportKeepsTheOldViewport) {
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const isc_volume_desc desc0 = sphereDesc(0);
+  VolumePtr vol(isc_volume_create(&desc0));
+  ASSERT_TRUE(vol);
+  RendererPtr ren(isc_renderer_create(32, 24));
+  ASSERT_TRUE(ren);
+  ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+  Frame before = renderFrame(ren.get(), vol.get(), 32, 24);
+  ASSERT_EQ(before.status, ISC_OK);
+  SweepResult r = sweep("isc_renderer_set_viewport(300, 200)", kind, expected,
+                        [&](long n) {
+                          Armed a(n, kind);
+                          return isc_renderer_set_viewport(ren.get(), 300, 200);
+                        },
+                        [&](long n, isc_status st) {
+                          if (st != ISC_OK) {
+                            EXPECT_TRUE(goodMessage(isc_renderer_error_message(ren.get()), kind));
+                            Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
+                            ASSERT_EQ(f.status, ISC_OK) << "after failure #" << n << ": " << f.message;
+                            EXPECT_EQ(f.stats.rays_cast + f.stats.rays_ruled_out, 32u * 24u)
+                                << "the viewport changed although set_viewport failed (#" << n << ")";
+                            EXPECT_EQ(f.rgba, before.rgba) << "after failure #" << n;
+                          } else {
+                            ASSERT_EQ(isc_renderer_set_viewport(ren.get(), 32, 24), ISC_OK);
+                          }
+                        });
+  // This version keeps no per-frame buffers, so set_viewport may allocate
+  // nothing; when it does, every failure must have been reported above.
+  std::printf("[oom] set_viewport: %ld allocations, %d failures reported\n", r.allocations,
+              r.reported);
+}
+
+TEST_P(Oom, SetThreadsKeepsTheOldCount) {
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const isc_volume_desc desc0 = sphereDesc(0);
+  VolumePtr vol(isc_volume_create(&desc0));
+  ASSERT_TRUE(vol);
+  RendererPtr ren(isc_renderer_create(32, 24));
+  ASSERT_TRUE(ren);
+  ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+  Frame before = renderFrame(ren.get(), vol.get(), 32, 24);
+  ASSERT_EQ(before.status, ISC_OK);
+  SweepResult r = sweep("isc_renderer_set_int(THREADS, 3)", kind, expected,
+                        [&](long n) {
+                          Armed a(n, kind);
+                          return isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 3);
+                        },
+                        [&](long n, isc_status st) {
+                          int32_t t = -1;
+                          ASSERT_EQ(isc_renderer_get_int(ren.get(), ISC_PARAM_THREADS, &t), ISC_OK);
+                          if (st != ISC_OK) {
+                            EXPECT_EQ(t, 1) << "a failed set_int must keep the old value (#" << n << ")";
+                            Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
+                            ASSERT_EQ(f.status, ISC_OK) << f.message;
+                            EXPECT_EQ(f.rgba, before.rgba);
+                          } else {
+                            EXPECT_EQ(t, 3);
+                          }
+                          ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+                        });
+  // Starting threads may allocate with malloc only; then nothing is reported.
+  std::printf("[oom] set_int(THREADS): %d failures reported\n", r.reported);
+}
+
+// The first frame builds the min-max map lazily (and may size per-frame
+// scratch): every allocation in it may fail, and no pixel is then written.
+void renderSweep(int kind, int threads, int method) {
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const uint32_t w = 32, h = 24;
+  std::string what = std::string("first render, ") + methodName(method) + ", threads " + std::to_string(threads);
+  VolumePtr vol;
+  RendererPtr ren;
+  std::vector<uint8_t> rgba;
+  std::vector<float> depth;
+  isc_frame_buffers fb;
+  auto fresh = [&]() {
+    // A new volume and renderer each time, so the render is a first frame.
+    ren.reset();
+    const isc_volume_desc desc0 = sphereDesc(0);
+    vol.reset(isc_volume_create(&desc0));
+    ASSERT_TRUE(vol);
+    ren.reset(isc_renderer_create(w, h));
+    ASSERT_TRUE(ren);
+    ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+    ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, threads), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    rgba.assign(size_t(w) * h * 4, 0xA5);
+    depth.assign(size_t(w) * h, -777.0f);
+    isc_frame_buffers_init(&fb);
+    fb.rgba = rgba.data();
+    fb.rgba_pitch = w * 4;
+    fb.depth = depth.data();
+    fb.depth_pitch = w * 4;
+    fb.depth_mode = ISC_DEPTH_EYE;
+  };
+  SweepResult r = sweep(what, kind, expected,
+                        [&](long n) {
+                          fresh();
+                          if (::testing::Test::HasFatalFailure()) return ISC_OK;
+                          Armed a(n, kind);
+                          return isc_renderer_render(ren.get(), vol.get(), &fb, nullptr);
+                        },
+                        [&](long n, isc_status st) {
+                          if (st == ISC_OK) return;
+                          EXPECT_TRUE(goodMessage(isc_renderer_error_message(ren.get()), kind));
+                          bool untouched =
+                              std::all_of(rgba.begin(), rgba.end(), [](uint8_t b) { return b == 0xA5; }) &&
+                              std::all_of(depth.begin(), depth.end(), [](float d) { return d == -777.0f; });
+                          EXPECT_TRUE(untouched) << "a failed render (#" << n << ") wrote pixels";
+                          // The same objects render fine afterwards.
+                          Frame f = renderFrame(ren.get(), vol.get(), w, h);
+                          EXPECT_EQ(f.status, ISC_OK) << "render after failure #" << n << ": " << f.message;
+                          int hits = 0;
+                          for (float d : f.depth) hits += std::isfinite(d);
+                          EXPECT_GT(hits, 10) << "after failure #" << n;
+                        });
+  if (method == ISC_METHOD_MINMAX) {
+    EXPECT_GT(r.reported, 0) << "building the min-max map must allocate, and its failure be reported";
+  }
+}
+
+TEST_P(Oom, FirstRenderMinmaxOneThread) { renderSweep(GetParam(), 1, ISC_METHOD_MINMAX); }
+TEST_P(Oom, FirstRenderBruteOneThread) { renderSweep(GetParam(), 1, ISC_METHOD_BRUTE); }
+TEST_P(Oom, FirstRenderMinmaxTwoThreads) { renderSweep(GetParam(), 2, ISC_METHOD_MINMAX); }
+
+INSTANTIATE_TEST_SUITE_P(Kinds, Oom, ::testing::Values(1, 2),
+                         [](const ::testing::TestParamInfo<int> &i) {
+                           return std::string(i.param == 1 ? "BadAllocGivesOutOfMemory"
+                                                           : "ForeignExceptionGivesUnknown");
+                         });
+
+}  // namespace
