@@ -170,6 +170,7 @@ void buildLevels(const MinMaxMap& map, float step, LevelStack<T>& out) {
     const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
     v.q = int32_t(std::max(1.0, std::floor(maxStep / step)));
     v.s = double(v.q) * step;
+    v.halfStep = float(0.5 * v.s);
     v.size = float(lv.size);
     v.apron = float(lv.apron);
     v.span = float(lv.size + 2 * lv.apron);
@@ -425,6 +426,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
                         : 0.0f;
   params.isoLo = params.iso - tol;
   params.isoHi = params.iso + tol;
+  // Integer voxels: hi < iso <=> hi < ceil(iso); lo > iso <=> lo > floor(iso).
+  const double lim = 2147483647.0;
+  params.isoLoInt = int32_t(std::max(-lim, std::min(lim, std::ceil(double(params.isoLo)))));
+  params.isoHiInt = int32_t(std::max(-lim, std::min(lim, std::floor(double(params.isoHi)))));
   params.step = mStep;
   params.secantSteps = mSecantSteps;
   params.mode = mIntersect;

@@ -15,6 +15,10 @@
 #include <cstring>
 #include <type_traits>
 
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 #include "accel/minmax_map.h"
 #include "isocast.h"
 #include "trace/cell_root.h"
@@ -27,6 +31,33 @@ namespace isc {
 /// NEON on ARM, scalar code elsewhere); lane 3 is padding.
 using v4f = float __attribute__((vector_size(16)));
 using v4i = int32_t __attribute__((vector_size(16)));
+
+/// Lane-wise min and max (one instruction each with SSE; the generic
+/// versions pick b when a is NaN, as minps/maxps do).
+inline v4f vmin(v4f a, v4f b) noexcept {
+#if defined(__SSE__)
+  return v4f(_mm_min_ps(__m128(a), __m128(b)));
+#else
+  return a < b ? a : b;
+#endif
+}
+inline v4f vmax(v4f a, v4f b) noexcept {
+#if defined(__SSE__)
+  return v4f(_mm_max_ps(__m128(a), __m128(b)));
+#else
+  return a > b ? a : b;
+#endif
+}
+/// min(v[0], v[1], v[2], v[3]).
+inline float hmin(v4f v) noexcept {
+#if defined(__SSE__)
+  __m128 m = _mm_min_ps(__m128(v), _mm_movehl_ps(__m128(v), __m128(v)));
+  m = _mm_min_ss(m, _mm_shuffle_ps(m, m, 1));
+  return _mm_cvtss_f32(m);
+#else
+  return std::min(std::min(v[0], v[1]), std::min(v[2], v[3]));
+#endif
+}
 
 struct TraceCounters {
   uint64_t samples = 0;
@@ -45,6 +76,7 @@ struct LevelView {
   int64_t sy, sz;      // node strides
   int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
+  float halfStep;      // s / 2: a segment's midpoint from its start
   float size;          // m_L
   float apron;         // a_L
   float span;          // m_L + 2 a_L, the widened box's side
@@ -61,6 +93,8 @@ struct TraceParams {
   float iso;        // stored units
   float isoLo;      // skip only if a node's range lies outside
   float isoHi;      //   [isoLo, isoHi] (widened for float rounding)
+  int32_t isoLoInt;  // the same test for integer voxels: hi < isoLoInt
+  int32_t isoHiInt;  //   or lo > isoHiInt
   float step;       // sampling step, voxels
   int secantSteps;
   isc_intersect mode;
@@ -74,7 +108,7 @@ struct Sampler {
   int cellMax[3];   // max(n - 2, 0)
   int64_t next[3];  // byte offset to the next voxel (0 on a flat axis)
   v4f hiV;          // hi, lane 3 zero
-  v4i cellMaxV;     // cellMax, lane 3 zero
+  v4f cellMaxF;     // cellMax, lane 3 zero
 
   explicit Sampler(const Volume& v) : g(v.grid<T>()) {
     for (int a = 0; a < 3; ++a) {
@@ -82,10 +116,10 @@ struct Sampler {
       cellMax[a] = std::max(v.dim(a) - 2, 0);
       next[a] = v.dim(a) > 1 ? v.stride(a) : 0;
       hiV[a] = hi[a];
-      cellMaxV[a] = cellMax[a];
+      cellMaxF[a] = float(cellMax[a]);
     }
     hiV[3] = 0.0f;
-    cellMaxV[3] = 0;
+    cellMaxF[3] = 0.0f;
   }
 
   float operator()(float x, float y, float z) const noexcept {
@@ -95,11 +129,8 @@ struct Sampler {
 
   /// The field at p (lanes x, y, z), clamped to the domain.
   float at(v4f p) const noexcept {
-    const v4f zero = {0.0f, 0.0f, 0.0f, 0.0f};
-    p = p < zero ? zero : p;
-    p = p > hiV ? hiV : p;
-    v4i c = __builtin_convertvector(p, v4i);
-    c = c > cellMaxV ? cellMaxV : c;
+    p = vmin(vmax(p, v4f{}), hiV);
+    const v4i c = __builtin_convertvector(vmin(p, cellMaxF), v4i);
     const v4f f = p - __builtin_convertvector(c, v4f);
     const unsigned char* b = g.base + (c[0] * g.sx + c[1] * g.sy + c[2] * g.sz);
     const int64_t ox = next[0], oy = next[1], oz = next[2];
@@ -117,9 +148,10 @@ struct Sampler {
                load(b + ox + oy + oz)};
     }
     const v4f x = lo + f[0] * (hi - lo);  // x00, x10, x01, x11
-    const float y0 = x[0] + f[1] * (x[1] - x[0]);
-    const float y1 = x[2] + f[1] * (x[3] - x[2]);
-    return y0 + f[2] * (y1 - y0);
+    const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
+    const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
+    const v4f y = xa + f[1] * (xb - xa);                       // y0, y1
+    return y[0] + f[2] * (y[1] - y[0]);
   }
 
  private:
@@ -143,7 +175,9 @@ struct RayLanes {
       inv[a] = d3[a] != 0.0f ? 1.0f / d3[a] : 1e30f;
       up[a] = d3[a] >= 0.0f ? 1.0f : 0.0f;
     }
-    o[3] = d[3] = up[3] = 0.0f;
+    // Lane 3: a positive huge distance, so it never wins the minimum.
+    o[3] = d[3] = 0.0f;
+    up[3] = 1.0f;
     inv[3] = 1e30f;
   }
 };
@@ -154,10 +188,7 @@ struct RayLanes {
 template <class T>
 inline const MinMaxRange<T>& nodeAt(const LevelView<T>& lv, v4f p,
                                     v4i& n) noexcept {
-  const v4f zero = {0.0f, 0.0f, 0.0f, 0.0f};
-  v4f q = p * lv.invSize;
-  q = q < zero ? zero : q;
-  q = q > lv.lastF ? lv.lastF : q;
+  const v4f q = vmin(vmax(p * lv.invSize, v4f{}), lv.lastF);
   n = __builtin_convertvector(q, v4i);
   return lv.nodes[n[0] + n[1] * lv.sy + n[2] * lv.sz];
 }
@@ -171,13 +202,15 @@ inline float exitDistance(const LevelView<T>& lv, const RayLanes& r, v4f p,
                           v4i n) noexcept {
   const v4f face = __builtin_convertvector(n, v4f) * lv.size - lv.apron +
                    r.up * lv.span;
-  const v4f t = (face - p) * r.inv;
-  return std::min(std::min(t[0], t[1]), t[2]);
+  return hmin((face - p) * r.inv);
 }
 
 template <class T>
 inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
-  return float(r.hi) < p.isoLo || float(r.lo) > p.isoHi;
+  if constexpr (std::is_integral_v<T>)
+    return int32_t(r.hi) < p.isoLoInt || int32_t(r.lo) > p.isoHiInt;
+  else
+    return r.hi < p.isoLo || r.lo > p.isoHi;
 }
 
 /// Locates the crossing inside [tLo, tHi] (values vLo, vHi on opposite
@@ -253,7 +286,7 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
   while (k < kLast) {
     if (level > 0) {
       const LevelView<T>& lv = levels->level[level - 1];
-      const float tm = t0 + (float(k) + 0.5f * float(lv.q)) * step;
+      const float tm = t0 + float(k) * step + lv.halfStep;
       const v4f pm = lanes.o + tm * lanes.d;
       v4i n;
       const MinMaxRange<T>& range = nodeAt(lv, pm, n);

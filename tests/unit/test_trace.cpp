@@ -46,6 +46,7 @@ LevelStack<T> levelsFor(const MinMaxMap& map, float step) {
     v.sz = lv.strideZ;
     v.q = int32_t(std::max(1.0, std::floor((2.0 * lv.apron - 1.0 / 32.0) / step)));
     v.s = double(v.q) * step;
+    v.halfStep = float(0.5 * v.s);
     v.size = float(lv.size);
     v.apron = float(lv.apron);
     v.span = float(lv.size + 2 * lv.apron);
@@ -73,6 +74,8 @@ TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
       TraceParams p;
       p.iso = float(60 + rng() % 140);
       p.isoLo = p.isoHi = p.iso;
+      p.isoLoInt = int32_t(std::ceil(p.iso));
+      p.isoHiInt = int32_t(std::floor(p.iso));
       p.step = step;
       p.secantSteps = 2;
       p.mode = mode;
