@@ -65,6 +65,7 @@ struct FrameT {
   bool depthEye;
   bool bottomUp;
   int tilesX, tileCount;
+  int rect[4];  // window-space pixels [x0, x1) x [y0, y1) the box may cover
   std::atomic<int> nextTile{0};
   ThreadStats* stats;
 
@@ -74,11 +75,15 @@ struct FrameT {
 template <class T>
 void tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st) noexcept {
   const double wx = x + 0.5, wy = y + 0.5;
-  const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
-  const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
-  const glm::dvec3 pn = glm::dvec3(hn) / hn.w, pf = glm::dvec3(hf) / hf.w;
-  glm::dvec3 dir = pf - pn;
-  const double len = glm::length(dir);
+  glm::dvec3 pn(0.0), dir(0.0);
+  double len = 0.0;
+  if (x >= f.rect[0] && x < f.rect[2] && y >= f.rect[1] && y < f.rect[3]) {
+    const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
+    const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
+    pn = glm::dvec3(hn) / hn.w;
+    dir = glm::dvec3(hf) / hf.w - pn;
+    len = glm::length(dir);
+  }
 
   glm::vec4 out = f.background;
   float depthOut = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
@@ -146,6 +151,38 @@ void tileTask(void* context, int thread) {
     const int y1 = std::min(y0 + kTile, f.height);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) tracePixel(f, x, y, st);
+  }
+}
+
+/// The pixels whose rays may meet the box [0, n-1]^3: the bounding
+/// rectangle of the projected corners, a pixel wider for rounding; the
+/// whole viewport when a corner lies at or behind the eye plane.
+void screenRect(const glm::dmat4& indexToClip, const int dims[3], int w, int h,
+                int rect[4]) {
+  double lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec4 p = indexToClip * glm::dvec4((c & 1) ? dims[0] - 1 : 0,
+                                                  (c & 2) ? dims[1] - 1 : 0,
+                                                  (c & 4) ? dims[2] - 1 : 0, 1.0);
+    if (!(p.w > 1e-12 * (std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z)))) {
+      rect[0] = rect[1] = 0;
+      rect[2] = w;
+      rect[3] = h;
+      return;
+    }
+    const double win[2] = {(p.x / p.w + 1.0) * 0.5 * w, (p.y / p.w + 1.0) * 0.5 * h};
+    for (int a = 0; a < 2; ++a) {
+      lo[a] = std::min(lo[a], win[a]);
+      hi[a] = std::max(hi[a], win[a]);
+    }
+  }
+  const int size[2] = {w, h};
+  for (int a = 0; a < 2; ++a) {
+    // Pixel x is traced when its centre x + 0.5 may lie inside [lo, hi].
+    const double first = std::floor(lo[a] - 0.5) - 1.0;
+    const double last = std::ceil(hi[a] - 0.5) + 1.0;
+    rect[a] = int(std::max(0.0, std::min(double(size[a]), first)));
+    rect[a + 2] = int(std::max(0.0, std::min(double(size[a]), last + 1.0)));
   }
 }
 
@@ -375,6 +412,7 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   f.depthPitch = fb.depth_pitch;
   f.depthEye = fb.depth_mode == ISC_DEPTH_EYE;
   f.bottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
+  screenRect(f.indexToClip, f.dims, f.width, f.height, f.rect);
   f.tilesX = (f.width + kTile - 1) / kTile;
   f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
   f.stats = stats;
