@@ -6,6 +6,7 @@
 #include <new>
 #include <string>
 
+#include "common/enum_bits.h"
 #include "common/error.h"
 #include "isocast.h"
 #include "render/camera.h"
@@ -72,7 +73,7 @@ unsigned isc_version_number(void) { return ISC_VERSION_NUMBER; }
 const char* isc_version_string(void) { return ISC_VERSION_STRING; }
 
 const char* isc_status_string(isc_status status) {
-  switch (status) {
+  switch (isc::enumBits(status)) {
     case ISC_OK: return "ISC_OK: success";
     case ISC_ERROR_UNKNOWN: return "ISC_ERROR_UNKNOWN: internal error";
     case ISC_ERROR_INVALID_ARGUMENT:
@@ -188,12 +189,12 @@ isc_status isc_renderer_set_background(isc_renderer* r, const float rgba[4]) {
 
 isc_status isc_renderer_set_int(isc_renderer* r, isc_param p, int32_t v) {
   if (!r) return nullArg(nullptr, "renderer");
-  return guard(&r->error, [&] { r->core->setInt(p, v); });
+  return guard(&r->error, [&] { r->core->setInt(int(isc::enumBits(p)), v); });
 }
 
 isc_status isc_renderer_set_float(isc_renderer* r, isc_param p, float v) {
   if (!r) return nullArg(nullptr, "renderer");
-  return guard(&r->error, [&] { r->core->setFloat(p, v); });
+  return guard(&r->error, [&] { r->core->setFloat(int(isc::enumBits(p)), v); });
 }
 
 isc_status isc_renderer_get_int(const isc_renderer* r, isc_param p,
@@ -201,7 +202,7 @@ isc_status isc_renderer_get_int(const isc_renderer* r, isc_param p,
   if (!r) return nullArg(nullptr, "renderer");
   auto* sink = const_cast<std::string*>(&r->error);
   if (!v) return nullArg(sink, "value");
-  return guard(sink, [&] { *v = r->core->getInt(p); });
+  return guard(sink, [&] { *v = r->core->getInt(int(isc::enumBits(p))); });
 }
 
 isc_status isc_renderer_get_float(const isc_renderer* r, isc_param p,
@@ -209,12 +210,12 @@ isc_status isc_renderer_get_float(const isc_renderer* r, isc_param p,
   if (!r) return nullArg(nullptr, "renderer");
   auto* sink = const_cast<std::string*>(&r->error);
   if (!v) return nullArg(sink, "value");
-  return guard(sink, [&] { *v = r->core->getFloat(p); });
+  return guard(sink, [&] { *v = r->core->getFloat(int(isc::enumBits(p))); });
 }
 
 isc_status isc_param_bounds(isc_param p, double* lo, double* hi, double* def,
                             int* isFloat) {
-  const isc::ParamInfo* info = isc::findParam(p);
+  const isc::ParamInfo* info = isc::findParam(int(isc::enumBits(p)));
   if (!info) return ISC_ERROR_INVALID_ARGUMENT;
   if (lo) *lo = info->min;
   if (hi) *hi = info->max;

@@ -278,16 +278,16 @@ void Renderer::setBackground(const float rgba[4]) {
   mBackground = glm::vec4(rgba[0], rgba[1], rgba[2], rgba[3]);
 }
 
-static const ParamInfo& checkParam(isc_param param, bool isFloat) {
+static const ParamInfo& checkParam(int param, bool isFloat) {
   const ParamInfo* info = findParam(param);
-  if (!info) fail(ISC_ERROR_INVALID_ARGUMENT, "unknown parameter %d", int(param));
+  if (!info) fail(ISC_ERROR_INVALID_ARGUMENT, "unknown parameter %d", param);
   if (info->isFloat != isFloat)
     fail(ISC_ERROR_INVALID_ARGUMENT, "parameter %s is %s, not %s", info->name,
          info->isFloat ? "a float" : "an int", isFloat ? "a float" : "an int");
   return *info;
 }
 
-void Renderer::setInt(isc_param param, int32_t value) {
+void Renderer::setInt(int param, int32_t value) {
   const ParamInfo& info = checkParam(param, false);
   if (value < info.min || value > info.max)
     fail(ISC_ERROR_INVALID_ARGUMENT, "%s = %d is outside [%g, %g]", info.name,
@@ -318,7 +318,7 @@ void Renderer::setInt(isc_param param, int32_t value) {
   }
 }
 
-void Renderer::setFloat(isc_param param, float value) {
+void Renderer::setFloat(int param, float value) {
   const ParamInfo& info = checkParam(param, true);
   if (!std::isfinite(value) || value < info.min || value > info.max)
     fail(ISC_ERROR_INVALID_ARGUMENT, "%s = %g is outside [%g, %g]", info.name,
@@ -334,7 +334,7 @@ void Renderer::setFloat(isc_param param, float value) {
   }
 }
 
-int32_t Renderer::getInt(isc_param param) const {
+int32_t Renderer::getInt(int param) const {
   checkParam(param, false);
   switch (param) {
     case ISC_PARAM_METHOD: return mMethod;
@@ -346,7 +346,7 @@ int32_t Renderer::getInt(isc_param param) const {
   }
 }
 
-float Renderer::getFloat(isc_param param) const {
+float Renderer::getFloat(int param) const {
   checkParam(param, true);
   switch (param) {
     case ISC_PARAM_STEP: return mStep;

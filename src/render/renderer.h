@@ -32,10 +32,11 @@ class Renderer {
   void setCamera(const isc_camera& camera);
   void setIsosurfaces(const isc_isosurface* surfaces, uint32_t count);
   void setBackground(const float rgba[4]);
-  void setInt(isc_param param, int32_t value);
-  void setFloat(isc_param param, float value);
-  int32_t getInt(isc_param param) const;
-  float getFloat(isc_param param) const;
+  /// param is the caller's isc_param as an int (validated here).
+  void setInt(int param, int32_t value);
+  void setFloat(int param, float value);
+  int32_t getInt(int param) const;
+  float getFloat(int param) const;
 
   /// Renders into fb (validated first; throws isc::Error before writing).
   void render(const Volume& volume, const isc_frame_buffers& fb,

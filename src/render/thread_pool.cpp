@@ -21,17 +21,18 @@ void ThreadPool::resize(int threads) {
   if (threads == size()) return;
   stopAll();
   mWorkers.reserve(size_t(threads - 1));
+  // New workers must wait for the next run(), not replay the last one.
+  const unsigned long generation = mGeneration;
   try {
     for (int i = 1; i < threads; ++i)
-      mWorkers.emplace_back([this, i] { workerLoop(i); });
+      mWorkers.emplace_back([this, i, generation] { workerLoop(i, generation); });
   } catch (...) {
     stopAll();
     throw;
   }
 }
 
-void ThreadPool::workerLoop(int index) {
-  unsigned long seen = 0;
+void ThreadPool::workerLoop(int index, unsigned long seen) {
   for (;;) {
     Task task;
     void* context;

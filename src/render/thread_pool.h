@@ -29,7 +29,7 @@ class ThreadPool {
   void run(Task task, void* context) noexcept;
 
  private:
-  void workerLoop(int index);
+  void workerLoop(int index, unsigned long seen);
   void stopAll();
 
   std::vector<std::thread> mWorkers;

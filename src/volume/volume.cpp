@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "accel/minmax_map.h"
+#include "common/enum_bits.h"
 #include "common/error.h"
 
 namespace isc {
@@ -109,9 +110,12 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
     fail(ISC_ERROR_INVALID_ARGUMENT,
          "desc.struct_size = %u, expected %zu (call isc_volume_desc_init)",
          d.struct_size, sizeof(isc_volume_desc));
-  const size_t esize = voxelSize(d.type);
-  if (esize == 0)
-    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown voxel type %d", int(d.type));
+  const int64_t typeBits = enumBits(d.type);
+  if (typeBits < ISC_VOXEL_UINT8 || typeBits > ISC_VOXEL_FLOAT32)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown voxel type %lld",
+         (long long)typeBits);
+  const isc_voxel_type type = static_cast<isc_voxel_type>(typeBits);
+  const size_t esize = voxelSize(type);
   if (!d.data) fail(ISC_ERROR_INVALID_ARGUMENT, "desc.data is NULL");
   if (d.flags & ~uint32_t(ISC_VOLUME_COPY | ISC_VOLUME_PREBUILD |
                           ISC_VOLUME_MATRIX))
@@ -153,7 +157,7 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
          "rescale slope must be finite and > 0 and the intercept finite");
 
   std::unique_ptr<Volume> v(new Volume());
-  v->mType = d.type;
+  v->mType = type;
   for (int a = 0; a < 3; ++a) v->mDims[a] = int(d.dims[a]);
   v->mIndexToWorld = matrixFromDesc(d);
   v->mWorldToIndex = glm::inverse(v->mIndexToWorld);

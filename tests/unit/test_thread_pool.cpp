@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 #include <set>
 #include <mutex>
 
@@ -35,6 +37,25 @@ TEST(ThreadPool, RunsOnEveryThreadOncePerRun) {
       EXPECT_EQ(int(c.indices.size()), n);
     }
   }
+}
+
+TEST(ThreadPool, ResizedPoolDoesNotReplayThePreviousRun) {
+  // Regression: workers started by resize() once replayed the last task
+  // with its (dead) context.
+  ThreadPool pool;
+  pool.resize(2);
+  Ctx first;
+  pool.run(&task, &first);
+  pool.resize(3);
+  Ctx second;
+  pool.run(&task, &second);
+  EXPECT_EQ(first.calls.load(), 2);
+  EXPECT_EQ(second.calls.load(), 3);
+  pool.resize(1);
+  pool.resize(2);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(first.calls.load(), 2);
+  EXPECT_EQ(second.calls.load(), 3);
 }
 
 }  // namespace
