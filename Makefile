@@ -55,7 +55,7 @@ demo: deps all
 	@echo "demo: wrote out/demo-skin.png and out/demo-bone.png"
 
 test: deps all
-	ctest --test-dir $(BUILD) --output-on-failure -j2
+	ctest --test-dir $(BUILD) --output-on-failure -j2 --timeout 600
 
 bench: all
 	$(ISOCAST) bench
@@ -69,7 +69,7 @@ asan-test: deps
 	  -DISC_SANITIZE=address,undefined $(CMAKE_ARGS)
 	cmake --build $(ASAN_BUILD) -j$(JOBS)
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j2
+	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j2 --timeout 900
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) out
