@@ -56,6 +56,8 @@ struct FrameT {
   glm::vec3 color;
   float alpha;
   glm::vec4 background;
+  uint8_t backgroundBytes[4];
+  float noDepth;  // +inf (eye depth) or 1 (window z)
   Material material;
   int width, height;
   uint8_t* rgba;
@@ -72,71 +74,49 @@ struct FrameT {
   explicit FrameT(const Volume& v) : sampler(v) {}
 };
 
+/// Traces pixel (x, y) of the window; returns true and its colour and depth
+/// if the ray hits a surface (misses are written by the caller).
 template <class T>
-void tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st) noexcept {
+bool tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st, uint8_t px[4],
+                float& depthOut) noexcept {
   const double wx = x + 0.5, wy = y + 0.5;
-  glm::dvec3 pn(0.0), dir(0.0);
-  double len = 0.0;
-  if (x >= f.rect[0] && x < f.rect[2] && y >= f.rect[1] && y < f.rect[3]) {
-    const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
-    const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
-    pn = glm::dvec3(hn) / hn.w;
-    dir = glm::dvec3(hf) / hf.w - pn;
-    len = glm::length(dir);
-  }
-
-  glm::vec4 out = f.background;
-  float depthOut = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
+  const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
+  const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
+  const glm::dvec3 pn = glm::dvec3(hn) * (1.0 / hn.w);
+  glm::dvec3 dir = glm::dvec3(hf) * (1.0 / hf.w) - pn;
+  const double len = std::sqrt(glm::dot(dir, dir));
+  if (!(len > 0.0) || !std::isfinite(len)) return false;
+  dir *= 1.0 / len;
   Ray ray;
-  bool inBox = false;
-  if (len > 0.0 && std::isfinite(len)) {
-    dir /= len;
-    for (int a = 0; a < 3; ++a) {
-      ray.o[a] = pn[a];
-      ray.d[a] = dir[a];
-    }
-    inBox = clipToBox(ray, f.dims, 0.0, len);
+  for (int a = 0; a < 3; ++a) {
+    ray.o[a] = pn[a];
+    ray.d[a] = dir[a];
   }
-  if (inBox) {
-    ++st.raysCast;
-    double t;
-    const bool hit =
-        f.params.mode == ISC_INTERSECT_EXACT
-            ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
-            : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace,
-                           t);
-    if (hit) {
-      ++st.raysHit;
-      const glm::dvec3 p = pn + t * dir;
-      const glm::vec3 pf3(p);
-      const glm::vec3 g = gradientAt(f.sampler, pf3.x, pf3.y, pf3.z);
-      const glm::vec3 toEye =
-          -glm::normalize(f.indexDirToWorld * glm::vec3(dir));
-      const glm::vec3 rgb =
-          shadeHeadlight(f.gradToWorld * g, toEye, f.color, f.material);
-      out = compositeOver(glm::vec4(rgb, f.alpha), f.background);
-      const glm::dvec4 ph(p, 1.0);
-      if (f.depthEye) {
-        depthOut = float(-(f.indexToEye * ph).z);
-      } else {
-        const glm::dvec4 c = f.indexToClip * ph;
-        depthOut = float(0.5 * c.z / c.w + 0.5);
-      }
-    }
+  if (!clipToBox(ray, f.dims, 0.0, len)) return false;
+  ++st.raysCast;
+  double t;
+  const bool hit =
+      f.params.mode == ISC_INTERSECT_EXACT
+          ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
+          : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t);
+  if (!hit) return false;
+  ++st.raysHit;
+  const glm::dvec3 p = pn + t * dir;
+  const glm::vec3 pf3(p);
+  const glm::vec3 g = gradientAt(f.sampler, pf3.x, pf3.y, pf3.z);
+  const glm::vec3 toEye = -glm::normalize(f.indexDirToWorld * glm::vec3(dir));
+  const glm::vec3 rgb =
+      shadeHeadlight(f.gradToWorld * g, toEye, f.color, f.material);
+  const glm::vec4 out = compositeOver(glm::vec4(rgb, f.alpha), f.background);
+  for (int c = 0; c < 4; ++c) px[c] = toByte(out[c]);
+  const glm::dvec4 ph(p, 1.0);
+  if (f.depthEye) {
+    depthOut = float(-(f.indexToEye * ph).z);
+  } else {
+    const glm::dvec4 c = f.indexToClip * ph;
+    depthOut = float(0.5 * c.z / c.w + 0.5);
   }
-  const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
-  if (f.rgba) {
-    uint8_t* px = f.rgba + row * f.rgbaPitch + size_t(x) * 4;
-    px[0] = toByte(out.r);
-    px[1] = toByte(out.g);
-    px[2] = toByte(out.b);
-    px[3] = toByte(out.a);
-  }
-  if (f.depth) {
-    float* d = reinterpret_cast<float*>(reinterpret_cast<uint8_t*>(f.depth) +
-                                        row * f.depthPitch);
-    d[x] = depthOut;
-  }
+  return true;
 }
 
 template <class T>
@@ -149,8 +129,23 @@ void tileTask(void* context, int thread) {
     const int x0 = (tile % f.tilesX) * kTile, y0 = (tile / f.tilesX) * kTile;
     const int x1 = std::min(x0 + kTile, f.width);
     const int y1 = std::min(y0 + kTile, f.height);
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) tracePixel(f, x, y, st);
+    for (int y = y0; y < y1; ++y) {
+      const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
+      uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
+      float* depth = f.depth ? reinterpret_cast<float*>(
+                                   reinterpret_cast<uint8_t*>(f.depth) +
+                                   row * f.depthPitch)
+                             : nullptr;
+      const bool rowIn = y >= f.rect[1] && y < f.rect[3];
+      for (int x = x0; x < x1; ++x) {
+        uint8_t px[4];
+        float d;
+        const bool hit = rowIn && x >= f.rect[0] && x < f.rect[2] &&
+                         tracePixel(f, x, y, st, px, d);
+        if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
+        if (depth) depth[x] = hit ? d : f.noDepth;
+      }
+    }
   }
 }
 
@@ -403,6 +398,7 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   f.color = glm::vec3(surf.rgba[0], surf.rgba[1], surf.rgba[2]);
   f.alpha = surf.rgba[3];
   f.background = background;
+  for (int c = 0; c < 4; ++c) f.backgroundBytes[c] = toByte(background[c]);
   f.material = material;
   f.width = int(r.width());
   f.height = int(r.height());
@@ -411,6 +407,7 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   f.depth = fb.depth;
   f.depthPitch = fb.depth_pitch;
   f.depthEye = fb.depth_mode == ISC_DEPTH_EYE;
+  f.noDepth = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
   f.bottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
   screenRect(f.indexToClip, f.dims, f.width, f.height, f.rect);
   f.tilesX = (f.width + kTile - 1) / kTile;
