@@ -169,16 +169,15 @@ struct RayLanes {
   v4f up;   // 1 where the ray leaves a box through its upper face
 
   RayLanes(const float o3[3], const float d3[3]) noexcept {
-    for (int a = 0; a < 3; ++a) {
-      o[a] = o3[a];
-      d[a] = d3[a];
-      inv[a] = d3[a] != 0.0f ? 1.0f / d3[a] : 1e30f;
-      up[a] = d3[a] >= 0.0f ? 1.0f : 0.0f;
-    }
-    // Lane 3: a positive huge distance, so it never wins the minimum.
-    o[3] = d[3] = 0.0f;
-    up[3] = 1.0f;
-    inv[3] = 1e30f;
+    o = v4f{o3[0], o3[1], o3[2], 0.0f};
+    d = v4f{d3[0], d3[1], d3[2], 0.0f};
+    const v4f one = {1.0f, 1.0f, 1.0f, 1.0f}, huge = one * 1e30f;
+    const v4f zero = {};
+    inv = one / (d == zero ? one : d);
+    // A zero component (and lane 3) gets a positive huge distance, so it
+    // never wins the minimum in exitDistance().
+    inv = d == zero ? huge : inv;
+    up = d >= zero ? one : zero;
   }
 };
 
