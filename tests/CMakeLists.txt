@@ -66,6 +66,16 @@ target_link_libraries(isocast_c99_header PRIVATE isocast m)
 add_test(NAME capi.c99_header COMMAND isocast_c99_header)
 set_tests_properties(capi.c99_header PROPERTIES LABELS capi)
 
+# The C ABI from a second language (Python ctypes). Not in sanitizer builds:
+# an instrumented library cannot be loaded into an uninstrumented python.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND AND NOT ISC_SANITIZE)
+  add_test(NAME capi.python_ctypes
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/capi/test_ctypes.py
+            $<TARGET_FILE:isocast>)
+  set_tests_properties(capi.python_ctypes PROPERTIES LABELS capi)
+endif()
+
 # Every documented status code, bounds, versions, struct layout.
 add_executable(isocast_capi_tests capi/test_status_codes.cpp)
 target_compile_options(isocast_capi_tests PRIVATE -pedantic)
