@@ -42,6 +42,11 @@
  *    (1.0 = no surface) or linear eye depth -z_eye in world units
  *    (+inf = no surface): the depth of the first surface hit.
  *  - Steps, node sizes and margins are measured in voxels (index space).
+ *  - A ray is traced between the near and far planes, clipped to the box
+ *    [0,nx-1]x[0,ny-1]x[0,nz-1]; surfaces outside near..far are not shown.
+ *    It shows the first point where the field crosses the isovalue in either
+ *    direction: a ray that enters the box already inside the solid
+ *    (value >= isovalue) shows where it first leaves it.
  *
  * Errors: every call that can fail returns an ::isc_status (ISC_OK == 0).
  * A failed call changes nothing: objects keep their state and no output the
@@ -196,7 +201,8 @@ typedef enum isc_volume_flags {
  *        the fields; fields added in later versions get defaults there.
  */
 typedef struct isc_volume_desc {
-  /** sizeof(isc_volume_desc), set by isc_volume_desc_init(). */
+  /** sizeof(isc_volume_desc), set by isc_volume_desc_init(); any other
+   *  value is INVALID_ARGUMENT in this version. */
   uint32_t struct_size;
   /** Voxel type. No default: must be set. */
   isc_voxel_type type;
@@ -225,7 +231,7 @@ typedef struct isc_volume_desc {
    *  be finite and > 0. */
   double rescale_slope;
   double rescale_intercept;
-  /** ISC_VOLUME_* bits; default 0. */
+  /** ISC_VOLUME_* bits; default 0. Unknown bits are INVALID_ARGUMENT. */
   uint32_t flags;
   /** Largest accepted dims[0]*dims[1]*dims[2] (default
    *  ISC_DEFAULT_MAX_VOXELS); more gives ISC_ERROR_LIMIT. */
@@ -358,7 +364,9 @@ typedef enum isc_intersect {
  */
 typedef enum isc_param {
   /* --- traversal, 100s --- */
-  /** int isc_method; default ISC_METHOD_MINMAX. */
+  /** int isc_method; default ISC_METHOD_MINMAX. Bounds [0, 4], of which
+   *  2..4 (parc, isbs, isbs-full) are reserved in this version and give
+   *  ISC_ERROR_UNSUPPORTED. */
   ISC_PARAM_METHOD = 100,
   /** int isc_intersect; default ISC_INTERSECT_LINEAR. */
   ISC_PARAM_INTERSECT = 101,
@@ -508,9 +516,11 @@ typedef enum isc_frame_flags {
  *        isc_frame_buffers_init() first. Both outputs are optional.
  */
 typedef struct isc_frame_buffers {
-  /** sizeof(isc_frame_buffers), set by isc_frame_buffers_init(). */
+  /** sizeof(isc_frame_buffers), set by isc_frame_buffers_init(); any other
+   *  value is INVALID_ARGUMENT in this version. */
   uint32_t struct_size;
-  /** width*height RGBA8 pixels or NULL; rows rgba_pitch bytes apart. */
+  /** width*height RGBA8 pixels or NULL; rows rgba_pitch bytes apart. A
+   *  pitch is ignored when its buffer is NULL. */
   uint8_t *rgba;
   /** Bytes between rows, >= 4*width. */
   size_t rgba_pitch;
