@@ -530,7 +530,8 @@ typedef struct isc_frame_buffers {
   size_t depth_pitch;
   /** isc_depth_mode; default ISC_DEPTH_WINDOW_Z. */
   int32_t depth_mode;
-  /** ISC_FRAME_* bits; default 0 (top-down). */
+  /** ISC_FRAME_* bits; default 0 (top-down). Unknown bits are
+   *  INVALID_ARGUMENT. */
   uint32_t flags;
 } isc_frame_buffers;
 
