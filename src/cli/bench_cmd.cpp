@@ -28,7 +28,9 @@ const char *const kBenchHelp =
     "Renders a turntable (the orbit camera's azimuth advances 5 degrees per frame)\n"
     "per method and intersection mode and prints the median frame time and its\n"
     "stage split. One warm-up frame per row is rendered first and reported apart\n"
-    "as \"first\" (it includes structures the library builds lazily).\n"
+    "as \"first\" (it includes structures the library builds lazily); \"same view\"\n"
+    "is the first counted frame, rendered with the warm-up's camera, so the two\n"
+    "compare a frame after an isovalue change with a later one of the same view.\n"
     "\n"
     "Without VOLUME it uses ../shared/data/vhm_hip_ct8.raw.gz (512x512x400 uint8,\n"
     "spacing 1 1 1, scenes bone 83 and skin 40), looked up from the current\n"
@@ -233,6 +235,7 @@ struct Row {
   IsectMode isect;
   int frames = 0;
   double first_ms = 0;
+  double same_view_ms = 0;  // the first counted frame: the warm-up's camera again
   double med_total = 0, min_total = 0, max_total = 0;
   double med_raycast = 0, med_polygon = 0, med_surface = 0;
   double rays_cast = 0, samples = 0, nodes_skipped = 0, cells_tested = 0, rays_hit = 0;
@@ -309,6 +312,7 @@ void write_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol
     j.end_object();
     j.field("min_ms_total", r.min_total).field("max_ms_total", r.max_total);
     j.field("first_frame_ms", r.first_ms);
+    j.field("same_view_ms", r.same_view_ms);
     j.field("rays_cast", r.rays_cast).field("samples", r.samples);
     j.field("nodes_skipped", r.nodes_skipped).field("cells_tested", r.cells_tested);
     j.field("rays_hit", r.rays_hit);
@@ -427,6 +431,7 @@ int run_bench(Args &args, const char *) {
           cells.push_back(double(st.cells_tested));
           hits.push_back(double(st.rays_hit));
         }
+        row.same_view_ms = total.front();
         row.med_total = median(total);
         row.min_total = *std::min_element(total.begin(), total.end());
         row.max_total = *std::max_element(total.begin(), total.end());
@@ -449,14 +454,15 @@ int run_bench(Args &args, const char *) {
           isect_name(b.isect) == isect_name(r.isect) && r.med_total > 0)
         r.vs_brute = b.med_total / r.med_total;
 
-  TextTable table({"scene", "iso", "method", "isect", "first ms", "median ms", "min", "max",
+  TextTable table({"scene", "iso", "method", "isect", "first ms", "same view", "median ms", "min", "max",
                    "raycast", "polygon", "surface", "rays", "samples", "cells", "skipped",
                    "vs brute"},
-                  {false, true, false, false, true, true, true, true, true, true, true, true,
+                  {false, true, false, false, true, true, true, true, true, true, true, true, true,
                    true, true, true, true});
   for (const Row &r : rows)
     table.add_row({r.scene, json_number(r.iso), method_name(r.method), isect_name(r.isect),
-                   format("%.2f", r.first_ms), format("%.2f", r.med_total),
+                   format("%.2f", r.first_ms), format("%.2f", r.same_view_ms),
+                   format("%.2f", r.med_total),
                    format("%.2f", r.min_total), format("%.2f", r.max_total),
                    format("%.2f", r.med_raycast), format("%.2f", r.med_polygon),
                    format("%.2f", r.med_surface), count_text(r.rays_cast), count_text(r.samples),
