@@ -4,6 +4,7 @@
 /// taken from an atomic counter so slow tiles do not stall a thread.
 #include "render/renderer.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -67,7 +68,8 @@ struct FrameT {
   bool depthEye;
   bool bottomUp;
   int tilesX, tileCount;
-  int rect[4];  // window-space pixels [x0, x1) x [y0, y1) the box may cover
+  const int* spans;  // per window row y: pixels [spans[2y], spans[2y+1]) may
+                     // see the box (screenSpans)
   std::atomic<int> nextTile{0};
   ThreadStats* stats;
 
@@ -136,12 +138,11 @@ void tileTask(void* context, int thread) {
                                    reinterpret_cast<uint8_t*>(f.depth) +
                                    row * f.depthPitch)
                              : nullptr;
-      const bool rowIn = y >= f.rect[1] && y < f.rect[3];
+      const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
       for (int x = x0; x < x1; ++x) {
         uint8_t px[4];
         float d;
-        const bool hit = rowIn && x >= f.rect[0] && x < f.rect[2] &&
-                         tracePixel(f, x, y, st, px, d);
+        const bool hit = x >= sx0 && x < sx1 && tracePixel(f, x, y, st, px, d);
         if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
         if (depth) depth[x] = hit ? d : f.noDepth;
       }
@@ -149,35 +150,70 @@ void tileTask(void* context, int thread) {
   }
 }
 
-/// The pixels whose rays may meet the box [0, n-1]^3: the bounding
-/// rectangle of the projected corners, a pixel wider for rounding; the
-/// whole viewport when a corner lies at or behind the eye plane.
-void screenRect(const glm::dmat4& indexToClip, const int dims[3], int w, int h,
-                int rect[4]) {
-  double lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+/// Per window row, the pixels whose rays may meet the box [0, n-1]^3: the
+/// box projects to the convex hull of its 8 projected corners, so a row's
+/// pixels are those whose centres, widened by 1.5 pixels against rounding,
+/// meet that hull. Every pixel when a corner lies at or behind the eye.
+void screenSpans(const glm::dmat4& indexToClip, const int dims[3], int w,
+                 int h, int* spans) {
+  glm::dvec2 pts[8];
   for (int c = 0; c < 8; ++c) {
     const glm::dvec4 p = indexToClip * glm::dvec4((c & 1) ? dims[0] - 1 : 0,
                                                   (c & 2) ? dims[1] - 1 : 0,
                                                   (c & 4) ? dims[2] - 1 : 0, 1.0);
-    if (!(p.w > 1e-12 * (std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z)))) {
-      rect[0] = rect[1] = 0;
-      rect[2] = w;
-      rect[3] = h;
+    if (!(p.w > 1e-12 * (std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z))) ||
+        !std::isfinite(p.x / p.w) || !std::isfinite(p.y / p.w)) {
+      for (int y = 0; y < h; ++y) {
+        spans[2 * y] = 0;
+        spans[2 * y + 1] = w;
+      }
       return;
     }
-    const double win[2] = {(p.x / p.w + 1.0) * 0.5 * w, (p.y / p.w + 1.0) * 0.5 * h};
-    for (int a = 0; a < 2; ++a) {
-      lo[a] = std::min(lo[a], win[a]);
-      hi[a] = std::max(hi[a], win[a]);
-    }
+    pts[c] = glm::dvec2((p.x / p.w + 1.0) * 0.5 * w, (p.y / p.w + 1.0) * 0.5 * h);
   }
-  const int size[2] = {w, h};
-  for (int a = 0; a < 2; ++a) {
-    // Pixel x is traced when its centre x + 0.5 may lie inside [lo, hi].
-    const double first = std::floor(lo[a] - 0.5) - 1.0;
-    const double last = std::ceil(hi[a] - 0.5) + 1.0;
-    rect[a] = int(std::max(0.0, std::min(double(size[a]), first)));
-    rect[a + 2] = int(std::max(0.0, std::min(double(size[a]), last + 1.0)));
+  // Convex hull (monotone chain), counter-clockwise.
+  std::sort(pts, pts + 8, [](const glm::dvec2& a, const glm::dvec2& b) {
+    return a.x < b.x || (a.x == b.x && a.y < b.y);
+  });
+  glm::dvec2 hull[16];
+  int n = 0;
+  auto cross = [](const glm::dvec2& o, const glm::dvec2& a, const glm::dvec2& b) {
+    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  };
+  for (int i = 0; i < 8; ++i) {
+    while (n >= 2 && cross(hull[n - 2], hull[n - 1], pts[i]) <= 0.0) --n;
+    hull[n++] = pts[i];
+  }
+  for (int i = 6, lower = n + 1; i >= 0; --i) {
+    while (n >= lower && cross(hull[n - 2], hull[n - 1], pts[i]) <= 0.0) --n;
+    hull[n++] = pts[i];
+  }
+  --n;  // the last point repeats the first
+  if (n < 1) n = 1;
+  for (int y = 0; y < h; ++y) {
+    const double lo = y + 0.5 - 1.5, hi = y + 0.5 + 1.5;
+    double x0 = HUGE_VAL, x1 = -HUGE_VAL;
+    for (int i = 0; i < n; ++i) {
+      const glm::dvec2 a = hull[i], b = hull[(i + 1) % n];
+      if (a.y >= lo && a.y <= hi) {
+        x0 = std::min(x0, a.x);
+        x1 = std::max(x1, a.x);
+      }
+      for (double yl : {lo, hi})
+        if ((a.y - yl) * (b.y - yl) < 0.0) {
+          const double x = a.x + (b.x - a.x) * (yl - a.y) / (b.y - a.y);
+          x0 = std::min(x0, x);
+          x1 = std::max(x1, x);
+        }
+    }
+    if (!(x0 <= x1)) {
+      spans[2 * y] = spans[2 * y + 1] = 0;
+      continue;
+    }
+    // Pixel x is traced when its centre x + 0.5 may lie in [x0, x1].
+    spans[2 * y] = int(std::max(0.0, std::min(double(w), std::floor(x0 - 0.5) - 1.0)));
+    spans[2 * y + 1] =
+        int(std::max(0.0, std::min(double(w), std::ceil(x1 - 0.5) + 2.0)));
   }
 }
 
@@ -223,6 +259,8 @@ void Renderer::setViewport(uint32_t width, uint32_t height) {
       height > ISC_MAX_VIEWPORT)
     fail(ISC_ERROR_INVALID_ARGUMENT, "viewport %ux%u is outside [1, %u]",
          width, height, ISC_MAX_VIEWPORT);
+  std::vector<int> spans(size_t(height) * 2);  // may throw: nothing changed
+  mSpans.swap(spans);
   mWidth = width;
   mHeight = height;
 }
@@ -371,7 +409,7 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
                  const glm::dmat4& projection, const isc_isosurface& surf,
                  const glm::vec4& background, const Material& material,
                  const isc_frame_buffers& fb, ThreadPool& pool,
-                 ThreadStats* stats) {
+                 ThreadStats* stats, int* spans) {
   FrameT<T> f(vol);
   f.params = params;
   f.levelsOrNull = nullptr;
@@ -409,7 +447,8 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   f.depthEye = fb.depth_mode == ISC_DEPTH_EYE;
   f.noDepth = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
   f.bottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
-  screenRect(f.indexToClip, f.dims, f.width, f.height, f.rect);
+  screenSpans(f.indexToClip, f.dims, f.width, f.height, spans);
+  f.spans = spans;
   f.tilesX = (f.width + kTile - 1) / kTile;
   f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
   f.stats = stats;
@@ -481,7 +520,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   case E:                                                                     \
     renderTyped<T>(vol, map, params, *this, mClipToWorld, mView, mProjection, \
                    surf, mBackground, mMaterial, out, mPool,                  \
-                   mThreadStats.data());                                      \
+                   mThreadStats.data(), mSpans.data());                       \
     break;
     ISC_RENDER_CASE(ISC_VOXEL_UINT8, uint8_t)
     ISC_RENDER_CASE(ISC_VOXEL_INT16, int16_t)

@@ -65,6 +65,7 @@ class Renderer {
   int mThreads = 0;
   ThreadPool mPool;
   std::vector<ThreadStats> mThreadStats;
+  std::vector<int> mSpans;  // per row, the pixel span the box may cover
 };
 
 }  // namespace isc
