@@ -217,34 +217,6 @@ void screenSpans(const glm::dmat4& indexToClip, const int dims[3], int w,
   }
 }
 
-template <class T>
-void buildLevels(const MinMaxMap& map, float step, LevelStack<T>& out) {
-  const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
-  out.count = map.levelCount();
-  for (int l = 0; l < out.count; ++l) {
-    const MinMaxLevel& lv = map.level(l);
-    LevelView<T>& v = out.level[l];
-    v.nodes = typed.nodes(l);
-    v.invSize = 1.0f / float(lv.size);
-    for (int a = 0; a < 3; ++a) {
-      v.last[a] = lv.count[a] - 1;
-      v.lastF[a] = float(v.last[a]);
-    }
-    v.lastF[3] = 0.0f;
-    v.sy = lv.strideY;
-    v.sz = lv.strideZ;
-    // Conservative test step (docs/minmax.md): s <= 2*apron - 1/32, on the
-    // sampling lattice so skipping keeps brute force's sample positions.
-    const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
-    v.q = int32_t(std::max(1.0, std::floor(maxStep / step)));
-    v.s = double(v.q) * step;
-    v.halfStep = float(0.5 * v.s);
-    v.size = float(lv.size);
-    v.apron = float(lv.apron);
-    v.span = float(lv.size + 2 * lv.apron);
-  }
-}
-
 }  // namespace
 
 Renderer::Renderer(uint32_t width, uint32_t height) {
@@ -414,7 +386,7 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   f.params = params;
   f.levelsOrNull = nullptr;
   if (map) {
-    buildLevels(*map, params.step, f.levels);
+    f.levels = makeLevelStack<T>(*map, params.step);
     f.levelsOrNull = &f.levels;
   }
   for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);

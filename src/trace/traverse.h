@@ -88,6 +88,38 @@ struct LevelStack {
   LevelView<T> level[kMaxMinMaxLevels];
 };
 
+/// The traversal's view of a built map for sampling step `step`: per level
+/// the node array, grid bounds and the conservative test step
+/// s <= 2*apron - 1/32 (docs/minmax.md), a whole number of lattice steps so
+/// that skipping keeps brute force's sample positions.
+template <class T>
+LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
+  const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
+  LevelStack<T> out;
+  out.count = map.levelCount();
+  for (int l = 0; l < out.count; ++l) {
+    const MinMaxLevel& lv = map.level(l);
+    LevelView<T>& v = out.level[l];
+    v.nodes = typed.nodes(l);
+    v.invSize = 1.0f / float(lv.size);
+    for (int a = 0; a < 3; ++a) {
+      v.last[a] = lv.count[a] - 1;
+      v.lastF[a] = float(v.last[a]);
+    }
+    v.lastF[3] = 0.0f;
+    v.sy = lv.strideY;
+    v.sz = lv.strideZ;
+    const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
+    v.q = int32_t(std::max(1.0, std::floor(maxStep / step)));
+    v.s = double(v.q) * step;
+    v.halfStep = float(0.5 * v.s);
+    v.size = float(lv.size);
+    v.apron = float(lv.apron);
+    v.span = float(lv.size + 2 * lv.apron);
+  }
+  return out;
+}
+
 /// What every ray of a frame shares.
 struct TraceParams {
   float iso;        // stored units

@@ -27,33 +27,6 @@ TEST(Ray, ClipsAxisAlignedAndDegenerateRays) {
   EXPECT_FALSE(clipToBox(shortRay, dims, 0.0, 2.0));
 }
 
-template <class T>
-LevelStack<T> levelsFor(const MinMaxMap& map, float step) {
-  LevelStack<T> out;
-  const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
-  out.count = map.levelCount();
-  for (int l = 0; l < out.count; ++l) {
-    const MinMaxLevel& lv = map.level(l);
-    LevelView<T>& v = out.level[l];
-    v.nodes = typed.nodes(l);
-    v.invSize = 1.0f / float(lv.size);
-    for (int a = 0; a < 3; ++a) {
-      v.last[a] = lv.count[a] - 1;
-      v.lastF[a] = float(v.last[a]);
-    }
-    v.lastF[3] = 0.0f;
-    v.sy = lv.strideY;
-    v.sz = lv.strideZ;
-    v.q = int32_t(std::max(1.0, std::floor((2.0 * lv.apron - 1.0 / 32.0) / step)));
-    v.s = double(v.q) * step;
-    v.halfStep = float(0.5 * v.s);
-    v.size = float(lv.size);
-    v.apron = float(lv.apron);
-    v.span = float(lv.size + 2 * lv.apron);
-  }
-  return out;
-}
-
 TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -67,7 +40,7 @@ TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
     const int node = 2 + int(rng() % 10);
     const MinMaxMap& map =
         vol->minMaxMap(MinMaxKey::forTraversal(node, 0.0f, step, vol->dims()));
-    const LevelStack<uint8_t> levels = levelsFor<uint8_t>(map, step);
+    const LevelStack<uint8_t> levels = makeLevelStack<uint8_t>(map, step);
     const Sampler<uint8_t> S(*vol);
     for (isc_intersect mode : {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR,
                                ISC_INTERSECT_SECANT, ISC_INTERSECT_EXACT}) {
