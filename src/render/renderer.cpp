@@ -374,14 +374,13 @@ void Renderer::applyThreads() {
 
 namespace {
 
+}  // namespace
+
 template <class T>
-void renderTyped(const Volume& vol, const MinMaxMap* map,
-                 const TraceParams& params, const Renderer& r,
-                 const glm::dmat4& clipToWorld, const glm::dmat4& view,
-                 const glm::dmat4& projection, const isc_isosurface& surf,
-                 const glm::vec4& background, const Material& material,
-                 const isc_frame_buffers& fb, ThreadPool& pool,
-                 ThreadStats* stats, int* spans) {
+void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
+                           const TraceParams& params,
+                           const isc_frame_buffers& fb) {
+  const isc_isosurface& surf = mSurfaces[0];
   FrameT<T> f(vol);
   f.params = params;
   f.levelsOrNull = nullptr;
@@ -390,9 +389,9 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
     f.levelsOrNull = &f.levels;
   }
   for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);
-  const double w = r.width(), h = r.height();
+  const double w = mWidth, h = mHeight;
   // Window (x,y) -> ndc (2x/w - 1, 2y/h - 1); clip -> index space.
-  const glm::dmat4 clipToIndex = vol.worldToIndex() * clipToWorld;
+  const glm::dmat4 clipToIndex = vol.worldToIndex() * mClipToWorld;
   auto plane = [&](double z, glm::dvec4& base, glm::dvec4& dx,
                    glm::dvec4& dy) {
     base = clipToIndex * glm::dvec4(-1.0, -1.0, z, 1.0);
@@ -401,17 +400,17 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   };
   plane(-1.0, f.nearBase, f.nearDx, f.nearDy);
   plane(1.0, f.farBase, f.farDx, f.farDy);
-  f.indexToEye = view * vol.indexToWorld();
-  f.indexToClip = projection * f.indexToEye;
+  f.indexToEye = mView * vol.indexToWorld();
+  f.indexToClip = mProjection * f.indexToEye;
   f.gradToWorld = glm::mat3(vol.gradientToWorld());
   f.indexDirToWorld = glm::mat3(glm::dmat3(vol.indexToWorld()));
   f.color = glm::vec3(surf.rgba[0], surf.rgba[1], surf.rgba[2]);
   f.alpha = surf.rgba[3];
-  f.background = background;
-  for (int c = 0; c < 4; ++c) f.backgroundBytes[c] = toByte(background[c]);
-  f.material = material;
-  f.width = int(r.width());
-  f.height = int(r.height());
+  f.background = mBackground;
+  for (int c = 0; c < 4; ++c) f.backgroundBytes[c] = toByte(mBackground[c]);
+  f.material = mMaterial;
+  f.width = int(mWidth);
+  f.height = int(mHeight);
   f.rgba = fb.rgba;
   f.rgbaPitch = fb.rgba_pitch;
   f.depth = fb.depth;
@@ -419,15 +418,13 @@ void renderTyped(const Volume& vol, const MinMaxMap* map,
   f.depthEye = fb.depth_mode == ISC_DEPTH_EYE;
   f.noDepth = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
   f.bottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
-  screenSpans(f.indexToClip, f.dims, f.width, f.height, spans);
-  f.spans = spans;
+  screenSpans(f.indexToClip, f.dims, f.width, f.height, mSpans.data());
+  f.spans = mSpans.data();
   f.tilesX = (f.width + kTile - 1) / kTile;
   f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
-  f.stats = stats;
-  pool.run(&tileTask<T>, &f);
+  f.stats = mThreadStats.data();
+  mPool.run(&tileTask<T>, &f);
 }
-
-}  // namespace
 
 void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
                       isc_frame_stats* stats) {
@@ -488,17 +485,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   const auto tCast = Clock::now();
   const isc_frame_buffers out = fb;
   switch (vol.type()) {
-#define ISC_RENDER_CASE(E, T)                                                 \
-  case E:                                                                     \
-    renderTyped<T>(vol, map, params, *this, mClipToWorld, mView, mProjection, \
-                   surf, mBackground, mMaterial, out, mPool,                  \
-                   mThreadStats.data(), mSpans.data());                       \
-    break;
-    ISC_RENDER_CASE(ISC_VOXEL_UINT8, uint8_t)
-    ISC_RENDER_CASE(ISC_VOXEL_INT16, int16_t)
-    ISC_RENDER_CASE(ISC_VOXEL_UINT16, uint16_t)
-    ISC_RENDER_CASE(ISC_VOXEL_FLOAT32, float)
-#undef ISC_RENDER_CASE
+    case ISC_VOXEL_UINT8: renderTyped<uint8_t>(vol, map, params, out); break;
+    case ISC_VOXEL_INT16: renderTyped<int16_t>(vol, map, params, out); break;
+    case ISC_VOXEL_UINT16: renderTyped<uint16_t>(vol, map, params, out); break;
+    case ISC_VOXEL_FLOAT32: renderTyped<float>(vol, map, params, out); break;
   }
   const double msCast = msSince(tCast);
 

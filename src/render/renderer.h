@@ -16,6 +16,8 @@
 namespace isc {
 
 class Volume;
+class MinMaxMap;
+struct TraceParams;
 
 struct ThreadStats {
   TraceCounters trace;
@@ -49,6 +51,9 @@ class Renderer {
 
  private:
   void applyThreads();
+  template <class T>
+  void renderTyped(const Volume& volume, const MinMaxMap* map,
+                   const TraceParams& params, const isc_frame_buffers& fb);
 
   uint32_t mWidth, mHeight;
   glm::dmat4 mView{1.0}, mProjection{1.0};
