@@ -76,11 +76,10 @@ struct FrameT {
   explicit FrameT(const Volume& v) : sampler(v) {}
 };
 
-/// Traces pixel (x, y) of the window; returns true and its colour and depth
-/// if the ray hits a surface (misses are written by the caller).
+/// The ray of window pixel (x, y) in index space, clipped to the box and to
+/// near..far; false if it misses the box.
 template <class T>
-bool tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st, uint8_t px[4],
-                float& depthOut) noexcept {
+bool setupRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
   const double wx = x + 0.5, wy = y + 0.5;
   const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
   const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
@@ -89,21 +88,20 @@ bool tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st, uint8_t px[4],
   const double len = std::sqrt(glm::dot(dir, dir));
   if (!(len > 0.0) || !std::isfinite(len)) return false;
   dir *= 1.0 / len;
-  Ray ray;
   for (int a = 0; a < 3; ++a) {
     ray.o[a] = pn[a];
     ray.d[a] = dir[a];
   }
-  if (!clipToBox(ray, f.dims, 0.0, len)) return false;
-  ++st.raysCast;
-  double t;
-  const bool hit =
-      f.params.mode == ISC_INTERSECT_EXACT
-          ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
-          : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t);
-  if (!hit) return false;
-  ++st.raysHit;
-  const glm::dvec3 p = pn + t * dir;
+  return clipToBox(ray, f.dims, 0.0, len);
+}
+
+/// Colour and depth of the surface point at t along ray.
+template <class T>
+void shadeHit(const FrameT<T>& f, const Ray& ray, double t, uint8_t px[4],
+              float& depthOut) noexcept {
+  const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
+  const glm::dvec3 dir(ray.d[0], ray.d[1], ray.d[2]);
+  const glm::dvec3 p = o + t * dir;
   const glm::vec3 pf3(p);
   const glm::vec3 g = gradientAt(f.sampler, pf3.x, pf3.y, pf3.z);
   const glm::vec3 toEye = -glm::normalize(f.indexDirToWorld * glm::vec3(dir));
@@ -118,7 +116,72 @@ bool tracePixel(FrameT<T>& f, int x, int y, ThreadStats& st, uint8_t px[4],
     const glm::dvec4 c = f.indexToClip * ph;
     depthOut = float(0.5 * c.z / c.w + 0.5);
   }
-  return true;
+}
+
+/// Writes pixel x of a row: the hit's colour and depth, or the background
+/// and "no surface".
+template <class T>
+void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
+                const Ray* ray, bool hit, double t, ThreadStats& st) noexcept {
+  uint8_t px[4];
+  float d = f.noDepth;
+  if (hit) {
+    ++st.raysHit;
+    shadeHit(f, *ray, t, px, d);
+  }
+  if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
+  if (depth) depth[x] = d;
+}
+
+/// Traces one row of a tile. Sampled rays with min-max skipping go in
+/// pairs (traceSampledPair), so that two rays' dependency chains overlap;
+/// the others one by one.
+template <class T>
+void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
+  const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
+  uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
+  float* depth = f.depth ? reinterpret_cast<float*>(
+                               reinterpret_cast<uint8_t*>(f.depth) +
+                               row * f.depthPitch)
+                         : nullptr;
+  const bool paired = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT;
+  const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
+  Ray pending;
+  int pendingX = -1;
+  for (int x = x0; x < x1; ++x) {
+    Ray ray;
+    if (x < sx0 || x >= sx1 || !setupRay(f, x, y, ray)) {
+      writePixel(f, rgba, depth, x, nullptr, false, 0.0, st);
+      continue;
+    }
+    ++st.raysCast;
+    if (paired && pendingX < 0) {
+      pending = ray;
+      pendingX = x;
+    } else if (paired) {
+      bool hit[2];
+      double t[2];
+      traceSampledPair(f.sampler, pending, ray, f.levels, f.params, st.trace,
+                       hit, t);
+      writePixel(f, rgba, depth, pendingX, &pending, hit[0], t[0], st);
+      writePixel(f, rgba, depth, x, &ray, hit[1], t[1], st);
+      pendingX = -1;
+    } else {
+      double t = 0.0;
+      const bool hit =
+          f.params.mode == ISC_INTERSECT_EXACT
+              ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
+              : traceSampled(f.sampler, ray, f.levelsOrNull, f.params,
+                             st.trace, t);
+      writePixel(f, rgba, depth, x, &ray, hit, t, st);
+    }
+  }
+  if (pendingX >= 0) {
+    double t = 0.0;
+    const bool hit =
+        traceSampled(f.sampler, pending, f.levelsOrNull, f.params, st.trace, t);
+    writePixel(f, rgba, depth, pendingX, &pending, hit, t, st);
+  }
 }
 
 template <class T>
@@ -131,22 +194,7 @@ void tileTask(void* context, int thread) {
     const int x0 = (tile % f.tilesX) * kTile, y0 = (tile / f.tilesX) * kTile;
     const int x1 = std::min(x0 + kTile, f.width);
     const int y1 = std::min(y0 + kTile, f.height);
-    for (int y = y0; y < y1; ++y) {
-      const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
-      uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
-      float* depth = f.depth ? reinterpret_cast<float*>(
-                                   reinterpret_cast<uint8_t*>(f.depth) +
-                                   row * f.depthPitch)
-                             : nullptr;
-      const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
-      for (int x = x0; x < x1; ++x) {
-        uint8_t px[4];
-        float d;
-        const bool hit = x >= sx0 && x < sx1 && tracePixel(f, x, y, st, px, d);
-        if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
-        if (depth) depth[x] = hit ? d : f.noDepth;
-      }
-    }
+    for (int y = y0; y < y1; ++y) traceRow(f, y, x0, x1, st);
   }
 }
 

@@ -269,55 +269,70 @@ double refineSampled(const Sampler<T>& S, const float o[3], const float d[3],
   }
 }
 
-/// Sampled modes. levels == nullptr means brute force. Returns true and the
-/// index-space t of the first crossing.
-template <class T>
-bool traceSampled(const Sampler<T>& S, const Ray& ray,
-                  const LevelStack<T>* levels, const TraceParams& p,
-                  TraceCounters& c, double& tHit) noexcept {
-  const float o[3] = {float(ray.o[0]), float(ray.o[1]), float(ray.o[2])};
-  const float d[3] = {float(ray.d[0]), float(ray.d[1]), float(ray.d[2])};
-  const float t0 = float(ray.tEnter), tExit = float(ray.tExit);
-  const float step = p.step, invStep = 1.0f / p.step;
-  const float span = tExit - t0;
-  const int32_t kMax = span > 0.0f ? int32_t(span / step) : 0;
-  // One extra sample at the exit when the lattice stops short of it.
-  const int32_t kLast = kMax + ((span - float(kMax) * step) > 1e-4f ? 1 : 0);
-  auto tAt = [&](int32_t k) { return k <= kMax ? t0 + float(k) * step : tExit; };
-  const RayLanes lanes(o, d);
-  auto valueAt = [&](float t) {
-    ++c.samples;
-    return S.at(lanes.o + t * lanes.d);
-  };
+/// One ray's lattice in the sampled modes: t_k = tEnter + k step for
+/// k = 0..kMax, plus the exit itself when the lattice stops short of it.
+struct Lattice {
+  float o[3], d[3];
+  float t0, tExit, step, invStep;
+  int32_t kMax, kLast;
 
-  if (!levels || levels->count == 0) {
-    float vPrev = valueAt(tAt(0));
-    const bool inside = vPrev >= p.iso;
-    for (int32_t k = 1; k <= kLast; ++k) {
-      const float v = valueAt(tAt(k));
-      if ((v >= p.iso) != inside) {
-        tHit = refineSampled(S, o, d, tAt(k - 1), vPrev, tAt(k), v, p, c);
-        return true;
-      }
-      vPrev = v;
+  Lattice(const Ray& ray, float s) noexcept {
+    for (int a = 0; a < 3; ++a) {
+      o[a] = float(ray.o[a]);
+      d[a] = float(ray.d[a]);
     }
-    return false;
+    t0 = float(ray.tEnter);
+    tExit = float(ray.tExit);
+    step = s;
+    invStep = 1.0f / s;
+    const float span = tExit - t0;
+    kMax = span > 0.0f ? int32_t(span / step) : 0;
+    kLast = kMax + ((span - float(kMax) * step) > 1e-4f ? 1 : 0);
   }
+  float tAt(int32_t k) const noexcept {
+    return k <= kMax ? t0 + float(k) * step : tExit;
+  }
+};
 
-  // Hierarchical skipping: `level` 1..count tests nodes, 0 samples. A level
-  // whose test failed is not tried again before the end of the failed
-  // segment (blocked), so a ray does not bounce between two levels.
-  const int top = levels->count;
+/// Hierarchical min-max skipping for one ray, one operation (a node test or
+/// a level-0 run of samples) per step(), so that two rays can be advanced
+/// in turn: their dependency chains then overlap in the CPU.
+///
+/// `level` 1..count tests nodes, 0 samples. A level whose test failed is
+/// not tried again before the end of the failed segment (blocked), so a ray
+/// does not bounce between two levels.
+template <class T>
+struct SkipRay {
+  const Sampler<T>& S;
+  const LevelStack<T>& L;
+  const TraceParams& p;
+  const Lattice lat;
+  const RayLanes lanes;
   int32_t blocked[kMaxMinMaxLevels + 1] = {};
-  int level = top;
+  int level;
   int32_t k = 0;
   float vPrev = 0.0f;
   bool haveValue = false;  // vPrev holds the value at lattice point k
   int side = -1;           // -1 unknown, else whether the ray is inside
-  while (k < kLast) {
+  bool hit = false;
+  double tHit = 0.0;
+
+  SkipRay(const Sampler<T>& s, const LevelStack<T>& l, const TraceParams& tp,
+          const Ray& ray) noexcept
+      : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
+        level(l.count) {}
+
+  float valueAt(float t, TraceCounters& c) const noexcept {
+    ++c.samples;
+    return S.at(lanes.o + t * lanes.d);
+  }
+
+  /// Advances by one operation; false once the ray is done (see hit).
+  bool step(TraceCounters& c) noexcept {
+    if (k >= lat.kLast) return false;
     if (level > 0) {
-      const LevelView<T>& lv = levels->level[level - 1];
-      const float tm = t0 + float(k) * step + lv.halfStep;
+      const LevelView<T>& lv = L.level[level - 1];
+      const float tm = lat.t0 + float(k) * lat.step + lv.halfStep;
       const v4f pm = lanes.o + tm * lanes.d;
       v4i n;
       const MinMaxRange<T>& range = nodeAt(lv, pm, n);
@@ -326,36 +341,92 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
         const float tx = std::min(
-            tm + exitDistance(lv, lanes, pm, n) - 1.0f / 64.0f, tExit);
-        const int32_t kx = int32_t((tx - t0) * invStep);
+            tm + exitDistance(lv, lanes, pm, n) - 1.0f / 64.0f, lat.tExit);
+        const int32_t kx = int32_t((tx - lat.t0) * lat.invStep);
         k = std::max(k + lv.q, kx);
         haveValue = false;
         ++c.skipped;
-        if (level < top && k >= blocked[level + 1]) ++level;
+        if (level < L.count && k >= blocked[level + 1]) ++level;
       } else {
         blocked[level] = k + lv.q;
         --level;
         ++c.descended;
       }
-      continue;
+      return true;
     }
-    if (!haveValue) vPrev = valueAt(tAt(k));  // same side as before a skip
+    if (!haveValue) vPrev = valueAt(lat.tAt(k), c);  // side as before a skip
     if (side < 0) side = vPrev >= p.iso ? 1 : 0;
     const bool inside = side == 1;
-    const int32_t kEnd = std::min(k + levels->level[0].q, kLast);
+    const int32_t kEnd = std::min(k + L.level[0].q, lat.kLast);
     for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
-      const float v = valueAt(tAt(kk));
+      const float v = valueAt(lat.tAt(kk), c);
       if ((v >= p.iso) != inside) {
-        tHit = refineSampled(S, o, d, tAt(kk - 1), vPrev, tAt(kk), v, p, c);
-        return true;
+        tHit = refineSampled(S, lat.o, lat.d, lat.tAt(kk - 1), vPrev,
+                             lat.tAt(kk), v, p, c);
+        hit = true;
+        k = lat.kLast;
+        return false;
       }
       vPrev = v;
     }
     k = kEnd;
     haveValue = true;
     level = 1;
+    return true;
+  }
+};
+
+/// Sampled modes. levels == nullptr means brute force. Returns true and the
+/// index-space t of the first crossing.
+template <class T>
+bool traceSampled(const Sampler<T>& S, const Ray& ray,
+                  const LevelStack<T>* levels, const TraceParams& p,
+                  TraceCounters& c, double& tHit) noexcept {
+  if (levels && levels->count > 0) {
+    SkipRay<T> r(S, *levels, p, ray);
+    while (r.step(c)) {
+    }
+    tHit = r.tHit;
+    return r.hit;
+  }
+  const Lattice lat(ray, p.step);
+  const RayLanes lanes(lat.o, lat.d);
+  auto valueAt = [&](float t) {
+    ++c.samples;
+    return S.at(lanes.o + t * lanes.d);
+  };
+  float vPrev = valueAt(lat.tAt(0));
+  const bool inside = vPrev >= p.iso;
+  for (int32_t k = 1; k <= lat.kLast; ++k) {
+    const float v = valueAt(lat.tAt(k));
+    if ((v >= p.iso) != inside) {
+      tHit = refineSampled(S, lat.o, lat.d, lat.tAt(k - 1), vPrev, lat.tAt(k),
+                           v, p, c);
+      return true;
+    }
+    vPrev = v;
   }
   return false;
+}
+
+/// Two rays with min-max skipping, advanced in turn (same results as two
+/// traceSampled calls, bit for bit).
+template <class T>
+void traceSampledPair(const Sampler<T>& S, const Ray& ra, const Ray& rb,
+                      const LevelStack<T>& levels, const TraceParams& p,
+                      TraceCounters& c, bool hit[2], double tHit[2]) noexcept {
+  SkipRay<T> a(S, levels, p, ra), b(S, levels, p, rb);
+  bool liveA = true, liveB = true;
+  while (liveA && liveB) {
+    liveA = a.step(c);
+    liveB = b.step(c);
+  }
+  while (liveA) liveA = a.step(c);
+  while (liveB) liveB = b.step(c);
+  hit[0] = a.hit;
+  hit[1] = b.hit;
+  tHit[0] = a.tHit;
+  tHit[1] = b.tHit;
 }
 
 /// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
