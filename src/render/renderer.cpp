@@ -134,8 +134,8 @@ void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
 }
 
 /// Traces one row of a tile. Sampled rays with min-max skipping go in
-/// pairs (traceSampledPair), so that two rays' dependency chains overlap;
-/// the others one by one.
+/// batches (traceSampledBatch), so that several rays' dependency chains
+/// overlap; the others one by one.
 template <class T>
 void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
   const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
@@ -144,10 +144,20 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
                                reinterpret_cast<uint8_t*>(f.depth) +
                                row * f.depthPitch)
                          : nullptr;
-  const bool paired = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT;
+  const bool batched = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT;
   const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
-  Ray pending;
-  int pendingX = -1;
+  Ray batch[kBatch];
+  int batchX[kBatch];
+  int queued = 0;
+  auto flush = [&] {
+    bool hit[kBatch];
+    double t[kBatch];
+    traceSampledBatch(f.sampler, batch, queued, f.levels, f.params, st.trace,
+                      hit, t);
+    for (int i = 0; i < queued; ++i)
+      writePixel(f, rgba, depth, batchX[i], &batch[i], hit[i], t[i], st);
+    queued = 0;
+  };
   for (int x = x0; x < x1; ++x) {
     Ray ray;
     if (x < sx0 || x >= sx1 || !setupRay(f, x, y, ray)) {
@@ -155,33 +165,21 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
       continue;
     }
     ++st.raysCast;
-    if (paired && pendingX < 0) {
-      pending = ray;
-      pendingX = x;
-    } else if (paired) {
-      bool hit[2];
-      double t[2];
-      traceSampledPair(f.sampler, pending, ray, f.levels, f.params, st.trace,
-                       hit, t);
-      writePixel(f, rgba, depth, pendingX, &pending, hit[0], t[0], st);
-      writePixel(f, rgba, depth, x, &ray, hit[1], t[1], st);
-      pendingX = -1;
-    } else {
-      double t = 0.0;
-      const bool hit =
-          f.params.mode == ISC_INTERSECT_EXACT
-              ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
-              : traceSampled(f.sampler, ray, f.levelsOrNull, f.params,
-                             st.trace, t);
-      writePixel(f, rgba, depth, x, &ray, hit, t, st);
+    if (batched) {
+      batch[queued] = ray;
+      batchX[queued++] = x;
+      if (queued == kBatch) flush();
+      continue;
     }
-  }
-  if (pendingX >= 0) {
     double t = 0.0;
     const bool hit =
-        traceSampled(f.sampler, pending, f.levelsOrNull, f.params, st.trace, t);
-    writePixel(f, rgba, depth, pendingX, &pending, hit, t, st);
+        f.params.mode == ISC_INTERSECT_EXACT
+            ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
+            : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace,
+                           t);
+    writePixel(f, rgba, depth, x, &ray, hit, t, st);
   }
+  if (queued > 0) flush();
 }
 
 template <class T>

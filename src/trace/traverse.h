@@ -409,24 +409,30 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
   return false;
 }
 
-/// Two rays with min-max skipping, advanced in turn (same results as two
-/// traceSampled calls, bit for bit).
+/// Up to kBatch rays with min-max skipping, advanced in turn so that their
+/// dependency chains overlap in the CPU (same results as one traceSampled
+/// call per ray, bit for bit).
+constexpr int kBatch = 4;
+
 template <class T>
-void traceSampledPair(const Sampler<T>& S, const Ray& ra, const Ray& rb,
-                      const LevelStack<T>& levels, const TraceParams& p,
-                      TraceCounters& c, bool hit[2], double tHit[2]) noexcept {
-  SkipRay<T> a(S, levels, p, ra), b(S, levels, p, rb);
-  bool liveA = true, liveB = true;
-  while (liveA && liveB) {
-    liveA = a.step(c);
-    liveB = b.step(c);
+void traceSampledBatch(const Sampler<T>& S, const Ray* rays, int n,
+                       const LevelStack<T>& levels, const TraceParams& p,
+                       TraceCounters& c, bool hit[], double tHit[]) noexcept {
+  SkipRay<T> r[kBatch] = {
+      SkipRay<T>(S, levels, p, rays[0]),
+      SkipRay<T>(S, levels, p, rays[n > 1 ? 1 : 0]),
+      SkipRay<T>(S, levels, p, rays[n > 2 ? 2 : 0]),
+      SkipRay<T>(S, levels, p, rays[n > 3 ? 3 : 0])};
+  bool live[kBatch];
+  int alive = n;
+  for (int i = 0; i < kBatch; ++i) live[i] = i < n;
+  while (alive > 0)
+    for (int i = 0; i < kBatch; ++i)
+      if (live[i] && !(live[i] = r[i].step(c))) --alive;
+  for (int i = 0; i < n; ++i) {
+    hit[i] = r[i].hit;
+    tHit[i] = r[i].tHit;
   }
-  while (liveA) liveA = a.step(c);
-  while (liveB) liveB = b.step(c);
-  hit[0] = a.hit;
-  hit[1] = b.hit;
-  tHit[0] = a.tHit;
-  tHit[1] = b.tHit;
 }
 
 /// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
