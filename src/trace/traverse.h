@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <new>
 #include <type_traits>
 
 #if defined(__SSE__)
@@ -418,11 +419,12 @@ template <class T>
 void traceSampledBatch(const Sampler<T>& S, const Ray* rays, int n,
                        const LevelStack<T>& levels, const TraceParams& p,
                        TraceCounters& c, bool hit[], double tHit[]) noexcept {
-  SkipRay<T> r[kBatch] = {
-      SkipRay<T>(S, levels, p, rays[0]),
-      SkipRay<T>(S, levels, p, rays[n > 1 ? 1 : 0]),
-      SkipRay<T>(S, levels, p, rays[n > 2 ? 2 : 0]),
-      SkipRay<T>(S, levels, p, rays[n > 3 ? 3 : 0])};
+  // SkipRay holds references, so it is built in place; it is trivially
+  // destructible, so nothing is torn down.
+  static_assert(std::is_trivially_destructible_v<SkipRay<T>>);
+  alignas(SkipRay<T>) unsigned char storage[kBatch * sizeof(SkipRay<T>)];
+  SkipRay<T>* r = reinterpret_cast<SkipRay<T>*>(storage);
+  for (int i = 0; i < n; ++i) new (&r[i]) SkipRay<T>(S, levels, p, rays[i]);
   bool live[kBatch];
   int alive = n;
   for (int i = 0; i < kBatch; ++i) live[i] = i < n;
