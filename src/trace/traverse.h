@@ -329,7 +329,8 @@ struct SkipRay {
   }
 
   /// Advances by one operation; false once the ray is done (see hit).
-  bool step(TraceCounters& c) noexcept {
+  /// Inlined into the batch loop: a call per node test costs ~10%.
+  __attribute__((always_inline)) bool step(TraceCounters& c) noexcept {
     if (k >= lat.kLast) return false;
     if (level > 0) {
       const LevelView<T>& lv = L.level[level - 1];
