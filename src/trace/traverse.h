@@ -72,8 +72,7 @@ template <class T>
 struct LevelView {
   const MinMaxRange<T>* nodes;
   float invSize;       // 1 / m_L
-  int last[3];         // count - 1 per axis
-  v4f lastF;           // float(last), lane 3 zero
+  v4f lastF;           // last node index per axis (count - 1), lane 3 zero
   int64_t sy, sz;      // node strides
   int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
@@ -103,10 +102,7 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
     LevelView<T>& v = out.level[l];
     v.nodes = typed.nodes(l);
     v.invSize = 1.0f / float(lv.size);
-    for (int a = 0; a < 3; ++a) {
-      v.last[a] = lv.count[a] - 1;
-      v.lastF[a] = float(v.last[a]);
-    }
+    for (int a = 0; a < 3; ++a) v.lastF[a] = float(lv.count[a] - 1);
     v.lastF[3] = 0.0f;
     v.sy = lv.strideY;
     v.sz = lv.strideZ;
@@ -137,18 +133,16 @@ struct TraceParams {
 template <class T>
 struct Sampler {
   VoxelGrid<T> g;
-  float hi[3];      // n - 1
   int cellMax[3];   // max(n - 2, 0)
   int64_t next[3];  // byte offset to the next voxel (0 on a flat axis)
-  v4f hiV;          // hi, lane 3 zero
+  v4f hiV;          // n - 1 per axis, lane 3 zero
   v4f cellMaxF;     // cellMax, lane 3 zero
 
   explicit Sampler(const Volume& v) : g(v.grid<T>()) {
     for (int a = 0; a < 3; ++a) {
-      hi[a] = float(v.dim(a) - 1);
       cellMax[a] = std::max(v.dim(a) - 2, 0);
       next[a] = v.dim(a) > 1 ? v.stride(a) : 0;
-      hiV[a] = hi[a];
+      hiV[a] = float(v.dim(a) - 1);
       cellMaxF[a] = float(cellMax[a]);
     }
     hiV[3] = 0.0f;
