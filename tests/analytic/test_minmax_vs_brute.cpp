@@ -397,16 +397,7 @@ TEST(MinmaxVsBrute, SampleCtHeadIdentical) {
   CtSample ct;
   std::string err;
   ASSERT_TRUE(loadCtSample(&ct, &err)) << err << " (the shipped sample under tests/data)";
-  isc_volume_desc d;
-  isc_volume_desc_init(&d);
-  d.type = ISC_VOXEL_INT16;
-  d.data = ct.voxels.data();
-  d.data_bytes = ct.voxels.size() * 2;
-  for (int k = 0; k < 3; ++k) {
-    d.dims[k] = uint64_t(ct.dims[k]);
-    d.spacing[k] = ct.spacing[k];
-  }
-  VolumePtr vol(isc_volume_create(&d));
+  VolumePtr vol = ctVolume(ct);
   ASSERT_TRUE(vol) << isc_last_error_message();
   const uint32_t w = 64, h = 64;
   RendererPtr r(isc_renderer_create(w, h));

@@ -79,16 +79,7 @@ TEST(Threads, SameImageForAnyThreadCountCtSample) {
   CtSample ct;
   std::string err;
   ASSERT_TRUE(loadCtSample(&ct, &err)) << err;
-  isc_volume_desc d;
-  isc_volume_desc_init(&d);
-  d.type = ISC_VOXEL_INT16;
-  d.data = ct.voxels.data();
-  d.data_bytes = ct.voxels.size() * 2;
-  for (int k = 0; k < 3; ++k) {
-    d.dims[k] = uint64_t(ct.dims[k]);
-    d.spacing[k] = ct.spacing[k];
-  }
-  VolumePtr vol(isc_volume_create(&d));
+  VolumePtr vol = ctVolume(ct);
   ASSERT_TRUE(vol) << isc_last_error_message();
   Vec3 lo(0, 0, 0), hi(254, 254, 232);
   checkThreads(vol.get(), orbitCamera(lo, hi, 30, 20, 30, 1.0, 3.0), -500, 97, 131,

@@ -141,4 +141,17 @@ const char *intersectName(int m) {
   }
 }
 
+VolumePtr ctVolume(const CtSample &ct) {
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = ISC_VOXEL_INT16;
+  d.data = ct.voxels.data();
+  d.data_bytes = ct.voxels.size() * 2;
+  for (int k = 0; k < 3; ++k) {
+    d.dims[k] = uint64_t(ct.dims[k]);
+    d.spacing[k] = ct.spacing[k];
+  }
+  return VolumePtr(isc_volume_create(&d));
+}
+
 }  // namespace isct

@@ -13,6 +13,7 @@
 #include "isocast.h"
 #include "mat.h"
 #include "reference_tracer.h"
+#include "test_io.h"
 #include "volumes.h"
 
 namespace isct {
@@ -74,6 +75,10 @@ isc_status setSurface(isc_renderer *r, double iso, float red = 0.9f, float green
 
 const char *methodName(int method);
 const char *intersectName(int mode);
+
+/** A zero-copy int16 volume over the shipped CT sample (`ct` must outlive
+ *  it); NULL on failure, with isc_last_error_message() saying why. */
+VolumePtr ctVolume(const CtSample &ct);
 
 }  // namespace isct
 
