@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(isocast VERSION 0.1.0 LANGUAGES C CXX)
+project(isocast VERSION 0.2.0 LANGUAGES C CXX)
 
 option(ISC_WITH_OSMESA "Build the OpenGL 1.x depth pass on OSMesa" ON)
 option(ISC_BUILD_TESTS "Build the tests" ON)
@@ -36,7 +36,8 @@ file(GLOB ISC_CORE_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/src/accel/*.cpp
   ${PROJECT_SOURCE_DIR}/src/trace/*.cpp
   ${PROJECT_SOURCE_DIR}/src/shade/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/render/*.cpp)
+  ${PROJECT_SOURCE_DIR}/src/render/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/bsurf/*.cpp)
 file(GLOB ISC_CAPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/capi/*.cpp)
 
 # The core as a static library, so unit tests can link its internals.
@@ -48,6 +49,14 @@ set_target_properties(isocast_core PROPERTIES POSITION_INDEPENDENT_CODE ON
 find_path(GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
 target_include_directories(isocast_core PRIVATE ${GLM_INCLUDE_DIR})
 target_link_libraries(isocast_core PUBLIC Threads::Threads)
+# All GL code lives in src/gl/; without OSMesa the CPU rasterizer does its work.
+if(ISC_WITH_OSMESA)
+  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+  file(GLOB ISC_GL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/gl/*.cpp)
+  target_sources(isocast_core PRIVATE ${ISC_GL_SOURCES})
+  target_link_libraries(isocast_core PUBLIC PkgConfig::OSMESA)
+  target_compile_definitions(isocast_core PUBLIC ISC_HAVE_OSMESA=1)
+endif()
 
 add_library(isocast SHARED ${ISC_CAPI_SOURCES})
 target_link_libraries(isocast PRIVATE isocast_core)

@@ -72,6 +72,15 @@ extern "C" {
 unsigned isc_version_number(void) { return ISC_VERSION_NUMBER; }
 const char* isc_version_string(void) { return ISC_VERSION_STRING; }
 
+int isc_has_feature(int feature) {
+#ifdef ISC_HAVE_OSMESA
+  return feature == ISC_FEATURE_OSMESA ? 1 : 0;
+#else
+  (void)feature;
+  return 0;
+#endif
+}
+
 const char* isc_status_string(isc_status status) {
   switch (isc::enumBits(status)) {
     case ISC_OK: return "ISC_OK: success";

@@ -86,14 +86,14 @@ extern "C" {
 /** Major version: changes only with an ABI break. */
 #define ISC_VERSION_MAJOR 0
 /** Minor version: new API, ABI compatible. */
-#define ISC_VERSION_MINOR 1
+#define ISC_VERSION_MINOR 2
 /** Patch version: fixes only. */
 #define ISC_VERSION_PATCH 0
 /** MAJOR*10000 + MINOR*100 + PATCH of this header. */
 #define ISC_VERSION_NUMBER \
   (ISC_VERSION_MAJOR * 10000 + ISC_VERSION_MINOR * 100 + ISC_VERSION_PATCH)
 /** The version of this header as "MAJOR.MINOR.PATCH". */
-#define ISC_VERSION_STRING "0.1.0"
+#define ISC_VERSION_STRING "0.2.0"
 
 /**
  * \brief The version number of the linked library (same encoding as
@@ -104,6 +104,16 @@ ISC_API unsigned isc_version_number(void);
 
 /** \brief The linked library's version as a static string. Since v0.1. */
 ISC_API const char *isc_version_string(void);
+
+/** \brief Optional parts chosen when the library was built. */
+typedef enum isc_feature {
+  /** OpenGL through OSMesa: ISC_POLY_GL is available. */
+  ISC_FEATURE_OSMESA = 1
+} isc_feature;
+
+/** \brief 1 if the linked library has the feature, else 0 (also for an
+ *         unknown value). Thread-safe. Since v0.2. */
+ISC_API int isc_has_feature(int feature);
 
 /* ======================================================================== */
 /*  Status codes                                                            */
@@ -336,11 +346,15 @@ typedef enum isc_method {
   ISC_METHOD_BRUTE = 0,
   /** Hierarchical LF min-max map skipping (the paper's section 4). */
   ISC_METHOD_MINMAX = 1,
-  /** Polygon-assisted ray casting. Reserved: ISC_ERROR_UNSUPPORTED. */
+  /** Polygon-assisted ray casting (Sobierajski and Avila; the paper's
+   *  case 2): rays sample only between the nearest front face and the
+   *  farthest back face of the macrocells whose range holds the isovalue. */
   ISC_METHOD_PARC = 2,
-  /** Image-space bounding surface. Reserved: ISC_ERROR_UNSUPPORTED. */
+  /** Image-space bounding surface (the paper's case 3): each ray starts
+   *  where the surface built from the previous frame's depth says, then
+   *  samples without skipping. See docs/bsurf.md. */
   ISC_METHOD_ISBS = 3,
-  /** ISBS + min-max + bricking. Reserved: ISC_ERROR_UNSUPPORTED. */
+  /** Bounding surface + min-max skipping + bricked voxels (case 4). */
   ISC_METHOD_ISBS_FULL = 4
 } isc_method;
 
@@ -357,6 +371,29 @@ typedef enum isc_intersect {
   ISC_INTERSECT_EXACT = 3
 } isc_intersect;
 
+/** \brief Who draws the bounding surface and PARC's faces
+ *         (ISC_PARAM_POLY_BACKEND). Both give the same depth within the
+ *         24-bit depth precision. */
+typedef enum isc_poly_backend {
+  /** The library's own rasterizer on the renderer's threads. */
+  ISC_POLY_CPU = 0,
+  /** OpenGL 1.x fixed function on an OSMesa context owned by the renderer,
+   *  created on first use. ISC_ERROR_UNSUPPORTED when the library was built
+   *  without OSMesa (isc_has_feature(ISC_FEATURE_OSMESA) tells). */
+  ISC_POLY_GL = 1
+} isc_poly_backend;
+
+/** \brief Whether the voxels are read from a bricked copy (ISC_PARAM_BRICK). */
+typedef enum isc_brick_mode {
+  /** Bricked for ISC_METHOD_ISBS_FULL only (the default). */
+  ISC_BRICK_AUTO = 0,
+  /** Never: always the caller's layout. */
+  ISC_BRICK_OFF = 1,
+  /** Always: the volume builds (once) and keeps a bricked copy, counted by
+   *  isc_volume_memory_bytes(). */
+  ISC_BRICK_ON = 2
+} isc_brick_mode;
+
 /**
  * \brief Renderer parameters. Explicit values, grouped by hundreds; never
  *        renumbered. Each says its type (int or float), default and bounds
@@ -364,9 +401,7 @@ typedef enum isc_intersect {
  */
 typedef enum isc_param {
   /* --- traversal, 100s --- */
-  /** int isc_method; default ISC_METHOD_MINMAX. Bounds [0, 4], of which
-   *  2..4 (parc, isbs, isbs-full) are reserved in this version and give
-   *  ISC_ERROR_UNSUPPORTED. */
+  /** int isc_method; default ISC_METHOD_MINMAX. Bounds [0, 4]. */
   ISC_PARAM_METHOD = 100,
   /** int isc_intersect; default ISC_INTERSECT_LINEAR. */
   ISC_PARAM_INTERSECT = 101,
@@ -385,6 +420,24 @@ typedef enum isc_param {
   /** int, worker threads; 0 (default) = all cores, 1 = the calling thread
    *  only. Bounds [0, 256]. */
   ISC_PARAM_THREADS = 106,
+  /** int isc_brick_mode; default ISC_BRICK_AUTO. Bounds [0, 2]. */
+  ISC_PARAM_BRICK = 107,
+
+  /* --- bounding surface and PARC, 300s --- */
+  /** int isc_poly_backend; default ISC_POLY_CPU (on llvmpipe the faster one,
+   *  docs/results.md). Bounds [0, 1]. */
+  ISC_PARAM_POLY_BACKEND = 300,
+  /** int, bounding-surface block k: one rectangle per k x k pixels at
+   *  their nearest depth; default 1 (per pixel), bounds [1, 16]. */
+  ISC_PARAM_BSURF_BLOCK = 301,
+  /** float, voxels each ray starts before the bounding surface, against
+   *  features thinner than a pixel; default 2, bounds [0, 1024]. */
+  ISC_PARAM_BSURF_MARGIN = 302,
+  /** float, degrees: a view rotated more than this from the previous frame
+   *  is rendered as a full frame; default 30, bounds [0, 180]. */
+  ISC_PARAM_BSURF_MAX_ANGLE = 303,
+  /** int, PARC macrocell size in cells per side; default 4, bounds [2, 16]. */
+  ISC_PARAM_PARC_CELL = 304,
 
   /* --- shading, 200s --- */
   /** float, ambient coefficient; default 0.15, bounds [0, 1]. */

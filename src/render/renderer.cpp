@@ -354,6 +354,17 @@ void Renderer::setInt(int param, int32_t value) {
     case ISC_PARAM_INTERSECT: mIntersect = isc_intersect(value); break;
     case ISC_PARAM_SECANT_STEPS: mSecantSteps = value; break;
     case ISC_PARAM_MINMAX_NODE: mNode = value; break;
+    case ISC_PARAM_BRICK: mBrick = isc_brick_mode(value); break;
+    case ISC_PARAM_POLY_BACKEND:
+#ifndef ISC_HAVE_OSMESA
+      if (value == ISC_POLY_GL)
+        fail(ISC_ERROR_UNSUPPORTED,
+             "poly_backend gl: this library was built without OSMesa");
+#endif
+      mPolyBackend = isc_poly_backend(value);
+      break;
+    case ISC_PARAM_BSURF_BLOCK: mBsurfBlock = value; break;
+    case ISC_PARAM_PARC_CELL: mParcCell = value; break;
     case ISC_PARAM_THREADS: {
       const int old = mThreads;
       mThreads = value;
@@ -377,6 +388,8 @@ void Renderer::setFloat(int param, float value) {
   switch (param) {
     case ISC_PARAM_STEP: mStep = value; break;
     case ISC_PARAM_MINMAX_BETA: mBeta = value; break;
+    case ISC_PARAM_BSURF_MARGIN: mBsurfMargin = value; break;
+    case ISC_PARAM_BSURF_MAX_ANGLE: mBsurfMaxAngle = value; break;
     case ISC_PARAM_AMBIENT: mMaterial.ambient = value; break;
     case ISC_PARAM_DIFFUSE: mMaterial.diffuse = value; break;
     case ISC_PARAM_SPECULAR: mMaterial.specular = value; break;
@@ -393,6 +406,10 @@ int32_t Renderer::getInt(int param) const {
     case ISC_PARAM_SECANT_STEPS: return mSecantSteps;
     case ISC_PARAM_MINMAX_NODE: return mNode;
     case ISC_PARAM_THREADS: return mThreads;
+    case ISC_PARAM_BRICK: return mBrick;
+    case ISC_PARAM_POLY_BACKEND: return mPolyBackend;
+    case ISC_PARAM_BSURF_BLOCK: return mBsurfBlock;
+    case ISC_PARAM_PARC_CELL: return mParcCell;
     default: return 0;
   }
 }
@@ -402,6 +419,8 @@ float Renderer::getFloat(int param) const {
   switch (param) {
     case ISC_PARAM_STEP: return mStep;
     case ISC_PARAM_MINMAX_BETA: return mBeta;
+    case ISC_PARAM_BSURF_MARGIN: return mBsurfMargin;
+    case ISC_PARAM_BSURF_MAX_ANGLE: return mBsurfMaxAngle;
     case ISC_PARAM_AMBIENT: return mMaterial.ambient;
     case ISC_PARAM_DIFFUSE: return mMaterial.diffuse;
     case ISC_PARAM_SPECULAR: return mMaterial.specular;

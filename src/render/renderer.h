@@ -68,6 +68,12 @@ class Renderer {
   int mNode = 8;
   float mBeta = 0.0f;
   int mThreads = 0;
+  isc_brick_mode mBrick = ISC_BRICK_AUTO;
+  isc_poly_backend mPolyBackend = ISC_POLY_CPU;
+  int mBsurfBlock = 1;
+  float mBsurfMargin = 2.0f;
+  float mBsurfMaxAngle = 30.0f;
+  int mParcCell = 4;
   ThreadPool mPool;
   std::vector<ThreadStats> mThreadStats;
   std::vector<int> mSpans;  // per row, the pixel span the box may cover

@@ -8,11 +8,16 @@ namespace isc {
 
 /// o + t d in index space, d of unit length (so t counts voxels);
 /// [tEnter, tExit] is the part inside the box [0,n-1]^3 and the clip range.
+/// [tStart, tStop] within it is the part to search (the bounding surface
+/// and PARC narrow it); the sample lattice stays anchored at tEnter, so a
+/// narrowed ray takes the same samples as the full one.
 struct Ray {
   double o[3];
   double d[3];
   double tEnter;
   double tExit;
+  double tStart;
+  double tStop;
 };
 
 /// Clips [tMin, tMax] to the box [0, dims-1]; false if nothing is left.
@@ -38,8 +43,8 @@ inline bool clipToBox(Ray& r, const int dims[3], double tMin,
     t1 = tb < t1 ? tb : t1;
   }
   if (!(t0 <= t1)) return false;
-  r.tEnter = t0;
-  r.tExit = t1;
+  r.tEnter = r.tStart = t0;
+  r.tExit = r.tStop = t1;
   return true;
 }
 

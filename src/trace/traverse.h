@@ -266,10 +266,12 @@ double refineSampled(const Sampler<T>& S, const float o[3], const float d[3],
 
 /// One ray's lattice in the sampled modes: t_k = tEnter + k step for
 /// k = 0..kMax, plus the exit itself when the lattice stops short of it.
+/// The search covers k = kFirst..kLast: the lattice points bracketing
+/// [tStart, tStop].
 struct Lattice {
   float o[3], d[3];
   float t0, tExit, step, invStep;
-  int32_t kMax, kLast;
+  int32_t kMax, kLast, kFirst;
 
   Lattice(const Ray& ray, float s) noexcept {
     for (int a = 0; a < 3; ++a) {
@@ -283,6 +285,12 @@ struct Lattice {
     const float span = tExit - t0;
     kMax = span > 0.0f ? int32_t(span / step) : 0;
     kLast = kMax + ((span - float(kMax) * step) > 1e-4f ? 1 : 0);
+    kFirst = 0;
+    if (ray.tStart > ray.tEnter)
+      kFirst = std::min(kLast, int32_t(float(ray.tStart - ray.tEnter) * invStep));
+    if (ray.tStop < ray.tExit)
+      kLast = std::max(kFirst, std::min(kLast, int32_t(std::ceil(
+                                            float(ray.tStop - ray.tEnter) * invStep))));
   }
   float tAt(int32_t k) const noexcept {
     return k <= kMax ? t0 + float(k) * step : tExit;
@@ -305,7 +313,7 @@ struct SkipRay {
   const RayLanes lanes;
   int32_t blocked[kMaxMinMaxLevels + 1] = {};
   int level;
-  int32_t k = 0;
+  int32_t k;
   float vPrev = 0.0f;
   bool haveValue = false;  // vPrev holds the value at lattice point k
   int side = -1;           // -1 unknown, else whether the ray is inside
@@ -315,7 +323,7 @@ struct SkipRay {
   SkipRay(const Sampler<T>& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
-        level(l.count) {}
+        level(l.count), k(lat.kFirst) {}
 
   float valueAt(float t, TraceCounters& c) const noexcept {
     ++c.samples;
@@ -391,9 +399,9 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
     ++c.samples;
     return S.at(lanes.o + t * lanes.d);
   };
-  float vPrev = valueAt(lat.tAt(0));
+  float vPrev = valueAt(lat.tAt(lat.kFirst));
   const bool inside = vPrev >= p.iso;
-  for (int32_t k = 1; k <= lat.kLast; ++k) {
+  for (int32_t k = lat.kFirst + 1; k <= lat.kLast; ++k) {
     const float v = valueAt(lat.tAt(k));
     if ((v >= p.iso) != inside) {
       tHit = refineSampled(S, lat.o, lat.d, lat.tAt(k - 1), vPrev, lat.tAt(k),
@@ -505,9 +513,9 @@ bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
                 const TraceParams& p, TraceCounters& c,
                 double& tHit) noexcept {
   const double iso = p.iso;
-  double tDone = r.tEnter;
+  double tDone = r.tStart;
   if (!levels || levels->count == 0)
-    return walkCells(S.g, S.cellMax, r, iso, r.tEnter, r.tExit, c, tHit,
+    return walkCells(S.g, S.cellMax, r, iso, r.tStart, r.tStop, c, tHit,
                      tDone);
   const int top = levels->count;
   const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
@@ -515,8 +523,8 @@ bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
   const RayLanes lanes(of, df);
   double blocked[kMaxMinMaxLevels + 1] = {};
   int level = top;
-  double a = r.tEnter;
-  while (a < r.tExit) {
+  double a = r.tStart;
+  while (a < r.tStop) {
     if (level > 0) {
       const LevelView<T>& lv = levels->level[level - 1];
       const double tm = a + 0.5 * lv.s;
@@ -536,8 +544,8 @@ bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
       continue;
     }
     // Start a hair early: rounding must not drop a sliver of the segment.
-    if (walkCells(S.g, S.cellMax, r, iso, std::max(r.tEnter, a - 1e-4),
-                  a + levels->level[0].s, c, tHit, tDone))
+    if (walkCells(S.g, S.cellMax, r, iso, std::max(r.tStart, a - 1e-4),
+                  std::min(a + levels->level[0].s, r.tStop), c, tHit, tDone))
       return true;
     a = std::max(tDone, a + levels->level[0].s);
     level = 1;

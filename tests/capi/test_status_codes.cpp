@@ -824,12 +824,18 @@ const ParamDoc kParams[] = {
     {ISC_PARAM_MINMAX_NODE, "MINMAX_NODE", false, 2, 64, 8},
     {ISC_PARAM_MINMAX_BETA, "MINMAX_BETA", true, 0, 64, 0},
     {ISC_PARAM_THREADS, "THREADS", false, 0, 256, 0},
+    {ISC_PARAM_BRICK, "BRICK", false, 0, 2, ISC_BRICK_AUTO},
+    {ISC_PARAM_POLY_BACKEND, "POLY_BACKEND", false, 0, 1, ISC_POLY_CPU},
+    {ISC_PARAM_BSURF_BLOCK, "BSURF_BLOCK", false, 1, 16, 1},
+    {ISC_PARAM_BSURF_MARGIN, "BSURF_MARGIN", true, 0, 1024, 2},
+    {ISC_PARAM_BSURF_MAX_ANGLE, "BSURF_MAX_ANGLE", true, 0, 180, 30},
+    {ISC_PARAM_PARC_CELL, "PARC_CELL", false, 2, 16, 4},
     {ISC_PARAM_AMBIENT, "AMBIENT", true, 0, 1, 0.15},
     {ISC_PARAM_DIFFUSE, "DIFFUSE", true, 0, 1, 0.75},
     {ISC_PARAM_SPECULAR, "SPECULAR", true, 0, 1, 0.25},
     {ISC_PARAM_SHININESS, "SHININESS", true, 1, 1024, 32},
 };
-const int kUnknownParams[] = {0, -1, 99, 107, 150, 199, 204, 300, 999, 0x7FFFFFFF};
+const int kUnknownParams[] = {0, -1, 99, 108, 150, 199, 204, 299, 305, 999, 0x7FFFFFFF};
 
 TEST(ParamBounds, EveryParameterAsDocumented) {
   for (const ParamDoc &d : kParams) {

@@ -15,7 +15,7 @@ namespace {
 
 TEST(Ray, ClipsAxisAlignedAndDegenerateRays) {
   const int dims[3] = {10, 5, 1};
-  Ray r{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};
+  Ray r{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0, 0, 0};
   ASSERT_TRUE(clipToBox(r, dims, 0.0, 100.0));
   EXPECT_DOUBLE_EQ(r.tEnter, 3.0);
   EXPECT_DOUBLE_EQ(r.tExit, 12.0);
@@ -23,7 +23,7 @@ TEST(Ray, ClipsAxisAlignedAndDegenerateRays) {
   EXPECT_FALSE(clipToBox(off, dims, 0.0, 100.0));
   Ray edge{{-3.0, 4.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};  // on the y = 4 face
   EXPECT_TRUE(clipToBox(edge, dims, 0.0, 100.0));
-  Ray shortRay{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};
+  Ray shortRay{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0, 0, 0};
   EXPECT_FALSE(clipToBox(shortRay, dims, 0.0, 2.0));
 }
 
