@@ -37,7 +37,8 @@ file(GLOB ISC_CORE_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/src/trace/*.cpp
   ${PROJECT_SOURCE_DIR}/src/shade/*.cpp
   ${PROJECT_SOURCE_DIR}/src/render/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/bsurf/*.cpp)
+  ${PROJECT_SOURCE_DIR}/src/bsurf/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/gl/*.cpp)
 file(GLOB ISC_CAPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/capi/*.cpp)
 
 # The core as a static library, so unit tests can link its internals.
@@ -52,8 +53,6 @@ target_link_libraries(isocast_core PUBLIC Threads::Threads)
 # All GL code lives in src/gl/; without OSMesa the CPU rasterizer does its work.
 if(ISC_WITH_OSMESA)
   pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-  file(GLOB ISC_GL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/gl/*.cpp)
-  target_sources(isocast_core PRIVATE ${ISC_GL_SOURCES})
   target_link_libraries(isocast_core PUBLIC PkgConfig::OSMESA)
   target_compile_definitions(isocast_core PUBLIC ISC_HAVE_OSMESA=1)
 endif()

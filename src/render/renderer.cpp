@@ -40,6 +40,22 @@ glm::dmat4 toMat(const double* m) {
   return r;
 }
 
+}  // namespace
+
+/// What the polygon pass hands to the ray setup, and where a bounding-
+/// surface frame saves its depth for the next one.
+struct Renderer::PolyFrame {
+  const SurfaceStart* start = nullptr;  // isbs: start rays at the surface
+  const SurfaceStart* parc = nullptr;   // parc: nearest faces (and far)
+  const float* parcFar[PolyPass::kMaxParts] = {};
+  double parcPad = 0.0;  // voxels added on both sides of [near, far]
+  float* saveZ = nullptr;  // isbs: this frame's depth, for the next
+  uint8_t* saveKind = nullptr;
+  glm::dmat4 fitted{1.0};
+};
+
+namespace {
+
 /// Everything a tile task needs, for voxel type T.
 template <class T>
 struct FrameT {
@@ -72,6 +88,7 @@ struct FrameT {
                      // see the box (screenSpans)
   std::atomic<int> nextTile{0};
   ThreadStats* stats;
+  const Renderer::PolyFrame* poly;
 
   explicit FrameT(const Volume& v) : sampler(v) {}
 };
@@ -121,7 +138,7 @@ void shadeHit(const FrameT<T>& f, const Ray& ray, double t, uint8_t px[4],
 /// Writes pixel x of a row: the hit's colour and depth, or the background
 /// and "no surface".
 template <class T>
-void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
+void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x, int y,
                 const Ray* ray, bool hit, double t, ThreadStats& st) noexcept {
   uint8_t px[4];
   float d = f.noDepth;
@@ -131,6 +148,37 @@ void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
   }
   if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
   if (depth) depth[x] = d;
+  if (f.poly->saveZ) {
+    // The hit, or for a miss the exit: what the next frame may skip.
+    const size_t i = size_t(y) * size_t(f.width) + size_t(x);
+    f.poly->saveKind[i] = ray ? (hit ? kHit : kMiss) : kNoBox;
+    if (ray) {
+      const double ts = hit ? t : ray->tExit;
+      const glm::dvec4 c =
+          f.poly->fitted * glm::dvec4(ray->o[0] + ts * ray->d[0],
+                                      ray->o[1] + ts * ray->d[1],
+                                      ray->o[2] + ts * ray->d[2], 1.0);
+      f.poly->saveZ[i] = float(0.5 * c.z / c.w + 0.5);
+    }
+  }
+}
+
+/// Narrows ray to what the polygon pass allows; false if it rules it out.
+template <class T>
+bool narrowRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
+  const Renderer::PolyFrame& p = *f.poly;
+  if (p.start) return p.start->apply(x, y, ray);
+  if (!p.parc) return true;
+  const size_t i = size_t(y) * size_t(f.width) + size_t(x);
+  const float zNear = p.parc->nearest(i);
+  if (!(zNear < 1.0f)) return false;  // no active macrocell along the ray
+  float zFar = p.parcFar[0][i];
+  for (int k = 1; k < p.parc->partCount; ++k) zFar = std::max(zFar, p.parcFar[k][i]);
+  const double t0 = p.parc->tAt(x, y, zNear, ray) - p.parcPad;
+  const double t1 = p.parc->tAt(x, y, zFar, ray) + p.parcPad;
+  if (std::isfinite(t0)) ray.tStart = std::max(ray.tEnter, std::min(t0, ray.tExit));
+  if (std::isfinite(t1)) ray.tStop = std::min(ray.tExit, std::max(t1, ray.tStart));
+  return true;
 }
 
 /// Traces one row of a tile. Sampled rays with min-max skipping go in
@@ -155,13 +203,18 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
     traceSampledBatch(f.sampler, batch, queued, f.levels, f.params, st.trace,
                       hit, t);
     for (int i = 0; i < queued; ++i)
-      writePixel(f, rgba, depth, batchX[i], &batch[i], hit[i], t[i], st);
+      writePixel(f, rgba, depth, batchX[i], y, &batch[i], hit[i], t[i], st);
     queued = 0;
   };
   for (int x = x0; x < x1; ++x) {
     Ray ray;
     if (x < sx0 || x >= sx1 || !setupRay(f, x, y, ray)) {
-      writePixel(f, rgba, depth, x, nullptr, false, 0.0, st);
+      writePixel(f, rgba, depth, x, y, nullptr, false, 0.0, st);
+      continue;
+    }
+    if (!narrowRay(f, x, y, ray)) {
+      ++st.raysRuledOut;
+      writePixel(f, rgba, depth, x, y, &ray, false, 0.0, st);
       continue;
     }
     ++st.raysCast;
@@ -177,7 +230,7 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
             ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
             : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace,
                            t);
-    writePixel(f, rgba, depth, x, &ray, hit, t, st);
+    writePixel(f, rgba, depth, x, y, &ray, hit, t, st);
   }
   if (queued > 0) flush();
 }
@@ -344,13 +397,7 @@ void Renderer::setInt(int param, int32_t value) {
     fail(ISC_ERROR_INVALID_ARGUMENT, "%s = %d is outside [%g, %g]", info.name,
          value, info.min, info.max);
   switch (param) {
-    case ISC_PARAM_METHOD:
-      if (value != ISC_METHOD_BRUTE && value != ISC_METHOD_MINMAX)
-        fail(ISC_ERROR_UNSUPPORTED,
-             "method %d (parc/isbs/isbs-full) is reserved: not in this version",
-             value);
-      mMethod = isc_method(value);
-      break;
+    case ISC_PARAM_METHOD: mMethod = isc_method(value); break;
     case ISC_PARAM_INTERSECT: mIntersect = isc_intersect(value); break;
     case ISC_PARAM_SECANT_STEPS: mSecantSteps = value; break;
     case ISC_PARAM_MINMAX_NODE: mNode = value; break;
@@ -441,10 +488,51 @@ namespace {
 
 }  // namespace
 
+bool Renderer::drawBoundingSurface(const FrameKey& key,
+                                   const glm::dmat4& fitted,
+                                   isc_frame_stats& s) {
+  const SavedFrame& prev = mSaved[mSavedCurrent];
+  if (!prev.valid || !(key == mSavedKey)) return false;
+  // The rotation between the two views, from the trace of R_new R_old^T.
+  const glm::dmat3 r = glm::dmat3(mView) * glm::transpose(prev.viewRotation);
+  const double c = std::max(-1.0, std::min(1.0, 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0)));
+  if (std::acos(c) * (180.0 / M_PI) > double(mBsurfMaxAngle) + 1e-9) return false;
+  const auto t0 = Clock::now();
+  mGrid.build(prev, mBsurfBlock);
+  s.ms_surface = msSince(t0);
+  mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
+  const PolyPass::Result res = mPoly.drawMesh(
+      mGrid, fitted * glm::inverse(prev.indexToClip), mPolyBackend, mPool);
+  s.ms_surface += res.msSurface;
+  s.ms_polygon = res.msPolygon;
+  s.polygons = res.polygons;
+  return true;
+}
+
+void Renderer::drawParc(const Volume& vol, float isoLo, float isoHi,
+                        const glm::dmat4& fitted, isc_frame_stats& s) {
+  const auto t0 = Clock::now();
+  if (mParc.volumeId() != vol.id() || mParc.k() != mParcCell) {
+    mParc.build(vol, mParcCell);
+    mParcIsoHi = mParcIsoLo - 1.0f;  // faces are stale
+  }
+  if (!(isoLo == mParcIsoLo && isoHi == mParcIsoHi)) {
+    mParcQuadCount = mParc.faces(isoLo, isoHi, mParcQuads);
+    mParcIsoLo = isoLo;
+    mParcIsoHi = isoHi;
+  }
+  s.ms_surface = msSince(t0);
+  mPoly.resize(int(mWidth), int(mHeight), mPool.size(), true);
+  const PolyPass::Result res = mPoly.drawQuads(
+      mParcQuads.data(), mParcQuadCount, fitted, mPolyBackend, mPool);
+  s.ms_polygon = res.msPolygon;
+  s.polygons = res.polygons;
+}
+
 template <class T>
 void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
                            const TraceParams& params,
-                           const isc_frame_buffers& fb) {
+                           const isc_frame_buffers& fb, const PolyFrame& poly) {
   const isc_isosurface& surf = mSurfaces[0];
   FrameT<T> f(vol);
   f.params = params;
@@ -488,6 +576,7 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.tilesX = (f.width + kTile - 1) / kTile;
   f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
   f.stats = mThreadStats.data();
+  f.poly = &poly;
   mPool.run(&tileTask<T>, &f);
 }
 
@@ -543,24 +632,92 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   params.mode = mIntersect;
 
   const MinMaxMap* map = nullptr;
-  if (mMethod == ISC_METHOD_MINMAX)
+  if (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL)
     map = &vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
 
-  for (ThreadStats& s : mThreadStats) s = ThreadStats();
+  isc_frame_stats s;
+  std::memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.full_frame = 1;
+  const glm::dmat4 fitted =
+      fitDepthToBox(mProjection * mView * vol.indexToWorld(), vol.dims());
+  PolyFrame poly;
+  poly.fitted = fitted;
+  SurfaceStart start;
+  const bool isbs = mMethod == ISC_METHOD_ISBS || mMethod == ISC_METHOD_ISBS_FULL;
+  if (isbs) {
+    FrameKey key;
+    key.volume = vol.id();
+    key.iso = params.iso;
+    key.step = params.step;
+    key.mode = params.mode;
+    key.secantSteps = params.secantSteps;
+    key.width = mWidth;
+    key.height = mHeight;
+    SavedFrame& next = mSaved[1 - mSavedCurrent];
+    const size_t pixels = size_t(mWidth) * mHeight;
+    next.z.resize(pixels);  // allocates on the first frame of a viewport
+    next.kind.resize(pixels);
+    if (drawBoundingSurface(key, fitted, s)) {
+      const SavedFrame& prev = mSaved[mSavedCurrent];
+      start.partCount = mPoly.parts();
+      for (int p = 0; p < start.partCount; ++p) start.parts[p] = mPoly.nearZ(p);
+      start.prevIndexToClip = prev.indexToClip;
+      start.prevZ = prev.z.data();
+      start.prevKind = prev.kind.data();
+      poly.start = &start;
+      s.full_frame = 0;
+    }
+    mSaved[mSavedCurrent].valid = false;  // until this frame completes
+    poly.saveZ = next.z.data();
+    poly.saveKind = next.kind.data();
+    mSavedKey = key;
+  } else {
+    mSaved[0].valid = mSaved[1].valid = false;
+  }
+  if (mMethod == ISC_METHOD_PARC) {
+    drawParc(vol, params.isoLo, params.isoHi, fitted, s);
+    start.partCount = mPoly.parts();
+    for (int p = 0; p < start.partCount; ++p) {
+      start.parts[p] = mPoly.nearZ(p);
+      poly.parcFar[p] = mPoly.farZ(p);
+    }
+    poly.parc = &start;
+    poly.parcPad = params.step;
+  }
+  if (poly.start || poly.parc) {
+    // Index-space point at window (x, y, z) of the fitted projection.
+    const glm::dmat4 inv = glm::inverse(fitted);
+    start.width = int(mWidth);
+    start.height = int(mHeight);
+    start.base = inv * glm::dvec4(-1.0, -1.0, -1.0, 1.0);
+    start.dx = inv * glm::dvec4(2.0 / mWidth, 0.0, 0.0, 0.0);
+    start.dy = inv * glm::dvec4(0.0, 2.0 / mHeight, 0.0, 0.0);
+    start.dz = inv * glm::dvec4(0.0, 0.0, 2.0, 0.0);
+    start.margin = mBsurfMargin;
+  }
+
+  for (ThreadStats& t : mThreadStats) t = ThreadStats();
   const auto tCast = Clock::now();
   const isc_frame_buffers out = fb;
   switch (vol.type()) {
-    case ISC_VOXEL_UINT8: renderTyped<uint8_t>(vol, map, params, out); break;
-    case ISC_VOXEL_INT16: renderTyped<int16_t>(vol, map, params, out); break;
-    case ISC_VOXEL_UINT16: renderTyped<uint16_t>(vol, map, params, out); break;
-    case ISC_VOXEL_FLOAT32: renderTyped<float>(vol, map, params, out); break;
+    case ISC_VOXEL_UINT8: renderTyped<uint8_t>(vol, map, params, out, poly); break;
+    case ISC_VOXEL_INT16: renderTyped<int16_t>(vol, map, params, out, poly); break;
+    case ISC_VOXEL_UINT16: renderTyped<uint16_t>(vol, map, params, out, poly); break;
+    case ISC_VOXEL_FLOAT32: renderTyped<float>(vol, map, params, out, poly); break;
   }
   const double msCast = msSince(tCast);
+  if (isbs) {
+    mSavedCurrent = 1 - mSavedCurrent;
+    SavedFrame& saved = mSaved[mSavedCurrent];
+    saved.indexToClip = fitted;
+    saved.viewRotation = glm::dmat3(mView);
+    saved.width = int(mWidth);
+    saved.height = int(mHeight);
+    saved.valid = true;
+  }
 
   if (stats) {
-    isc_frame_stats s;
-    std::memset(&s, 0, sizeof s);
-    s.struct_size = sizeof s;
     for (const ThreadStats& t : mThreadStats) {
       s.rays_cast += t.raysCast;
       s.rays_hit += t.raysHit;
@@ -572,7 +729,6 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     s.rays_ruled_out = uint64_t(mWidth) * mHeight - s.rays_cast;
     s.ms_raycast = msCast;
     s.ms_total = msSince(tStart);
-    s.full_frame = 1;
     s.threads = uint32_t(mPool.size());
     s.struct_size = stats->struct_size;
     std::memcpy(stats, &s, std::min<size_t>(stats->struct_size, sizeof s));

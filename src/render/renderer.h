@@ -9,6 +9,9 @@
 
 #include <glm/glm.hpp>
 
+#include "accel/parc.h"
+#include "bsurf/bsurf.h"
+#include "bsurf/poly_pass.h"
 #include "isocast.h"
 #include "render/thread_pool.h"
 #include "shade/shade.h"
@@ -23,7 +26,22 @@ struct ThreadStats {
   TraceCounters trace;
   uint64_t raysCast = 0;
   uint64_t raysHit = 0;
+  uint64_t raysRuledOut = 0;  // met the box, but the polygons ruled it out
   char pad[64];  // keep threads' counters on separate cache lines
+};
+
+/// What a saved frame's depth depends on: a frame may start from the
+/// previous one only if all of it is unchanged.
+struct FrameKey {
+  uint64_t volume = 0;
+  float iso = 0.0f, step = 0.0f;
+  int mode = -1, secantSteps = 0;
+  uint32_t width = 0, height = 0;
+  bool operator==(const FrameKey& o) const noexcept {
+    return volume == o.volume && iso == o.iso && step == o.step &&
+           mode == o.mode && secantSteps == o.secantSteps &&
+           width == o.width && height == o.height;
+  }
 };
 
 class Renderer {
@@ -48,12 +66,20 @@ class Renderer {
   uint32_t height() const noexcept { return mHeight; }
 
   struct Frame;  // per-frame shared state, defined in renderer.cpp
+  struct PolyFrame;  // what the polygon pass hands to the ray setup
 
  private:
   void applyThreads();
   template <class T>
   void renderTyped(const Volume& volume, const MinMaxMap* map,
-                   const TraceParams& params, const isc_frame_buffers& fb);
+                   const TraceParams& params, const isc_frame_buffers& fb,
+                   const PolyFrame& poly);
+  /// Draws the bounding surface from the saved frame, if it may be used.
+  bool drawBoundingSurface(const FrameKey& key, const glm::dmat4& fitted,
+                           isc_frame_stats& s);
+  /// Draws PARC's macrocell faces for the isovalue range.
+  void drawParc(const Volume& volume, float isoLo, float isoHi,
+                const glm::dmat4& fitted, isc_frame_stats& s);
 
   uint32_t mWidth, mHeight;
   glm::dmat4 mView{1.0}, mProjection{1.0};
@@ -77,6 +103,19 @@ class Renderer {
   ThreadPool mPool;
   std::vector<ThreadStats> mThreadStats;
   std::vector<int> mSpans;  // per row, the pixel span the box may cover
+
+  // Image-space bounding surface: the frame saved for the next one (two,
+  // so that a frame reads one while writing the other).
+  SavedFrame mSaved[2];
+  int mSavedCurrent = 0;
+  FrameKey mSavedKey;
+  BlockGrid mGrid;
+  PolyPass mPoly;
+  // PARC: macrocell ranges and the faces for the last isovalue range.
+  ParcCells mParc;
+  std::vector<float> mParcQuads;
+  size_t mParcQuadCount = 0;
+  float mParcIsoLo = 0.0f, mParcIsoHi = -1.0f;
 };
 
 }  // namespace isc

@@ -157,6 +157,8 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
          "rescale slope must be finite and > 0 and the intercept finite");
 
   std::unique_ptr<Volume> v(new Volume());
+  static std::atomic<uint64_t> lastId{0};
+  v->mId = ++lastId;
   v->mType = type;
   for (int a = 0; a < 3; ++a) v->mDims[a] = int(d.dims[a]);
   v->mIndexToWorld = matrixFromDesc(d);

@@ -86,6 +86,10 @@ class Volume {
 
   uint64_t memoryBytes() const noexcept;
 
+  /// Unique per volume created in this process (never reused), so that a
+  /// renderer can tell a new volume from one at a recycled address.
+  uint64_t id() const noexcept { return mId; }
+
  private:
   Volume() = default;
   void computeRange();
@@ -100,6 +104,7 @@ class Volume {
   glm::dmat3 mGradToWorld{1.0};
   double mSlope = 1.0, mIntercept = 0.0;
   float mMin = 0.0f, mMax = 0.0f;
+  uint64_t mId = 0;
 
   mutable std::mutex mMapMutex;
   mutable std::vector<std::unique_ptr<MinMaxMap>> mMaps;

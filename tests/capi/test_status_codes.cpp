@@ -918,8 +918,8 @@ TEST_F(RendererStatus, SetIntRejectsAndKeepsTheOldValue) {
       ASSERT_EQ(isc_renderer_get_int(r_.get(), d.p, &after), ISC_OK);
       EXPECT_EQ(before, after) << "a failed set_int must keep the old value";
     }
-    // The bounds themselves are accepted (except reserved methods).
-    if (d.p != ISC_PARAM_METHOD) {
+    // The bounds themselves are accepted (the GL backend only with OSMesa).
+    if (d.p != ISC_PARAM_POLY_BACKEND || isc_has_feature(ISC_FEATURE_OSMESA)) {
       int32_t before;
       ASSERT_EQ(isc_renderer_get_int(r_.get(), d.p, &before), ISC_OK);
       EXPECT_EQ(isc_renderer_set_int(r_.get(), d.p, int32_t(mn)), ISC_OK) << msg();
@@ -930,15 +930,13 @@ TEST_F(RendererStatus, SetIntRejectsAndKeepsTheOldValue) {
       ASSERT_EQ(isc_renderer_set_int(r_.get(), d.p, before), ISC_OK);
     }
   }
-  // Reserved methods: UNSUPPORTED, and the method stays.
-  for (int m : {ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-    SCOPED_TRACE(m);
-    ASSERT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_METHOD, ISC_METHOD_BRUTE), ISC_OK);
-    EXPECT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_METHOD, m), ISC_ERROR_UNSUPPORTED);
-    EXPECT_TRUE(namesProblem(msg().c_str(), {"method", "support", "reserved"}));
+  // Without OSMesa the GL backend is UNSUPPORTED, and the backend stays.
+  if (!isc_has_feature(ISC_FEATURE_OSMESA)) {
+    EXPECT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_POLY_BACKEND, ISC_POLY_GL), ISC_ERROR_UNSUPPORTED);
+    EXPECT_TRUE(namesProblem(msg().c_str(), {"OSMesa", "support"}));
     int32_t v = -1;
-    ASSERT_EQ(isc_renderer_get_int(r_.get(), ISC_PARAM_METHOD, &v), ISC_OK);
-    EXPECT_EQ(v, ISC_METHOD_BRUTE);
+    ASSERT_EQ(isc_renderer_get_int(r_.get(), ISC_PARAM_POLY_BACKEND, &v), ISC_OK);
+    EXPECT_EQ(v, ISC_POLY_CPU);
   }
   ASSERT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX), ISC_OK);
   ASSERT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_THREADS, 1), ISC_OK);
@@ -1098,12 +1096,25 @@ TEST_F(RendererStatus, StatsWrittenOnlyWithinStructSize) {
   ASSERT_EQ(isc_renderer_render(r_.get(), vol_.get(), &s.fb, nullptr), ISC_OK);
 }
 
-// UNSUPPORTED from render (documented: "a reserved method") cannot be
-// provoked through the API: set_int already refuses the reserved methods.
-TEST_F(RendererStatus, ReservedMethodNeverReachesRender) {
-  EXPECT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS), ISC_ERROR_UNSUPPORTED);
-  Sentinel s(kW, kH);
-  EXPECT_EQ(isc_renderer_render(r_.get(), vol_.get(), &s.fb, &s.stats), ISC_OK);
+// Every method and polygon backend renders (the GL one where built).
+TEST_F(RendererStatus, EveryMethodRenders) {
+  bool saved = false;  // whether the previous frame was an isbs one
+  for (int m : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX, ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL})
+    for (int b : {ISC_POLY_CPU, ISC_POLY_GL}) {
+      SCOPED_TRACE(testing::Message() << "method " << m << " backend " << b);
+      if (b == ISC_POLY_GL && !isc_has_feature(ISC_FEATURE_OSMESA)) continue;
+      ASSERT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_METHOD, m), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_int(r_.get(), ISC_PARAM_POLY_BACKEND, b), ISC_OK);
+      for (int frame = 0; frame < 2; ++frame) {
+        Sentinel s(kW, kH);
+        EXPECT_EQ(isc_renderer_render(r_.get(), vol_.get(), &s.fb, &s.stats), ISC_OK) << msg();
+        // Only a frame after an isbs or isbs-full frame (same depth, bit
+        // for bit) may start from the saved one.
+        const bool isbs = m == ISC_METHOD_ISBS || m == ISC_METHOD_ISBS_FULL;
+        EXPECT_EQ(s.stats.full_frame, isbs && saved ? 0u : 1u);
+        saved = isbs;
+      }
+    }
 }
 
 }  // namespace

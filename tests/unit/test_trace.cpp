@@ -19,9 +19,9 @@ TEST(Ray, ClipsAxisAlignedAndDegenerateRays) {
   ASSERT_TRUE(clipToBox(r, dims, 0.0, 100.0));
   EXPECT_DOUBLE_EQ(r.tEnter, 3.0);
   EXPECT_DOUBLE_EQ(r.tExit, 12.0);
-  Ray off{{-3.0, 2.0, 0.5}, {1.0, 0.0, 0.0}, 0, 0};  // z outside [0,0]
+  Ray off{{-3.0, 2.0, 0.5}, {1.0, 0.0, 0.0}, 0, 0, 0, 0};  // z outside [0,0]
   EXPECT_FALSE(clipToBox(off, dims, 0.0, 100.0));
-  Ray edge{{-3.0, 4.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0};  // on the y = 4 face
+  Ray edge{{-3.0, 4.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0, 0, 0};  // on the y = 4 face
   EXPECT_TRUE(clipToBox(edge, dims, 0.0, 100.0));
   Ray shortRay{{-3.0, 2.0, 0.0}, {1.0, 0.0, 0.0}, 0, 0, 0, 0};
   EXPECT_FALSE(clipToBox(shortRay, dims, 0.0, 2.0));

@@ -1,0 +1,100 @@
+/// \file parc.cpp
+#include "accel/parc.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "volume/volume.h"
+
+namespace isc {
+
+namespace {
+
+template <class T>
+void blockRanges(const Volume& v, int k, const int n[3], float* lo,
+                 float* hi) {
+  const VoxelGrid<T> g = v.grid<T>();
+  for (int bz = 0; bz < n[2]; ++bz)
+    for (int by = 0; by < n[1]; ++by)
+      for (int bx = 0; bx < n[0]; ++bx) {
+        float mn = HUGE_VALF, mx = -HUGE_VALF;
+        const int z1 = std::min(bz * k + k, g.nz - 1);
+        const int y1 = std::min(by * k + k, g.ny - 1);
+        const int x1 = std::min(bx * k + k, g.nx - 1);
+        for (int z = bz * k; z <= z1; ++z)
+          for (int y = by * k; y <= y1; ++y)
+            for (int x = bx * k; x <= x1; ++x) {
+              const float s = g.at(x, y, z);
+              // NaN voxels: count as holding every value (never culled).
+              if (s != s) {
+                mn = -HUGE_VALF;
+                mx = HUGE_VALF;
+              }
+              mn = std::min(mn, s);
+              mx = std::max(mx, s);
+            }
+        const size_t b = (size_t(bz) * n[1] + by) * n[0] + bx;
+        lo[b] = mn;
+        hi[b] = mx;
+      }
+}
+
+}  // namespace
+
+void ParcCells::build(const Volume& v, int k) {
+  int n[3];
+  for (int a = 0; a < 3; ++a) n[a] = std::max(1, (v.dim(a) - 1 + k - 1) / k);
+  const size_t count = size_t(n[0]) * n[1] * n[2];
+  std::vector<float> lo(count), hi(count);
+  switch (v.type()) {
+    case ISC_VOXEL_UINT8: blockRanges<uint8_t>(v, k, n, lo.data(), hi.data()); break;
+    case ISC_VOXEL_INT16: blockRanges<int16_t>(v, k, n, lo.data(), hi.data()); break;
+    case ISC_VOXEL_UINT16: blockRanges<uint16_t>(v, k, n, lo.data(), hi.data()); break;
+    case ISC_VOXEL_FLOAT32: blockRanges<float>(v, k, n, lo.data(), hi.data()); break;
+  }
+  mLo.swap(lo);
+  mHi.swap(hi);
+  for (int a = 0; a < 3; ++a) {
+    mN[a] = n[a];
+    mDims[a] = v.dim(a);
+  }
+  mK = k;
+  mVolumeId = v.id();
+}
+
+size_t ParcCells::faces(float isoLo, float isoHi, std::vector<float>& out) const {
+  auto active = [&](int x, int y, int z) {
+    if (x < 0 || y < 0 || z < 0 || x >= mN[0] || y >= mN[1] || z >= mN[2])
+      return false;
+    const size_t b = (size_t(z) * mN[1] + y) * mN[0] + x;
+    return mLo[b] <= isoHi && mHi[b] >= isoLo;
+  };
+  size_t quads = 0, used = 0;
+  auto put = [&](const float (&v)[12]) {
+    if (used + 12 > out.size()) out.resize(std::max<size_t>(out.size() * 2, 12 * 4096));
+    std::copy(v, v + 12, out.begin() + long(used));
+    used += 12;
+    ++quads;
+  };
+  auto edge = [&](int b, int a) {
+    return float(std::min(b * mK, mDims[a] - 1));
+  };
+  for (int z = 0; z < mN[2]; ++z)
+    for (int y = 0; y < mN[1]; ++y)
+      for (int x = 0; x < mN[0]; ++x) {
+        if (!active(x, y, z)) continue;
+        const float x0 = edge(x, 0), x1 = edge(x + 1, 0);
+        const float y0 = edge(y, 1), y1 = edge(y + 1, 1);
+        const float z0 = edge(z, 2), z1 = edge(z + 1, 2);
+        if (!active(x - 1, y, z)) put({x0, y0, z0, x0, y1, z0, x0, y1, z1, x0, y0, z1});
+        if (!active(x + 1, y, z)) put({x1, y0, z0, x1, y1, z0, x1, y1, z1, x1, y0, z1});
+        if (!active(x, y - 1, z)) put({x0, y0, z0, x1, y0, z0, x1, y0, z1, x0, y0, z1});
+        if (!active(x, y + 1, z)) put({x0, y1, z0, x1, y1, z0, x1, y1, z1, x0, y1, z1});
+        if (!active(x, y, z - 1)) put({x0, y0, z0, x1, y0, z0, x1, y1, z0, x0, y1, z0});
+        if (!active(x, y, z + 1)) put({x0, y0, z1, x1, y0, z1, x1, y1, z1, x0, y1, z1});
+      }
+  out.resize(used);
+  return quads;
+}
+
+}  // namespace isc

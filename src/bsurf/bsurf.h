@@ -1,0 +1,138 @@
+/// \file bsurf.h
+/// \brief The image-space bounding surface (the paper's section 3): what a
+/// frame saves for the next one, the mesh built from it, and the rule that
+/// starts each new ray at the surface. The rules and why they are
+/// conservative are in docs/bsurf.md.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "trace/ray.h"
+
+namespace isc {
+
+/// indexToClip with its depth row remapped so that the box [0, n-1]^3
+/// spans window z [0, 1] (clamped to the camera's own near and far): the
+/// 24-bit depth buffer then spends its precision on the volume only.
+glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3]);
+
+enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
+
+/// What a frame leaves for the next: per pixel its kind and the window z
+/// (under the frame's fitted projection) of its hit or, for a miss, of
+/// its exit from the box. Row 0 is the bottom row.
+struct SavedFrame {
+  std::vector<float> z;
+  std::vector<uint8_t> kind;
+  glm::dmat4 indexToClip{1.0};  // fitted
+  glm::dmat3 viewRotation{1.0};
+  int width = 0, height = 0;
+  bool valid = false;
+};
+
+/// The saved frame reduced to k x k blocks: a block is a hit if any pixel
+/// of it or of the ring of pixels around it is (at the nearest such hit),
+/// else a miss if any pixel is (at its farthest exit), else outside the
+/// box.
+struct BlockGrid {
+  int k = 1, cols = 0, rows = 0, width = 0, height = 0;
+  std::vector<float> z;
+  std::vector<uint8_t> kind;
+  std::vector<float> rowMin, hitMin;  // scratch of build()
+
+  void build(const SavedFrame& f, int k);
+  /// The depth a wall between two blocks reaches on this block's side.
+  float wallDepth(size_t b) const noexcept {
+    return kind[b] == kNoBox ? 1.0f : z[b];
+  }
+
+  /// Emits the mesh of block rows [r0, r1) as quads in the saved frame's
+  /// window coordinates (x, y in pixels, z window): per hit block a
+  /// rectangle at its depth; between neighbours of different depth, at
+  /// least one a hit, a wall joining the two depths; on the viewport's
+  /// border a wall over the whole depth range. Returns the quad count.
+  template <class Sink>
+  int emit(int r0, int r1, Sink& sink) const {
+    int quads = 0;
+    auto wall = [&](double x0, double y0, double x1, double y1, double za,
+                    double zb) {
+      if (za == zb) return;
+      const glm::dvec3 v[4] = {{x0, y0, za}, {x1, y1, za}, {x1, y1, zb},
+                               {x0, y0, zb}};
+      sink(v);
+      ++quads;
+    };
+    for (int r = r0; r < r1; ++r) {
+      const double y0 = double(r) * k, y1 = std::min(double(r + 1) * k, double(height));
+      for (int c = 0; c < cols; ++c) {
+        const size_t b = size_t(r) * cols + c;
+        const double x0 = double(c) * k, x1 = std::min(double(c + 1) * k, double(width));
+        const bool hit = kind[b] == kHit;
+        if (hit) {
+          const double zb = z[b];
+          const glm::dvec3 v[4] = {{x0, y0, zb}, {x1, y0, zb}, {x1, y1, zb},
+                                   {x0, y1, zb}};
+          sink(v);
+          ++quads;
+        }
+        if (kind[b] != kNoBox) {
+          if (c == 0) wall(x0, y0, x0, y1, 0.0, 1.0);
+          if (c == cols - 1) wall(x1, y0, x1, y1, 0.0, 1.0);
+          if (r == 0) wall(x0, y0, x1, y0, 0.0, 1.0);
+          if (r == rows - 1) wall(x0, y1, x1, y1, 0.0, 1.0);
+        }
+        if (c + 1 < cols && (hit || kind[b + 1] == kHit))
+          wall(x1, y0, x1, y1, wallDepth(b), wallDepth(b + 1));
+        if (r + 1 < rows && (hit || kind[b + cols] == kHit))
+          wall(x0, y1, x1, y1, wallDepth(b), wallDepth(b + cols));
+      }
+    }
+    return quads;
+  }
+};
+
+/// Narrows the rays of a frame to start at the bounding surface.
+struct SurfaceStart {
+  // The rasterized surface: nearest window z per pixel, the minimum over
+  // `parts` buffers (one per raster thread); >= 1 where nothing was drawn.
+  const float* parts[8] = {};
+  int partCount = 0;
+  int width = 0, height = 0;
+  // Index-space homogeneous point at new window (x, y, z): base + x dx +
+  // y dy + z dz (fitted projection).
+  glm::dvec4 base, dx, dy, dz;
+  // The saved frame, for the test of where a ray enters.
+  glm::dmat4 prevIndexToClip{1.0};
+  const float* prevZ = nullptr;
+  const uint8_t* prevKind = nullptr;
+  double margin = 0.0;
+
+  /// Whether the point p (index space, on the box) lies in space the saved
+  /// frame saw empty: in front of the saved depth of all four pixel
+  /// centres around its projection, none of them outside the box.
+  bool seen(const glm::dvec3& p) const noexcept;
+
+  /// Sets ray.tStart for window pixel (x, y); false if the ray is ruled
+  /// out (its entry was seen and no surface lies along it).
+  bool apply(int x, int y, Ray& ray) const noexcept;
+
+  /// The nearest z over the parts at pixel i.
+  float nearest(size_t i) const noexcept {
+    float z = parts[0][i];
+    for (int p = 1; p < partCount; ++p) z = std::min(z, parts[p][i]);
+    return z;
+  }
+  /// The t along ray (through the centre of pixel (x, y)) at window z.
+  double tAt(int x, int y, double z, const Ray& ray) const noexcept {
+    const glm::dvec4 h = base + (x + 0.5) * dx + (y + 0.5) * dy + z * dz;
+    const glm::dvec3 p = glm::dvec3(h) / h.w;
+    return (p.x - ray.o[0]) * ray.d[0] + (p.y - ray.o[1]) * ray.d[1] +
+           (p.z - ray.o[2]) * ray.d[2];
+  }
+};
+
+}  // namespace isc

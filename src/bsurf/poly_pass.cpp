@@ -1,0 +1,191 @@
+/// \file poly_pass.cpp
+#include "bsurf/poly_pass.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "bsurf/raster.h"
+#include "render/thread_pool.h"
+
+namespace isc {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr size_t kChunkQuads = 16384;  // GL vertex batch
+constexpr int kRowsPerItem = 4;        // block rows per CPU work item
+constexpr size_t kQuadsPerItem = 1024;
+
+/// One CPU raster job: items handed out from an atomic counter to the
+/// first `parts` threads, each drawing into its own buffers.
+template <class Work>
+struct CpuJob {
+  Work* work;
+  float* nearBase;
+  float* farBase;
+  size_t pixels;
+  int width, height, parts, items;
+  std::atomic<int> next{0};
+  std::atomic<uint64_t> polygons{0};
+
+  static void run(void* context, int thread) {
+    CpuJob& j = *static_cast<CpuJob*>(context);
+    if (thread >= j.parts) return;
+    DepthTarget t;
+    t.nearZ = j.nearBase + size_t(thread) * j.pixels;
+    t.farZ = j.farBase ? j.farBase + size_t(thread) * j.pixels : nullptr;
+    t.width = j.width;
+    t.height = j.height;
+    t.yBegin = 0;
+    t.yEnd = j.height;
+    std::fill(t.nearZ, t.nearZ + j.pixels, 1.0f);
+    if (t.farZ) std::fill(t.farZ, t.farZ + j.pixels, 0.0f);
+    uint64_t drawn = 0;
+    for (;;) {
+      const int item = j.next.fetch_add(1, std::memory_order_relaxed);
+      if (item >= j.items) break;
+      drawn += (*j.work)(item, t);
+    }
+    j.polygons.fetch_add(drawn, std::memory_order_relaxed);
+  }
+};
+
+void toClip(const glm::dmat4& m, const float* v, glm::dvec4* clip) {
+  for (int i = 0; i < 4; ++i)
+    clip[i] = m * glm::dvec4(v[3 * i], v[3 * i + 1], v[3 * i + 2], 1.0);
+}
+
+}  // namespace
+
+void PolyPass::resize(int width, int height, int parts, bool withFar) {
+  parts = std::max(1, std::min(parts, kMaxParts));
+  const size_t pixels = size_t(width) * size_t(height);
+  if (width == mWidth && height == mHeight && parts <= mParts &&
+      (!withFar || !mFar.empty()))
+    return;
+  std::vector<float> nearZ(pixels * parts);
+  std::vector<float> farZ(withFar || !mFar.empty() ? pixels * parts : 0);
+  mNear.swap(nearZ);
+  mFar.swap(farZ);
+  mWidth = width;
+  mHeight = height;
+  mParts = parts;
+  mPixels = pixels;
+}
+
+template <class Work>
+PolyPass::Result PolyPass::runCpu(Work& work, int items, ThreadPool& pool,
+                                  bool withFar) {
+  CpuJob<Work> job;
+  job.work = &work;
+  job.nearBase = mNear.data();
+  job.farBase = withFar ? mFar.data() : nullptr;
+  job.pixels = mPixels;
+  job.width = mWidth;
+  job.height = mHeight;
+  job.parts = std::min(mParts, pool.size());
+  job.items = items;
+  const auto t0 = Clock::now();
+  pool.run(&CpuJob<Work>::run, &job);
+  mUsedParts = job.parts;
+  Result r;
+  r.msPolygon = msSince(t0);
+  r.polygons = job.polygons.load();
+  return r;
+}
+
+PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
+                                    isc_poly_backend backend,
+                                    ThreadPool& pool) {
+  // Vertices come in the saved frame's window coordinates; fold the
+  // window-to-clip step into m.
+  glm::dmat4 winToClip(1.0);
+  winToClip[0][0] = 2.0 / grid.width;
+  winToClip[1][1] = 2.0 / grid.height;
+  winToClip[2][2] = 2.0;
+  winToClip[3] = glm::dvec4(-1.0, -1.0, -1.0, 1.0);
+  const glm::dmat4 full = m * winToClip;
+  if (backend == ISC_POLY_GL) {
+    Result r;
+    const auto t0 = Clock::now();
+    mGl.begin(mWidth, mHeight, &full[0][0], 1.0, false);
+    const double beginMs = msSince(t0);
+    double flushMs = 0.0;
+    mChunk.resize(kChunkQuads * 12);
+    size_t n = 0;
+    auto flush = [&] {
+      const auto t1 = Clock::now();
+      mGl.drawQuads(mChunk.data(), n);
+      flushMs += msSince(t1);
+      n = 0;
+    };
+    auto sink = [&](const glm::dvec3 (&v)[4]) {
+      float* q = mChunk.data() + n * 12;
+      for (int i = 0; i < 4; ++i)
+        for (int a = 0; a < 3; ++a) q[3 * i + a] = float(v[i][a]);
+      if (++n == kChunkQuads) flush();
+    };
+    const auto tEmit = Clock::now();
+    r.polygons = uint64_t(grid.emit(0, grid.rows, sink));
+    flush();
+    const double emitMs = msSince(tEmit);
+    const auto tRead = Clock::now();
+    mGl.readDepth(mNear.data());
+    r.msPolygon = beginMs + flushMs + msSince(tRead);
+    r.msSurface = std::max(0.0, emitMs - flushMs);  // the draws it triggered
+                                                      // count as polygon time
+    mUsedParts = 1;
+    return r;
+  }
+  auto work = [&](int item, const DepthTarget& t) -> uint64_t {
+    const int r0 = item * kRowsPerItem;
+    const int r1 = std::min(grid.rows, r0 + kRowsPerItem);
+    auto sink = [&](const glm::dvec3 (&v)[4]) {
+      glm::dvec4 clip[4];
+      for (int i = 0; i < 4; ++i) clip[i] = full * glm::dvec4(v[i], 1.0);
+      rasterPolygon(t, clip, 4);
+    };
+    return uint64_t(grid.emit(r0, r1, sink));
+  };
+  return runCpu(work, (grid.rows + kRowsPerItem - 1) / kRowsPerItem, pool,
+                false);
+}
+
+PolyPass::Result PolyPass::drawQuads(const float* quads, size_t count,
+                                     const glm::dmat4& m,
+                                     isc_poly_backend backend,
+                                     ThreadPool& pool) {
+  if (backend == ISC_POLY_GL) {
+    Result r;
+    const auto t0 = Clock::now();
+    mGl.begin(mWidth, mHeight, &m[0][0], 1.0, false);
+    mGl.drawQuads(quads, count);
+    mGl.readDepth(mNear.data());
+    mGl.begin(mWidth, mHeight, &m[0][0], 0.0, true);
+    mGl.drawQuads(quads, count);
+    mGl.readDepth(mFar.data());
+    r.msPolygon = msSince(t0);
+    r.polygons = 2 * count;
+    mUsedParts = 1;
+    return r;
+  }
+  auto work = [&](int item, const DepthTarget& t) -> uint64_t {
+    const size_t q0 = size_t(item) * kQuadsPerItem;
+    const size_t q1 = std::min(count, q0 + kQuadsPerItem);
+    for (size_t q = q0; q < q1; ++q) {
+      glm::dvec4 clip[4];
+      toClip(m, quads + q * 12, clip);
+      rasterPolygon(t, clip, 4);
+    }
+    return q1 - q0;
+  };
+  return runCpu(work, int((count + kQuadsPerItem - 1) / kQuadsPerItem), pool,
+                true);
+}
+
+}  // namespace isc

@@ -1,0 +1,66 @@
+/// \file poly_pass.h
+/// \brief The polygon pass shared by the bounding surface and PARC: draws
+/// quads into nearest (and farthest) window-z buffers, on the CPU
+/// rasterizer (one buffer per raster thread, rows handed out
+/// dynamically) or through OpenGL on OSMesa (one buffer, read back).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "bsurf/bsurf.h"
+#include "gl/gl_pass.h"
+#include "isocast.h"
+
+namespace isc {
+
+class ThreadPool;
+
+class PolyPass {
+ public:
+  static constexpr int kMaxParts = 4;
+
+  struct Result {
+    double msSurface = 0.0;  // building the polygons
+    double msPolygon = 0.0;  // drawing them (and the GL read-back)
+    uint64_t polygons = 0;
+  };
+
+  /// Sizes the buffers (allocates; called on the first frame that needs
+  /// them after a viewport change).
+  void resize(int width, int height, int parts, bool withFar);
+
+  /// The bounding surface of grid, its vertices mapped to clip space by m.
+  Result drawMesh(const BlockGrid& grid, const glm::dmat4& m,
+                  isc_poly_backend backend, ThreadPool& pool);
+  /// count quads (4 vertices of 3 floats each) mapped by m: nearest and
+  /// farthest window z per pixel.
+  Result drawQuads(const float* quads, size_t count, const glm::dmat4& m,
+                   isc_poly_backend backend, ThreadPool& pool);
+
+  int parts() const noexcept { return mUsedParts; }
+  const float* nearZ(int part) const noexcept {
+    return mNear.data() + size_t(part) * mPixels;
+  }
+  const float* farZ(int part) const noexcept {
+    return mFar.data() + size_t(part) * mPixels;
+  }
+  int width() const noexcept { return mWidth; }
+  int height() const noexcept { return mHeight; }
+  bool hasFar() const noexcept { return !mFar.empty(); }
+
+ private:
+  template <class Work>
+  Result runCpu(Work& work, int items, ThreadPool& pool, bool withFar);
+
+  int mWidth = 0, mHeight = 0, mParts = 0, mUsedParts = 0;
+  size_t mPixels = 0;
+  std::vector<float> mNear, mFar;
+  std::vector<float> mChunk;  // GL vertex batch
+  GlPass mGl;
+};
+
+}  // namespace isc

@@ -1,0 +1,32 @@
+/// \file raster.h
+/// \brief The CPU polygon backend: convex polygons in clip space, clipped to
+/// the near and far planes like OpenGL, rasterized at pixel centres into
+/// a nearest (depth test LESS) and/or farthest (GREATER) window-z buffer.
+///
+/// Coverage is inclusive on edges, so polygons sharing an edge leave no
+/// crack (a pixel centre on the edge is covered by both; for a min or max
+/// buffer that is harmless). Arithmetic is in double so that viewports up
+/// to 4096 pixels keep sub-pixel edge tests exact enough.
+#pragma once
+
+#include <glm/glm.hpp>
+
+namespace isc {
+
+/// Window-z buffers of width x height, row 0 at the bottom (as
+/// glReadPixels). Either may be null. Cleared by the caller: near to +inf
+/// or 1, far to -inf or 0.
+struct DepthTarget {
+  float* nearZ = nullptr;
+  float* farZ = nullptr;
+  int width = 0, height = 0;
+  int yBegin = 0, yEnd = 0;  // only rows [yBegin, yEnd) are written
+};
+
+/// Rasterizes the convex polygon clip[0..n) (n <= 4, clip-space xyzw),
+/// clipped to -w <= z <= w. Window z = 0.5 z/w + 0.5; window x = (x/w + 1)
+/// width / 2. Returns the number of pixels written.
+int rasterPolygon(const DepthTarget& target, const glm::dvec4* clip,
+                  int n) noexcept;
+
+}  // namespace isc

@@ -1,0 +1,94 @@
+/// \file gl_pass.cpp
+/// \brief OSMesa + OpenGL 1.x: glMatrixMode/glLoadMatrixd, vertex arrays,
+/// glDepthFunc, glColorMask, glReadPixels(GL_DEPTH_COMPONENT, GL_FLOAT).
+#include "gl/gl_pass.h"
+
+#include "common/error.h"
+
+#ifdef ISC_HAVE_OSMESA
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+
+#include <vector>
+
+namespace isc {
+
+struct GlPass::Impl {
+  OSMesaContext context = nullptr;
+  std::vector<unsigned char> color;  // the RGBA buffer OSMesa requires
+  int width = 0, height = 0;
+  ~Impl() {
+    if (context) OSMesaDestroyContext(context);
+  }
+};
+
+GlPass::GlPass() = default;
+GlPass::~GlPass() = default;
+
+bool GlPass::available() noexcept { return true; }
+
+void GlPass::begin(int width, int height, const double matrix[16],
+                   double clearDepth, bool greater) {
+  if (!mImpl) mImpl = std::make_unique<Impl>();
+  Impl& g = *mImpl;
+  if (!g.context) {
+    g.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+    if (!g.context)
+      fail(ISC_ERROR_UNKNOWN, "OSMesaCreateContextExt failed (24-bit depth)");
+  }
+  if (width != g.width || height != g.height) {
+    g.color.assign(size_t(width) * size_t(height) * 4, 0);
+    g.width = width;
+    g.height = height;
+  }
+  if (!OSMesaMakeCurrent(g.context, g.color.data(), GL_UNSIGNED_BYTE, width,
+                         height))
+    fail(ISC_ERROR_UNKNOWN, "OSMesaMakeCurrent failed (%dx%d)", width, height);
+  glViewport(0, 0, width, height);
+  glMatrixMode(GL_PROJECTION);
+  glLoadMatrixd(matrix);
+  glMatrixMode(GL_MODELVIEW);
+  glLoadIdentity();
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_LIGHTING);
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  glEnable(GL_DEPTH_TEST);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(greater ? GL_GREATER : GL_LESS);
+  glClearDepth(clearDepth);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glEnableClientState(GL_VERTEX_ARRAY);
+}
+
+void GlPass::drawQuads(const float* xyz, size_t count) noexcept {
+  if (count == 0) return;
+  glVertexPointer(3, GL_FLOAT, 0, xyz);
+  glDrawArrays(GL_QUADS, 0, GLsizei(count * 4));
+}
+
+void GlPass::readDepth(float* out) noexcept {
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  glReadPixels(0, 0, mImpl->width, mImpl->height, GL_DEPTH_COMPONENT, GL_FLOAT,
+               out);
+}
+
+void GlPass::finish() noexcept { glFinish(); }
+
+}  // namespace isc
+
+#else  // built without OSMesa: the renderer never gets past begin()
+
+namespace isc {
+struct GlPass::Impl {};
+GlPass::GlPass() = default;
+GlPass::~GlPass() = default;
+bool GlPass::available() noexcept { return false; }
+void GlPass::begin(int, int, const double*, double, bool) {
+  fail(ISC_ERROR_UNSUPPORTED, "this library was built without OSMesa");
+}
+void GlPass::drawQuads(const float*, size_t) noexcept {}
+void GlPass::readDepth(float*) noexcept {}
+void GlPass::finish() noexcept {}
+}  // namespace isc
+
+#endif

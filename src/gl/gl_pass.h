@@ -1,0 +1,42 @@
+/// \file gl_pass.h
+/// \brief The OpenGL polygon backend: an OSMesa context (24-bit depth)
+/// owned by one renderer, created on first use, drawing quads with
+/// OpenGL 1.x fixed-function calls only and reading the depth back.
+/// No GL header leaks out of src/gl/.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+
+namespace isc {
+
+class GlPass {
+ public:
+  GlPass();
+  ~GlPass();
+  GlPass(const GlPass&) = delete;
+  GlPass& operator=(const GlPass&) = delete;
+
+  /// True when the library was built with OSMesa.
+  static bool available() noexcept;
+
+  /// Makes the context current on this thread with a width x height
+  /// framebuffer (created or resized here; throws isc::Error on failure),
+  /// loads the column-major 4x4 projection (vertices are then given in
+  /// the coordinates it maps to clip space), clears depth to clearDepth
+  /// and sets the test to LESS (greater == false) or GREATER.
+  void begin(int width, int height, const double matrix[16], double clearDepth,
+             bool greater);
+  /// Draws quads: xyz holds 4 * count vertices of 3 floats.
+  void drawQuads(const float* xyz, size_t count) noexcept;
+  /// Reads the depth buffer (row 0 at the bottom) into width*height floats.
+  void readDepth(float* out) noexcept;
+  /// Blocks until GL is done (so that timings are honest).
+  void finish() noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> mImpl;
+};
+
+}  // namespace isc

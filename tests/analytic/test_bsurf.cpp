@@ -1,0 +1,268 @@
+/**
+ * \file test_bsurf.cpp
+ * \brief The paper's acceleration against plain min-max and brute force,
+ * through the C API: isbs / isbs-full images of a turntable against
+ * minmax images of the same views (the pixel-difference budget of the
+ * issue), PARC against brute force, both polygon backends, the
+ * full-frame rules, and a surface hidden in one frame and exposed by a
+ * 90-degree turn.
+ */
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "capi_util.h"
+
+using namespace isct;
+
+namespace {
+
+const CtSample *ctSample() {
+  static CtSample ct;
+  static bool loaded = false, ok = false;
+  if (!loaded) {
+    loaded = true;
+    std::string why;
+    ok = loadCtSample(&ct, &why);
+  }
+  return ok ? &ct : nullptr;
+}
+
+const Vec3 kHeadTarget(127, 127, 122);
+
+Vec3 orbitDir(double az_deg, double el_deg) {
+  const double d2r = 3.14159265358979323846 / 180.0;
+  const double a = az_deg * d2r, e = el_deg * d2r;
+  return Vec3(std::sin(a) * std::cos(e), -std::cos(a) * std::cos(e), std::sin(e));
+}
+
+/** Pixels whose colour differs by more than 2/255 in any channel. */
+size_t differingPixels(const Frame &a, const Frame &b) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgba.size(); i += 4) {
+    bool differs = false;
+    for (int c = 0; c < 4; ++c) differs |= std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > 2;
+    n += differs;
+  }
+  return n;
+}
+
+RendererPtr makeRenderer(int method, int backend, uint32_t size) {
+  RendererPtr r(isc_renderer_create(size, size));
+  EXPECT_TRUE(r);
+  EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+  EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, backend), ISC_OK);
+  EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 2), ISC_OK);
+  return r;
+}
+
+struct TurntableResult {
+  size_t differing = 0, pixels = 0, fullFrames = 0, ruledOut = 0;
+};
+
+/** Renders `frames` views turning `step_deg` about z with `method` and
+ *  with `reference`, comparing each pair. */
+TurntableResult turntable(const isc_volume *vol, double iso, int method, int reference, int backend,
+                          double step_deg, int frames, float max_angle = 30.0f) {
+  const uint32_t kSize = 128;
+  RendererPtr r = makeRenderer(method, backend, kSize);
+  RendererPtr ref = makeRenderer(reference, ISC_POLY_CPU, kSize);
+  EXPECT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, max_angle), ISC_OK);
+  EXPECT_EQ(setSurface(r.get(), iso), ISC_OK);
+  EXPECT_EQ(setSurface(ref.get(), iso), ISC_OK);
+  TurntableResult out;
+  for (int f = 0; f < frames; ++f) {
+    const isc_camera cam =
+        lookAt(kHeadTarget + orbitDir(30 + f * step_deg, 15) * 520.0, kHeadTarget, {0, 0, 1}, 36, 1.0, 300, 800);
+    EXPECT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
+    const Frame a = renderFrame(r.get(), vol, kSize, kSize);
+    const Frame b = renderFrame(ref.get(), vol, kSize, kSize);
+    EXPECT_EQ(a.status, ISC_OK) << a.message;
+    EXPECT_EQ(b.status, ISC_OK) << b.message;
+    out.differing += differingPixels(a, b);
+    out.pixels += a.rgba.size() / 4;
+    out.fullFrames += a.stats.full_frame;
+    out.ruledOut += a.stats.rays_ruled_out;
+  }
+  return out;
+}
+
+int backends(int *list) {
+  int n = 0;
+  list[n++] = ISC_POLY_CPU;
+  if (isc_has_feature(ISC_FEATURE_OSMESA)) list[n++] = ISC_POLY_GL;
+  return n;
+}
+
+}  // namespace
+
+// The issue's accuracy target: at most 0.05% of pixels differ from minmax
+// over a 5-degree turntable, for skin and bone, on both backends.
+TEST(BoundingSurface, TurntableMatchesMinMax) {
+  const CtSample *ct = ctSample();
+  ASSERT_TRUE(ct);
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol);
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b)
+    for (double iso : {-500.0, 400.0}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " iso " << iso);
+      const TurntableResult t = turntable(vol.get(), iso, ISC_METHOD_ISBS_FULL, ISC_METHOD_MINMAX, list[b], 5.0, 12);
+      EXPECT_EQ(t.fullFrames, 1u) << "only the first frame has no previous one";
+      EXPECT_GT(t.ruledOut, t.pixels / 10) << "the surface should rule out many pixels";
+      EXPECT_LE(double(t.differing), 0.0005 * double(t.pixels)) << t.differing << " of " << t.pixels;
+      std::printf("isbs-full vs minmax, backend %d, iso %g: %zu of %zu pixels differ\n", list[b], iso,
+                  t.differing, t.pixels);
+    }
+}
+
+// isbs (no min-max) against brute force, the paper's case 3 against case 1.
+TEST(BoundingSurface, IsbsMatchesBruteForce) {
+  const CtSample *ct = ctSample();
+  ASSERT_TRUE(ct);
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol);
+  const TurntableResult t = turntable(vol.get(), 400.0, ISC_METHOD_ISBS, ISC_METHOD_BRUTE, ISC_POLY_CPU, 5.0, 8);
+  EXPECT_EQ(t.fullFrames, 1u);
+  EXPECT_LE(double(t.differing), 0.0005 * double(t.pixels)) << t.differing << " of " << t.pixels;
+}
+
+// Beyond the maximum angle a full frame is rendered; larger steps with the
+// limit lifted stay close to minmax (reported, the budget is for 5 degrees).
+TEST(BoundingSurface, MaxAngleAndLargeSteps) {
+  const CtSample *ct = ctSample();
+  ASSERT_TRUE(ct);
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol);
+  const TurntableResult limited = turntable(vol.get(), 400.0, ISC_METHOD_ISBS_FULL, ISC_METHOD_MINMAX,
+                                            ISC_POLY_CPU, 45.0, 4, 30.0f);
+  EXPECT_EQ(limited.fullFrames, 4u) << "45-degree turns exceed the 30-degree limit";
+  EXPECT_EQ(limited.differing, 0u) << "full frames are minmax frames";
+  for (double step : {20.0, 45.0, 90.0}) {
+    const TurntableResult t = turntable(vol.get(), 400.0, ISC_METHOD_ISBS_FULL, ISC_METHOD_MINMAX,
+                                        ISC_POLY_CPU, step, 6, 180.0f);
+    EXPECT_EQ(t.fullFrames, 1u);
+    EXPECT_LE(double(t.differing), 0.005 * double(t.pixels)) << "step " << step;
+    std::printf("step %g: %zu of %zu pixels differ\n", step, t.differing, t.pixels);
+  }
+}
+
+// A surface hidden behind another in one frame and exposed by a 90-degree
+// turn must not be lost: a ball behind a slab seen from -y, then from +x.
+TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
+  const int n = 48;
+  AnalyticVolume v;
+  v.name = "slab and ball";
+  v.dims[0] = v.dims[1] = v.dims[2] = n;
+  v.iso = 0.5;
+  v.data.assign(size_t(n) * n * n, 0.0f);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        float val = 0.0f;
+        if (y >= 6 && y <= 9 && x >= 4 && x <= 43 && z >= 4 && z <= 43) val = 1.0f;  // slab, near -y
+        const double dx = x - 24.0, dy = y - 30.0, dz = z - 24.0;
+        if (dx * dx + dy * dy + dz * dz < 64.0) val = 1.0f;  // ball behind it
+        v.data[(size_t(z) * n + y) * n + x] = val;
+      }
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const Vec3 c(23.5, 23.5, 23.5);
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b) {
+    SCOPED_TRACE(list[b]);
+    RendererPtr r = makeRenderer(ISC_METHOD_ISBS_FULL, list[b], 96);
+    RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 96);
+    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
+    ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+    ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+    const isc_camera front = lookAt(c + Vec3(0, -150, 0), c, {0, 0, 1}, 30, 1.0, 50, 300);
+    const isc_camera side = lookAt(c + Vec3(150, 0, 0), c, {0, 0, 1}, 30, 1.0, 50, 300);
+    ASSERT_EQ(isc_renderer_set_camera(r.get(), &front), ISC_OK);
+    const Frame f0 = renderFrame(r.get(), vol.get(), 96, 96);
+    ASSERT_EQ(f0.status, ISC_OK);
+    ASSERT_EQ(isc_renderer_set_camera(r.get(), &side), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_camera(ref.get(), &side), ISC_OK);
+    const Frame f1 = renderFrame(r.get(), vol.get(), 96, 96);
+    const Frame g = renderFrame(ref.get(), vol.get(), 96, 96);
+    ASSERT_EQ(f1.status, ISC_OK);
+    EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
+    // The ball is seen from the side at the centre of the image.
+    EXPECT_LT(g.depthAt(48, 48), 200.0f) << "the reference sees the ball";
+    EXPECT_EQ(differingPixels(f1, g), 0u);
+    size_t depthMismatch = 0;
+    for (size_t i = 0; i < g.depth.size(); ++i)
+      depthMismatch += !(f1.depth[i] == g.depth[i] || (std::isinf(f1.depth[i]) && std::isinf(g.depth[i])));
+    EXPECT_EQ(depthMismatch, 0u);
+  }
+}
+
+// PARC samples only between its nearest and farthest faces: the same
+// lattice as brute force, so the same image, for every macrocell size.
+TEST(Parc, MatchesBruteForce) {
+  const CtSample *ct = ctSample();
+  ASSERT_TRUE(ct);
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol);
+  int list[2];
+  const int nb = backends(list);
+  const isc_camera cam =
+      lookAt(kHeadTarget + orbitDir(40, 20) * 520.0, kHeadTarget, {0, 0, 1}, 36, 1.0, 300, 800);
+  RendererPtr ref = makeRenderer(ISC_METHOD_BRUTE, ISC_POLY_CPU, 128);
+  ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
+  for (double iso : {-500.0, 400.0}) {
+    ASSERT_EQ(setSurface(ref.get(), iso), ISC_OK);
+    const Frame g = renderFrame(ref.get(), vol.get(), 128, 128);
+    for (int b = 0; b < nb; ++b)
+      for (int k : {2, 4, 8, 16}) {
+        SCOPED_TRACE(testing::Message() << "backend " << list[b] << " k " << k << " iso " << iso);
+        RendererPtr r = makeRenderer(ISC_METHOD_PARC, list[b], 128);
+        ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_PARC_CELL, k), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+        ASSERT_EQ(setSurface(r.get(), iso), ISC_OK);
+        const Frame f = renderFrame(r.get(), vol.get(), 128, 128);
+        ASSERT_EQ(f.status, ISC_OK) << f.message;
+        EXPECT_GT(f.stats.polygons, 0u);
+        EXPECT_LE(differingPixels(f, g), 2u);
+      }
+  }
+}
+
+// A full frame after each change the saved depth depends on.
+TEST(BoundingSurface, FullFrameAfterChanges) {
+  const CtSample *ct = ctSample();
+  ASSERT_TRUE(ct);
+  VolumePtr vol = ctVolume(*ct);
+  VolumePtr other = ctVolume(*ct);
+  ASSERT_TRUE(vol && other);
+  RendererPtr r = makeRenderer(ISC_METHOD_ISBS_FULL, ISC_POLY_CPU, 64);
+  ASSERT_EQ(setSurface(r.get(), 400.0), ISC_OK);
+  const isc_camera cam =
+      lookAt(kHeadTarget + orbitDir(30, 15) * 520.0, kHeadTarget, {0, 0, 1}, 36, 1.0, 300, 800);
+  ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+  auto full = [&](const isc_volume *v, uint32_t size = 64) {
+    const Frame f = renderFrame(r.get(), v, size, size);
+    EXPECT_EQ(f.status, ISC_OK) << f.message;
+    return f.stats.full_frame;
+  };
+  EXPECT_EQ(full(vol.get()), 1u) << "first frame";
+  EXPECT_EQ(full(vol.get()), 0u);
+  ASSERT_EQ(setSurface(r.get(), 300.0), ISC_OK);
+  EXPECT_EQ(full(vol.get()), 1u) << "isovalue change";
+  EXPECT_EQ(full(vol.get()), 0u);
+  EXPECT_EQ(full(other.get()), 1u) << "volume change";
+  ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, 0.5f), ISC_OK);
+  EXPECT_EQ(full(other.get()), 1u) << "step change";
+  ASSERT_EQ(isc_renderer_set_viewport(r.get(), 48, 48), ISC_OK);
+  EXPECT_EQ(full(other.get(), 48), 1u) << "viewport change";
+  EXPECT_EQ(full(other.get(), 48), 0u);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX), ISC_OK);
+  EXPECT_EQ(full(other.get(), 48), 1u);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS_FULL), ISC_OK);
+  EXPECT_EQ(full(other.get(), 48), 1u) << "no saved frame from a minmax frame";
+}
