@@ -83,7 +83,40 @@ void AtomicFile::write(const void *data, size_t bytes) {
     throw Error("cannot write '" + path_ + "': " + errno_text());
 }
 
+void AtomicFile::finish() {
+  if (!file_) throw Error("internal: finish of a closed output '" + path_ + "'");
+  bool ok = std::fflush(file_) == 0 && !std::ferror(file_);
+  int saved = errno;
+  if (std::fclose(file_) != 0 && ok) {
+    ok = false;
+    saved = errno;
+  }
+  file_ = nullptr;
+  if (!ok) {
+    if (!tmp_path_.empty()) unlink(tmp_path_.c_str());
+    tmp_path_.clear();
+    errno = saved;
+    throw Error("cannot write '" + path_ + "': " + errno_text());
+  }
+  finished_ = true;
+}
+
 void AtomicFile::commit() {
+  if (finished_) {
+    finished_ = false;
+    if (!tmp_path_.empty()) {
+      if (std::rename(tmp_path_.c_str(), path_.c_str()) != 0) {
+        int saved = errno;
+        unlink(tmp_path_.c_str());
+        tmp_path_.clear();
+        errno = saved;
+        throw Error("cannot write '" + path_ + "': " + errno_text());
+      }
+      tmp_path_.clear();
+    }
+    committed_ = true;
+    return;
+  }
   if (!file_) throw Error("internal: commit of a closed output '" + path_ + "'");
   bool ok = std::fflush(file_) == 0 && !std::ferror(file_);
   int saved = errno;

@@ -30,8 +30,15 @@ class AtomicFile {
   // Writes bytes; throws iscli::Error on a short write.
   void write(const void *data, size_t bytes);
 
-  // Flushes, closes and renames the temporary over the target. Throws
-  // iscli::Error (and removes the temporary) if any step fails.
+  // Flushes and closes the temporary but does not rename it yet (so many
+  // outputs can be staged without holding a descriptor each); commit()
+  // renames it later, destruction removes it. Throws iscli::Error (and
+  // removes the temporary) if the data cannot be written.
+  void finish();
+
+  // Flushes, closes and renames the temporary over the target (after
+  // finish(), only renames). Throws iscli::Error (and removes the
+  // temporary) if any step fails.
   void commit();
 
   // Closes and removes the temporary now (also done by the destructor).
@@ -42,6 +49,7 @@ class AtomicFile {
   std::string tmp_path_;  // the temporary ("" in direct mode)
   std::FILE *file_ = nullptr;
   bool committed_ = false;
+  bool finished_ = false;
 };
 
 }  // namespace iscli

@@ -1,8 +1,21 @@
 #include "cli_common.h"
 
+#include <cmath>
+#include <cstdio>
+
 #include "error.h"
 
 namespace iscli {
+namespace {
+
+// A bound for a message: "16", "0.5".
+std::string json_like(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
 
 isc_voxel_type to_isc(VoxelType type) {
   switch (type) {
@@ -130,6 +143,106 @@ void set_isect(isc_renderer *r, const IsectMode &m) {
   if (m.mode == ISC_INTERSECT_SECANT)
     check(isc_renderer_set_int(r, ISC_PARAM_SECANT_STEPS, m.secant_steps), r,
           "cannot set the secant steps");
+}
+
+isc_poly_backend parse_poly_backend(const std::string &name, const std::string &flag) {
+  if (name == "cpu") return ISC_POLY_CPU;
+  if (name == "gl") return ISC_POLY_GL;
+  throw Error(flag + ": unknown polygon backend '" + name + "' (expected cpu or gl)");
+}
+
+const char *poly_backend_name(isc_poly_backend b) {
+  switch (b) {
+    case ISC_POLY_CPU: return "cpu";
+    case ISC_POLY_GL: return "gl";
+  }
+  return "?";
+}
+
+isc_brick_mode parse_brick_mode(const std::string &name, const std::string &flag) {
+  if (name == "auto") return ISC_BRICK_AUTO;
+  if (name == "off") return ISC_BRICK_OFF;
+  if (name == "on") return ISC_BRICK_ON;
+  throw Error(flag + ": unknown brick mode '" + name + "' (expected on, off or auto)");
+}
+
+const char *brick_mode_name(isc_brick_mode m) {
+  switch (m) {
+    case ISC_BRICK_AUTO: return "auto";
+    case ISC_BRICK_OFF: return "off";
+    case ISC_BRICK_ON: return "on";
+  }
+  return "?";
+}
+
+namespace {
+
+void param_bounds(isc_param param, const std::string &flag, double &lo, double &hi) {
+  if (isc_param_bounds(param, &lo, &hi, nullptr, nullptr) != ISC_OK)
+    throw Error(flag + ": the linked library does not know this parameter (" +
+                std::to_string(int(param)) + ")");
+}
+
+}  // namespace
+
+int32_t parse_int_param(const std::string &text, const std::string &flag, isc_param param) {
+  double lo = 0, hi = 0;
+  param_bounds(param, flag, lo, hi);
+  return int32_t(parse_int(text, flag, int64_t(std::ceil(lo)), int64_t(std::floor(hi))));
+}
+
+float parse_float_param(const std::string &text, const std::string &flag, isc_param param) {
+  double lo = 0, hi = 0;
+  param_bounds(param, flag, lo, hi);
+  float v = parse_float(text, flag);
+  if (!(double(v) >= lo && double(v) <= hi))
+    throw Error(flag + ": " + text + " is out of range [" + json_like(lo) + ", " + json_like(hi) +
+                "]");
+  return v;
+}
+
+bool parse_accel_flag(const std::string &f, Args &args, AccelOptions &o) {
+  if (f == "--bsurf-backend") {
+    o.backend = parse_poly_backend(args.value(f), f);
+    o.have_backend = true;
+  } else if (f == "--bsurf-block") {
+    o.block = parse_int_param(args.value(f), f, ISC_PARAM_BSURF_BLOCK);
+    o.have_block = true;
+  } else if (f == "--bsurf-margin") {
+    o.margin = parse_float_param(args.value(f), f, ISC_PARAM_BSURF_MARGIN);
+    o.have_margin = true;
+  } else if (f == "--bsurf-max-angle") {
+    o.max_angle = parse_float_param(args.value(f), f, ISC_PARAM_BSURF_MAX_ANGLE);
+    o.have_max_angle = true;
+  } else if (f == "--parc-cell") {
+    o.parc_cell = parse_int_param(args.value(f), f, ISC_PARAM_PARC_CELL);
+    o.have_parc_cell = true;
+  } else if (f == "--brick") {
+    o.brick = parse_brick_mode(args.value(f), f);
+    o.have_brick = true;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void apply_accel(isc_renderer *r, const AccelOptions &o) {
+  if (o.have_backend)
+    check(isc_renderer_set_int(r, ISC_PARAM_POLY_BACKEND, o.backend), r,
+          std::string("cannot use --bsurf-backend ") + poly_backend_name(o.backend));
+  if (o.have_block)
+    check(isc_renderer_set_int(r, ISC_PARAM_BSURF_BLOCK, o.block), r, "cannot set --bsurf-block");
+  if (o.have_margin)
+    check(isc_renderer_set_float(r, ISC_PARAM_BSURF_MARGIN, o.margin), r,
+          "cannot set --bsurf-margin");
+  if (o.have_max_angle)
+    check(isc_renderer_set_float(r, ISC_PARAM_BSURF_MAX_ANGLE, o.max_angle), r,
+          "cannot set --bsurf-max-angle");
+  if (o.have_parc_cell)
+    check(isc_renderer_set_int(r, ISC_PARAM_PARC_CELL, o.parc_cell), r, "cannot set --parc-cell");
+  if (o.have_brick)
+    check(isc_renderer_set_int(r, ISC_PARAM_BRICK, o.brick), r,
+          std::string("cannot use --brick ") + brick_mode_name(o.brick));
 }
 
 double ms_since(std::chrono::steady_clock::time_point t0) {

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "args.h"
 #include "orbit.h"
 #include "volume_file.h"
 
@@ -72,6 +73,38 @@ void check(isc_status status, const std::string &what, const char *message = nul
 
 // Applies the intersection mode to a renderer.
 void set_isect(isc_renderer *renderer, const IsectMode &m);
+
+// cpu | gl (ISC_PARAM_POLY_BACKEND)
+isc_poly_backend parse_poly_backend(const std::string &name, const std::string &flag);
+const char *poly_backend_name(isc_poly_backend backend);
+// on | off | auto (ISC_PARAM_BRICK)
+isc_brick_mode parse_brick_mode(const std::string &name, const std::string &flag);
+const char *brick_mode_name(isc_brick_mode mode);
+
+// A value for an integer / float parameter, checked against the library's
+// bounds (isc_param_bounds) so a bad value fails before any work; flag
+// names it in the message.
+int32_t parse_int_param(const std::string &text, const std::string &flag, isc_param param);
+float parse_float_param(const std::string &text, const std::string &flag, isc_param param);
+
+// The bounding-surface, PARC and bricking knobs of a renderer; each is set
+// only when given (otherwise the library default stays).
+struct AccelOptions {
+  bool have_backend = false, have_block = false, have_margin = false, have_max_angle = false,
+       have_parc_cell = false, have_brick = false;
+  isc_poly_backend backend = ISC_POLY_CPU;
+  int32_t block = 1;
+  float margin = 2;
+  float max_angle = 30;
+  int32_t parc_cell = 4;
+  isc_brick_mode brick = ISC_BRICK_AUTO;
+};
+// Parses flag (one of --bsurf-backend, --bsurf-block, --bsurf-margin,
+// --bsurf-max-angle, --parc-cell, --brick) and its value from args into
+// opts; false if flag is none of them.
+bool parse_accel_flag(const std::string &flag, Args &args, AccelOptions &opts);
+// Sets the given knobs on the renderer; throws iscli::Error naming the flag.
+void apply_accel(isc_renderer *renderer, const AccelOptions &opts);
 
 // The message on one line (newlines become spaces).
 std::string one_line(const std::string &s);

@@ -36,6 +36,7 @@ std::string json_number(double v) {
 }
 
 void JsonWriter::newline_indent() {
+  if (compact_) return;
   out_ += '\n';
   out_.append(stack_.size() * 2, ' ');
 }
@@ -47,7 +48,7 @@ void JsonWriter::before_value() {
   }
   if (stack_.empty()) return;
   Level &top = stack_.back();
-  if (!top.empty) out_ += top.inline_ ? ", " : ",";
+  if (!top.empty) out_ += top.inline_ || compact_ ? ", " : ",";
   if (!top.inline_) newline_indent();
   top.empty = false;
 }

@@ -1,6 +1,6 @@
 // A tiny streaming JSON writer: objects, arrays, strings, numbers, bools.
-// Non-finite doubles are written as null. Output is indented; arrays begun
-// with inline_array() stay on one line.
+// Non-finite doubles are written as null. Output is indented (or, compact,
+// on one line); arrays begun with inline_array() stay on one line.
 #ifndef ISOCAST_CLI_JSON_H
 #define ISOCAST_CLI_JSON_H
 
@@ -12,6 +12,8 @@ namespace iscli {
 
 class JsonWriter {
  public:
+  // compact: everything on one line (for JSON Lines).
+  explicit JsonWriter(bool compact = false) : compact_(compact) {}
   JsonWriter &begin_object();
   JsonWriter &end_object();
   JsonWriter &begin_array();
@@ -51,6 +53,7 @@ class JsonWriter {
   std::string out_;
   std::vector<Level> stack_;
   bool after_key_ = false;
+  bool compact_ = false;
 };
 
 // s quoted and escaped as a JSON string.

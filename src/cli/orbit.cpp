@@ -82,6 +82,53 @@ void fit_clip_to_box(CameraSetup &s, const WorldBox &box, double aspect) {
   }
 }
 
+void rotate_about_axis(double v[3], const double axis[3], double deg) {
+  double len = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+  if (!(len > 0)) return;
+  const double k[3] = {axis[0] / len, axis[1] / len, axis[2] / len};
+  const double c = std::cos(radians(deg)), s = std::sin(radians(deg));
+  const double kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
+  const double cross[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2],
+                           k[0] * v[1] - k[1] * v[0]};
+  for (int a = 0; a < 3; ++a) v[a] = v[a] * c + cross[a] * s + k[a] * kv * (1 - c);
+}
+
+void orbit_about_axis(CameraSetup &s, const double axis[3], double deg) {
+  double off[3];
+  for (int a = 0; a < 3; ++a) off[a] = s.eye[a] - s.center[a];
+  rotate_about_axis(off, axis, deg);
+  rotate_about_axis(s.up, axis, deg);
+  for (int a = 0; a < 3; ++a) s.eye[a] = s.center[a] + off[a];
+}
+
+void rotate_view_xy(CameraSetup &s, double deg) {
+  // Camera axes: back = eye - center, right = up x back, true up = back x right.
+  double back[3], right[3], up[3];
+  for (int a = 0; a < 3; ++a) back[a] = s.eye[a] - s.center[a];
+  right[0] = s.up[1] * back[2] - s.up[2] * back[1];
+  right[1] = s.up[2] * back[0] - s.up[0] * back[2];
+  right[2] = s.up[0] * back[1] - s.up[1] * back[0];
+  up[0] = back[1] * right[2] - back[2] * right[1];
+  up[1] = back[2] * right[0] - back[0] * right[2];
+  up[2] = back[0] * right[1] - back[1] * right[0];
+  for (int a = 0; a < 3; ++a) s.up[a] = up[a];
+  orbit_about_axis(s, up, deg);  // about the screen's y axis
+  // The right axis after the first turn.
+  rotate_about_axis(right, up, deg);
+  orbit_about_axis(s, right, deg);  // about the screen's x axis
+  double n = std::sqrt(s.up[0] * s.up[0] + s.up[1] * s.up[1] + s.up[2] * s.up[2]);
+  if (n > 0)
+    for (int a = 0; a < 3; ++a) s.up[a] /= n;
+}
+
+double rotate_view_xy_angle(double deg) {
+  // trace(Rx(a) Ry(a)) = 2 cos a + cos^2 a = 1 + 2 cos(theta).
+  const double c = std::cos(radians(deg));
+  double ct = (2 * c + c * c - 1) / 2;
+  ct = std::max(-1.0, std::min(1.0, ct));
+  return std::acos(ct) * 180.0 / kPi;
+}
+
 isc_status make_camera(const CameraSetup &s, double aspect, isc_camera *camera) {
   if (s.ortho)
     return isc_camera_ortho(camera, s.eye, s.center, s.up, s.half_height, aspect, s.z_near,

@@ -46,6 +46,23 @@ CameraSetup orbit_camera(const WorldBox &box, double azimuth_deg, double elevati
 // half_height so the sphere fits).
 void fit_clip_to_box(CameraSetup &setup, const WorldBox &box, double aspect);
 
+// v rotated by deg degrees about the unit direction of axis (right-handed;
+// axis need not be normalised but must not be zero).
+void rotate_about_axis(double v[3], const double axis[3], double deg);
+
+// The camera orbited about the line through setup.center along axis by deg
+// degrees: eye and up turn together, center stays.
+void orbit_about_axis(CameraSetup &setup, const double axis[3], double deg);
+
+// The camera turned about its own y (up) and then its own x (right) axis
+// through setup.center, deg degrees each: the view of the object rotated
+// about the screen's x and y axes (the paper's Table 1 protocol).
+void rotate_view_xy(CameraSetup &setup, double deg);
+
+// The angle in degrees of one rotate_view_xy(deg) step (the composite of the
+// two rotations: about 7.07 for 5, 24.3 for 20).
+double rotate_view_xy_angle(double deg);
+
 // Builds the library camera. Returns the library's status.
 isc_status make_camera(const CameraSetup &setup, double aspect, isc_camera *camera);
 

@@ -2,7 +2,9 @@
 // optional linear eye depth (PFM) and frame statistics (JSON).
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -13,6 +15,7 @@
 #include "image_io.h"
 #include "json.h"
 #include "orbit.h"
+#include "table.h"
 
 namespace iscli {
 
@@ -51,13 +54,34 @@ const char *const kRenderHelp =
     "  eye toward +z. The camera frames the whole volume: its bounding sphere fits\n"
     "  the vertical and the horizontal field of view.\n"
     "method and accuracy:\n"
-    "  --method M              brute, minmax (default), parc, isbs, isbs-full\n"
-    "                          (parc and isbs* are reserved: the library refuses them)\n"
+    "  --method M              brute, minmax (default), parc, isbs, isbs-full (a method\n"
+    "                          this library refuses is an error: exit status 2)\n"
     "  --isect I               sample, linear (default), secant:N, exact\n"
     "  --step S                sampling step in voxels (library default 1)\n"
     "  --node M                min-max node size in cells (library default 8)\n"
     "  --beta B                min-max apron in voxels (library default m/2)\n"
     "  --threads N             worker threads; 0 = all cores (default 0)\n"
+    "bounding surface, PARC and bricking (library defaults unless given):\n"
+    "  --bsurf-backend B       cpu or gl: who draws the bounding surface and PARC's\n"
+    "                          faces (gl needs a library built with OSMesa)\n"
+    "  --bsurf-block K         one bounding-surface rectangle per KxK pixels\n"
+    "  --bsurf-margin V        voxels each ray starts before the bounding surface\n"
+    "  --bsurf-max-angle DEG   a view turned more than DEG from the previous frame is\n"
+    "                          rendered as a full frame\n"
+    "  --parc-cell K           PARC macrocell size in cells per side\n"
+    "  --brick on|off|auto     read voxels from a bricked copy (auto: isbs-full only)\n"
+    "turntable (several frames with one renderer, so isbs carries its bounding\n"
+    "surface from frame to frame):\n"
+    "  --turntable N           render N frames; frame i is turned i*DEG degrees\n"
+    "  --turn-step DEG         degrees per frame (default 5). The orbit camera's\n"
+    "                          azimuth advances (a turn about +z, the orbit's up);\n"
+    "                          with --eye the eye turns about --up through --center\n"
+    "                          With --turntable, --out and --depth-out are printf\n"
+    "                          patterns with exactly one %d-style conversion and no\n"
+    "                          other % (frame_%03d.png: frame_000.png, ...; frames\n"
+    "                          count from 0), and --stats is one JSON Lines file (one\n"
+    "                          object per frame). Nothing is renamed into place until\n"
+    "                          every frame has rendered.\n"
     "outputs (each written to a temporary file, renamed into place on success):\n"
     "  --out IMAGE.png         RGBA8 image, rows top-down\n"
     "  --depth-out DEPTH.pfm   linear eye depth in world units, +inf where nothing is\n"
@@ -98,10 +122,52 @@ struct RenderOptions {
   float step = 1, beta = 0;
   int node = 8;
   int threads = 0;
+  AccelOptions accel;
+  // turntable: 0 = one frame, outputs are plain file names
+  int turntable = 0;
+  bool have_turn_step = false;
+  double turn_step = 5;
   // outputs
   std::string out, depth_out, stats;
   bool quiet = false;
 };
+
+// A --turntable output pattern: exactly one conversion %[0-]*[width]d|i|u
+// (width at most two digits) and no other %.
+void validate_frame_pattern(const std::string &p, const std::string &flag) {
+  auto bad = [&](const std::string &why) {
+    throw Error(flag + ": '" + p + "' is not a frame pattern (" + why +
+                "; it needs exactly one %d-style conversion and no other %, e.g. frame_%03d.png)");
+  };
+  int conversions = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (p[i] != '%') continue;
+    size_t j = i + 1;
+    while (j < p.size() && (p[j] == '0' || p[j] == '-')) ++j;
+    size_t digits = 0;
+    while (j < p.size() && p[j] >= '0' && p[j] <= '9') ++j, ++digits;
+    if (j >= p.size() || !(p[j] == 'd' || p[j] == 'i' || p[j] == 'u'))
+      bad("'%" + p.substr(i + 1, j + 1 - (i + 1)) + "' is not a %d-style conversion");
+    if (digits > 2) bad("the field width has more than two digits");
+    ++conversions;
+    i = j;
+  }
+  if (conversions == 0) bad("no %d conversion");
+  if (conversions > 1) bad(std::to_string(conversions) + " conversions");
+  size_t slash = p.find_last_of('/');
+  if (slash + 1 == p.size()) bad("no file name");
+}
+
+// Frame i's file: the pattern expanded with --turntable, else the name.
+std::string frame_file_name(const RenderOptions &o, const std::string &pattern, int frame) {
+  if (!o.turntable) return pattern;
+  size_t start = pattern.find('%');
+  size_t end = pattern.find_first_of("diu", start);
+  std::string conv = pattern.substr(start, end + 1 - start);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, conv.c_str(), frame);
+  return pattern.substr(0, start) + buf + pattern.substr(end + 1);
+}
 
 void copy3(const std::vector<double> &v, double out[3]) {
   for (int a = 0; a < 3; ++a) out[a] = v[a];
@@ -184,6 +250,14 @@ RenderOptions parse_render_args(Args &args) {
       o.have_beta = true;
     } else if (f == "--threads") {
       o.threads = int(parse_int(args.value(f), f, 0, 1 << 16));
+    } else if (parse_accel_flag(f, args, o.accel)) {
+      // --bsurf-*, --parc-cell, --brick
+    } else if (f == "--turntable") {
+      o.turntable = int(parse_int(args.value(f), f, 1, 100000));
+    } else if (f == "--turn-step") {
+      o.turn_step = parse_double(args.value(f), f);
+      if (!(std::fabs(o.turn_step) <= 360)) throw Error("--turn-step must be in [-360, 360] degrees");
+      o.have_turn_step = true;
     } else if (f == "--out") {
       o.out = args.value(f);
     } else if (f == "--depth-out") {
@@ -206,21 +280,38 @@ RenderOptions parse_render_args(Args &args) {
     throw Error("--center and --up need --eye (the orbit camera uses --azimuth/--elevation)");
   if (o.have_eye && o.have_orbit)
     throw Error("--azimuth/--elevation set the orbit camera; they cannot be combined with --eye");
+  if (o.have_turn_step && !o.turntable) throw Error("--turn-step needs --turntable N");
+  if (o.turntable) {
+    if (!o.out.empty()) validate_frame_pattern(o.out, "--out");
+    if (!o.depth_out.empty()) validate_frame_pattern(o.depth_out, "--depth-out");
+    if (o.stats.find('%') != std::string::npos)
+      throw Error("--stats: with --turntable it is one JSON Lines file (one line per frame), "
+                  "not a pattern: '" + o.stats + "' has a %");
+  }
   // Distinct outputs, or one rename would clobber another.
-  const std::string *outs[3] = {&o.out, &o.depth_out, &o.stats};
-  for (int i = 0; i < 3; ++i)
-    for (int j = i + 1; j < 3; ++j)
-      if (!outs[i]->empty() && *outs[i] == *outs[j])
-        throw Error("the same file '" + *outs[i] + "' is given for two outputs");
+  std::set<std::string> names;
+  auto claim = [&](const std::string &name) {
+    if (!names.insert(name).second)
+      throw Error("the same file '" + name + "' is given for two outputs");
+  };
+  if (!o.stats.empty()) claim(o.stats);
+  const int frames = std::max(1, o.turntable);
+  for (int i = 0; i < frames; ++i) {
+    if (!o.out.empty()) claim(frame_file_name(o, o.out, i));
+    if (!o.depth_out.empty()) claim(frame_file_name(o, o.depth_out, i));
+  }
   return o;
 }
 
 double length3(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
-CameraSetup camera_setup(const RenderOptions &o, const LoadedVolume &vol, double aspect) {
+// The camera of frame turn_deg degrees into the turntable (0: the view as
+// given).
+CameraSetup camera_setup(const RenderOptions &o, const WorldBox &box, double aspect,
+                         double turn_deg) {
   CameraSetup s;
   if (!o.have_eye) {
-    s = orbit_camera(vol.box, o.azimuth, o.elevation, o.fovy, aspect, o.ortho);
+    s = orbit_camera(box, o.azimuth + turn_deg, o.elevation, o.fovy, aspect, o.ortho);
   } else {
     s.ortho = o.ortho;
     s.fovy_deg = o.fovy;
@@ -228,7 +319,7 @@ CameraSetup camera_setup(const RenderOptions &o, const LoadedVolume &vol, double
     if (o.have_center)
       for (int a = 0; a < 3; ++a) s.center[a] = o.center[a];
     else
-      vol.box.center(s.center);
+      box.center(s.center);
     double f[3] = {s.center[0] - s.eye[0], s.center[1] - s.eye[1], s.center[2] - s.eye[2]};
     double flen = length3(f);
     if (!(flen > 1e-12 * std::max(1.0, length3(s.eye))))
@@ -247,7 +338,11 @@ CameraSetup camera_setup(const RenderOptions &o, const LoadedVolume &vol, double
       s.up[0] = 0, s.up[1] = 0, s.up[2] = 1;
       if (std::hypot(f[0], f[1]) <= 1e-9 * flen) s.up[1] = f[2] < 0 ? 1 : -1, s.up[2] = 0;
     }
-    fit_clip_to_box(s, vol.box, aspect);
+    if (turn_deg != 0) {
+      const double axis[3] = {s.up[0], s.up[1], s.up[2]};
+      orbit_about_axis(s, axis, turn_deg);
+    }
+    fit_clip_to_box(s, box, aspect);
   }
   if (o.have_near) s.z_near = o.z_near;
   if (o.have_far) s.z_far = o.z_far;
@@ -256,9 +351,12 @@ CameraSetup camera_setup(const RenderOptions &o, const LoadedVolume &vol, double
   return s;
 }
 
-void write_stats_json(AtomicFile &file, const isc_frame_stats &st, const RenderOptions &o) {
-  JsonWriter j;
+// The frame statistics as one JSON object; frame >= 0 adds the turntable
+// fields.
+void stats_json(JsonWriter &j, const isc_frame_stats &st, const RenderOptions &o, int frame,
+                double turn_deg) {
   j.begin_object();
+  if (frame >= 0) j.field("frame", frame).field("turn_deg", turn_deg);
   j.field("width", o.width).field("height", o.height);
   j.field("method", method_name(o.method)).field("isect", isect_name(o.isect));
   j.field("iso", double(o.iso));
@@ -271,33 +369,29 @@ void write_stats_json(AtomicFile &file, const isc_frame_stats &st, const RenderO
   j.field("nodes_descended", st.nodes_descended).field("polygons", st.polygons);
   j.field("full_frame", st.full_frame).field("threads", st.threads);
   j.end_object();
-  std::string text = j.str();
-  file.write(text.data(), text.size());
 }
 
 }  // namespace
 
 int run_render(Args &args, const char *) {
   RenderOptions o = parse_render_args(args);
+  const int frames = std::max(1, o.turntable);
 
-  // Open every output first: an unwritable one fails before any work, and
-  // all are committed together at the end.
+  // Open the first frame's outputs before any work, so an unwritable one
+  // fails at once. Every file is written to a temporary and only renamed
+  // into place once all frames have rendered: a failure leaves nothing.
+  std::vector<std::unique_ptr<AtomicFile>> staged;  // finished frames' files
   std::unique_ptr<AtomicFile> out_file, depth_file, stats_file;
-  if (!o.out.empty()) out_file = std::make_unique<AtomicFile>(o.out);
-  if (!o.depth_out.empty()) depth_file = std::make_unique<AtomicFile>(o.depth_out);
+  if (!o.out.empty()) out_file = std::make_unique<AtomicFile>(frame_file_name(o, o.out, 0));
+  if (!o.depth_out.empty())
+    depth_file = std::make_unique<AtomicFile>(frame_file_name(o, o.depth_out, 0));
   if (!o.stats.empty()) stats_file = std::make_unique<AtomicFile>(o.stats);
 
-  LoadedVolume vol;
-  load_volume(o.volume, 0, vol);
-
+  // The renderer and its parameters before the volume is read, so a refused
+  // method or value fails fast.
   RendererPtr r(isc_renderer_create(o.width, o.height));
   if (!r) check(isc_last_status(), "cannot create the renderer", isc_last_error_message());
   isc_renderer *rr = r.get();
-  const double aspect = double(o.width) / double(o.height);
-  CameraSetup cs = camera_setup(o, vol, aspect);
-  isc_camera cam;
-  check(make_camera(cs, aspect, &cam), "bad camera (check --eye, --center, --up, --near, --far)");
-  check(isc_renderer_set_camera(rr, &cam), rr, "cannot set the camera");
   isc_isosurface surf;
   surf.value = o.iso;
   for (int i = 0; i < 4; ++i) surf.rgba[i] = o.color[i];
@@ -317,38 +411,71 @@ int run_render(Args &args, const char *) {
     for (int i = 0; i < 4; ++i)
       check(isc_renderer_set_float(rr, p[i], float(o.material[i])), rr, "cannot set --material");
   }
+  apply_accel(rr, o.accel);
   check(isc_renderer_set_int(rr, ISC_PARAM_THREADS, o.threads), rr, "cannot set --threads");
 
+  LoadedVolume vol;
+  load_volume(o.volume, 0, vol);
+
+  const double aspect = double(o.width) / double(o.height);
   std::vector<uint8_t> rgba(size_t(o.width) * o.height * 4);
-  std::vector<float> depth(depth_file ? size_t(o.width) * o.height : 0);
+  std::vector<float> depth(o.depth_out.empty() ? 0 : size_t(o.width) * o.height);
   isc_frame_buffers fb;
   isc_frame_buffers_init(&fb);
   fb.rgba = rgba.data();
   fb.rgba_pitch = size_t(o.width) * 4;
-  if (depth_file) {
+  if (!o.depth_out.empty()) {
     fb.depth = depth.data();
     fb.depth_pitch = size_t(o.width) * sizeof(float);
     fb.depth_mode = ISC_DEPTH_EYE;
   }
-  isc_frame_stats st;
-  isc_frame_stats_init(&st);
-  check(isc_renderer_render(rr, vol.handle.get(), &fb, &st), rr, "render failed");
 
-  if (out_file) write_png_rgba(*out_file, o.width, o.height, rgba.data(), fb.rgba_pitch);
-  if (depth_file) write_pfm(*depth_file, o.width, o.height, depth.data(), fb.depth_pitch);
-  if (stats_file) write_stats_json(*stats_file, st, o);
-  if (out_file) out_file->commit();
-  if (depth_file) depth_file->commit();
-  if (stats_file) stats_file->commit();
+  std::string summary;
+  for (int frame = 0; frame < frames; ++frame) {
+    const double turn = o.turntable ? frame * o.turn_step : 0.0;
+    CameraSetup cs = camera_setup(o, vol.box, aspect, turn);
+    isc_camera cam;
+    check(make_camera(cs, aspect, &cam), "bad camera (check --eye, --center, --up, --near, --far)");
+    check(isc_renderer_set_camera(rr, &cam), rr, "cannot set the camera");
+    isc_frame_stats st;
+    isc_frame_stats_init(&st);
+    check(isc_renderer_render(rr, vol.handle.get(), &fb, &st), rr,
+          o.turntable ? "render of frame " + std::to_string(frame) + " failed" : "render failed");
 
-  if (!o.quiet) {
-    std::printf("isocast: %ux%u %s/%s iso %g: %.2f ms (raycast %.2f ms), %llu rays, %llu hits",
-                o.width, o.height, method_name(o.method), isect_name(o.isect).c_str(),
-                double(o.iso), st.ms_total, st.ms_raycast, (unsigned long long)st.rays_cast,
-                (unsigned long long)st.rays_hit);
-    if (!o.out.empty()) std::printf(" -> %s", o.out.c_str());
-    std::printf("\n");
+    if (!out_file && !o.out.empty())
+      out_file = std::make_unique<AtomicFile>(frame_file_name(o, o.out, frame));
+    if (!depth_file && !o.depth_out.empty())
+      depth_file = std::make_unique<AtomicFile>(frame_file_name(o, o.depth_out, frame));
+    if (out_file) {
+      write_png_rgba(*out_file, o.width, o.height, rgba.data(), fb.rgba_pitch);
+      out_file->finish();
+      staged.push_back(std::move(out_file));
+    }
+    if (depth_file) {
+      write_pfm(*depth_file, o.width, o.height, depth.data(), fb.depth_pitch);
+      depth_file->finish();
+      staged.push_back(std::move(depth_file));
+    }
+    if (stats_file) {
+      JsonWriter j(o.turntable != 0);  // JSON Lines for a turntable
+      stats_json(j, st, o, o.turntable ? frame : -1, turn);
+      std::string text = j.str();
+      stats_file->write(text.data(), text.size());
+    }
+
+    std::string line = format("%ux%u %s/%s iso %g: %.2f ms (raycast %.2f ms), %llu rays, %llu hits",
+                              o.width, o.height, method_name(o.method), isect_name(o.isect).c_str(),
+                              double(o.iso), st.ms_total, st.ms_raycast,
+                              (unsigned long long)st.rays_cast, (unsigned long long)st.rays_hit);
+    if (!o.out.empty()) line += " -> " + frame_file_name(o, o.out, frame);
+    if (o.turntable) line = format("frame %d/%d turn %g: ", frame, frames, turn) + line;
+    summary = "isocast: " + line + "\n";
+    // A turntable reports each frame as it goes; one frame once it is written.
+    if (!o.quiet && o.turntable) std::fputs(summary.c_str(), stdout);
   }
+  for (auto &f : staged) f->commit();
+  if (stats_file) stats_file->commit();
+  if (!o.quiet && !o.turntable) std::fputs(summary.c_str(), stdout);
   return 0;
 }
 
