@@ -21,6 +21,7 @@ add_executable(isocast_cli
   main.cpp
   args.cpp
   bench_cmd.cpp
+  bench_table1.cpp
   cli_common.cpp
   json.cpp
   orbit.cpp

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "atomic_file.h"
+#include "bench_common.h"
 #include "cli_common.h"
 #include "commands.h"
 #include "error.h"
@@ -56,34 +57,33 @@ const char *const kBenchHelp =
     "  --json FILE             also write the results as JSON\n"
     "\n"
     "The orbit convention is that of isocast render (+z up, azimuth 0 on the -y\n"
-    "side). \"vs brute\" is median brute time / median time of the row.\n";
+    "side). \"vs brute\" is median brute time / median time of the row.\n"
+    "\n"
+    "bench --table1: the paper's Table 1 protocol (Choi et al., section 6)\n"
+    "  Cases 1 brute force, 2 PARC (each macrocell size and the best), 3 isbs,\n"
+    "  4 isbs-full, plus minmax alone; PARC, isbs and isbs-full with each polygon\n"
+    "  backend (gl only when the library has OSMesa). Each row is one renderer\n"
+    "  rendering frame 0 (a full frame, reported apart) and then --frames frames,\n"
+    "  each turned DEG degrees about the screen's y and x axes from the previous\n"
+    "  one, starting at --azimuth/--elevation; medians of frames 1..N of the total,\n"
+    "  polygon rendering, ray casting and bounding-surface generation times and of\n"
+    "  the counts, speed-ups against brute force and the best PARC. A method or\n"
+    "  scene the library refuses (ISC_ERROR_UNSUPPORTED) is shown as unsupported.\n"
+    "  The paper's own 1999 figures are printed after (and in the JSON).\n"
+    "  Default volume scenes: bone=83, skin=40 and skin+bone=40+83 (Figure 7(a),\n"
+    "  two surfaces); with a VOLUME, --iso-list NAME=V,... (NAME=A+B: several\n"
+    "  surfaces). --size 256x256, --threads 2 and --isect linear as above.\n"
+    "  --frames N              frames after frame 0 (default 30)\n"
+    "  --table1-steps D1,D2    degrees per frame about each axis (default 5,20)\n"
+    "  --methods M1,...        the cases to run (default all five)\n"
+    "  --parc-cells K1,...     PARC macrocell sizes (default 2,4,8,16)\n"
+    "  --backends B1,...       polygon backends cpu,gl (default both)\n"
+    "  --bsurf-block K / --bsurf-margin V / --bsurf-max-angle DEG / --brick MODE\n"
+    "                          set on every renderer (library defaults otherwise)\n"
+    "  --json FILE             one row per scene x case x backend x step, the\n"
+    "                          machine, and the paper's figures\n";
 
 namespace {
-
-constexpr const char *kDefaultVolume = "vhm_hip_ct8.raw.gz";
-
-struct Scene {
-  std::string name;
-  float iso;
-};
-
-struct BenchOptions {
-  VolumeSpec volume;
-  bool have_volume = false;
-  std::vector<Scene> scenes;
-  uint32_t width = 256, height = 256;
-  int threads = 2;
-  std::vector<isc_method> methods = {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX};
-  std::vector<IsectMode> isects = {IsectMode{}};
-  float step = 1;
-  bool have_node = false, have_beta = false;
-  int node = 8;
-  float beta = 0;
-  int frames = 36;
-  double azimuth = 30, elevation = 20, fovy = 30, degrees_per_frame = 5;
-  bool ortho = false, prebuild = false;
-  std::string json;
-};
 
 std::string scene_name_for(double iso) { return "iso " + json_number(iso); }
 
@@ -94,11 +94,15 @@ std::vector<Scene> parse_scenes(const std::string &text, const std::string &flag
     Scene s;
     if (eq == std::string::npos) {
       s.iso = parse_float(item, flag);
+      s.isos = {s.iso};
       s.name = scene_name_for(s.iso);
     } else {
       s.name = item.substr(0, eq);
       if (s.name.empty()) throw Error(flag + ": empty scene name in '" + item + "'");
-      s.iso = parse_float(item.substr(eq + 1), flag);
+      // NAME=A+B: a multi-surface scene (--table1 only).
+      for (const std::string &v : split(item.substr(eq + 1), '+'))
+        s.isos.push_back(parse_float(v, flag));
+      s.iso = s.isos[0];
     }
     out.push_back(s);
   }
@@ -135,7 +139,7 @@ BenchOptions parse_bench_args(Args &args) {
       volume_flags = true;
     } else if (f == "--iso") {
       float v = parse_float(args.value(f), f);
-      o.scenes = {Scene{scene_name_for(v), v}};
+      o.scenes = {Scene{scene_name_for(v), v, {v}}};
     } else if (f == "--iso-list") {
       o.scenes = parse_scenes(args.value(f), f);
     } else if (f == "--size") {
@@ -143,6 +147,7 @@ BenchOptions parse_bench_args(Args &args) {
     } else if (f == "--threads") {
       o.threads = int(parse_int(args.value(f), f, 0, 1 << 16));
     } else if (f == "--methods" || f == "--method") {
+      o.have_methods = true;
       o.methods.clear();
       for (const std::string &m : split(args.value(f), ',')) o.methods.push_back(parse_method(m));
     } else if (f == "--isect") {
@@ -160,6 +165,7 @@ BenchOptions parse_bench_args(Args &args) {
       o.have_beta = true;
     } else if (f == "--frames") {
       o.frames = int(parse_int(args.value(f), f, 1, 100000));
+      o.have_frames = true;
     } else if (f == "--azimuth") {
       o.azimuth = parse_double(args.value(f), f);
     } else if (f == "--elevation") {
@@ -173,11 +179,42 @@ BenchOptions parse_bench_args(Args &args) {
       o.prebuild = true;
     } else if (f == "--json") {
       o.json = args.value(f);
+    } else if (f == "--table1") {
+      o.table1 = true;
+    } else if (f == "--table1-steps") {
+      o.table1_steps.clear();
+      for (double d : parse_number_list(args.value(f), f, 1, 16)) {
+        if (!(d > 0 && d <= 90)) throw Error("--table1-steps: each step must be in (0, 90] degrees");
+        o.table1_steps.push_back(d);
+      }
+      if (o.table1_only_flag.empty()) o.table1_only_flag = f;
+    } else if (f == "--parc-cells") {
+      o.parc_cells.clear();
+      for (const std::string &c : split(args.value(f), ','))
+        o.parc_cells.push_back(parse_int_param(c, f, ISC_PARAM_PARC_CELL));
+      if (o.table1_only_flag.empty()) o.table1_only_flag = f;
+    } else if (f == "--backends") {
+      o.backends.clear();
+      for (const std::string &b : split(args.value(f), ','))
+        o.backends.push_back(parse_poly_backend(b, f));
+      if (o.table1_only_flag.empty()) o.table1_only_flag = f;
+    } else if (f == "--bsurf-block" || f == "--bsurf-margin" || f == "--bsurf-max-angle" ||
+               f == "--brick") {
+      parse_accel_flag(f, args, o.accel);
+      if (o.table1_only_flag.empty()) o.table1_only_flag = f;
     } else {
       throw Error("unknown flag '" + f + "' for bench (see isocast bench --help)");
     }
   }
   if (positional.size() > 1) throw Error("bench takes one VOLUME file, got '" + positional[1] + "' too");
+  if (!o.table1 && !o.table1_only_flag.empty())
+    throw Error(o.table1_only_flag + " is an option of bench --table1");
+  if (!o.table1)
+    for (const Scene &s : o.scenes)
+      if (s.isos.size() > 1)
+        throw Error("--iso-list: the multi-surface scene '" + s.name + "' (A+B) needs --table1");
+  if (o.table1 && o.isects.size() != 1)
+    throw Error("--isect-list: bench --table1 measures one intersection mode (use --isect)");
   if (o.methods.empty()) throw Error("--methods: no method given");
   if (positional.size() == 1) {
     o.volume.path = positional[0];
@@ -201,6 +238,8 @@ std::string dirname_of(const std::string &path) {
   if (slash == std::string::npos) return ".";
   return slash == 0 ? "/" : path.substr(0, slash);
 }
+
+}  // namespace
 
 // ../shared/data/<name> from the current directory, then from the
 // repository two levels above the executable (<repo>/build/bin/isocast).
@@ -227,6 +266,8 @@ double median(std::vector<double> v) {
   size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
+
+namespace {
 
 struct Row {
   std::string scene;
@@ -263,6 +304,8 @@ std::string host_name() {
   return buf;
 }
 
+}  // namespace
+
 std::string count_text(double v) {
   if (v >= 1e9) return format("%.2fG", v / 1e9);
   if (v >= 1e6) return format("%.2fM", v / 1e6);
@@ -270,28 +313,13 @@ std::string count_text(double v) {
   return format("%.0f", v);
 }
 
+namespace {
+
 void write_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol,
                 const std::vector<Row> &rows, uint64_t memory_bytes) {
   JsonWriter j;
   j.begin_object();
-  j.key("machine").begin_object();
-  j.field("hostname", host_name()).field("cpu", read_cpu_model());
-  j.field("cores", unsigned(std::thread::hardware_concurrency()));
-  j.end_object();
-  j.field("library_version", isc_version_string());
-  j.key("volume").begin_object();
-  j.field("path", o.volume.path);
-  j.key("dims").inline_array();
-  for (int a = 0; a < 3; ++a) j.value(o.volume.dims[a]);
-  j.end_array();
-  j.field("type", voxel_type_name(o.volume.type));
-  j.key("spacing").inline_array();
-  for (int a = 0; a < 3; ++a) j.value(o.volume.spacing[a]);
-  j.end_array();
-  j.field("read_ms", vol.read_ms).field("create_ms", vol.create_ms);
-  j.field("prebuild", o.prebuild);
-  j.field("voxel_bytes", uint64_t(vol.voxel_bytes())).field("memory_bytes", memory_bytes);
-  j.end_object();
+  write_machine_json(j, o, vol, memory_bytes);
   j.key("size").inline_array().value(o.width).value(o.height).end_array();
   j.field("frames", o.frames).field("threads", o.threads).field("step", double(o.step));
   j.field("degrees_per_frame", o.degrees_per_frame);
@@ -327,23 +355,50 @@ void write_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol
 
 }  // namespace
 
+void use_default_volume(BenchOptions &o) {
+  std::vector<std::string> tried;
+  o.volume.path = find_default_volume(tried);
+  if (o.volume.path.empty()) {
+    std::string where;
+    for (const std::string &t : tried) where += (where.empty() ? "" : ", ") + t;
+    throw Error(std::string("the default benchmark volume ../shared/data/") + kDefaultVolume +
+                " was not found (tried " + where +
+                "); pass one: isocast bench VOLUME.raw[.gz] --dims X Y Z --type T --iso V");
+  }
+  o.volume.dims[0] = 512, o.volume.dims[1] = 512, o.volume.dims[2] = 400;
+  o.volume.have_dims = true;
+  o.volume.type = VoxelType::UInt8;
+  o.volume.have_type = true;
+  if (o.scenes.empty()) o.scenes = {Scene{"bone", 83, {83}}, Scene{"skin", 40, {40}}};
+}
+
+void write_machine_json(JsonWriter &j, const BenchOptions &o, const LoadedVolume &vol,
+                        uint64_t memory_bytes) {
+  j.key("machine").begin_object();
+  j.field("hostname", host_name()).field("cpu", read_cpu_model());
+  j.field("cores", unsigned(std::thread::hardware_concurrency()));
+  j.end_object();
+  j.field("library_version", isc_version_string());
+  j.key("volume").begin_object();
+  j.field("path", o.volume.path);
+  j.key("dims").inline_array();
+  for (int a = 0; a < 3; ++a) j.value(o.volume.dims[a]);
+  j.end_array();
+  j.field("type", voxel_type_name(o.volume.type));
+  j.key("spacing").inline_array();
+  for (int a = 0; a < 3; ++a) j.value(o.volume.spacing[a]);
+  j.end_array();
+  j.field("read_ms", vol.read_ms).field("create_ms", vol.create_ms);
+  j.field("prebuild", o.prebuild);
+  j.field("voxel_bytes", uint64_t(vol.voxel_bytes())).field("memory_bytes", memory_bytes);
+  j.end_object();
+}
+
 int run_bench(Args &args, const char *) {
   BenchOptions o = parse_bench_args(args);
+  if (o.table1) return run_table1(o);
   if (!o.have_volume) {
-    std::vector<std::string> tried;
-    o.volume.path = find_default_volume(tried);
-    if (o.volume.path.empty()) {
-      std::string where;
-      for (const std::string &t : tried) where += (where.empty() ? "" : ", ") + t;
-      throw Error(std::string("the default benchmark volume ../shared/data/") + kDefaultVolume +
-                  " was not found (tried " + where +
-                  "); pass one: isocast bench VOLUME.raw[.gz] --dims X Y Z --type T --iso V");
-    }
-    o.volume.dims[0] = 512, o.volume.dims[1] = 512, o.volume.dims[2] = 400;
-    o.volume.have_dims = true;
-    o.volume.type = VoxelType::UInt8;
-    o.volume.have_type = true;
-    if (o.scenes.empty()) o.scenes = {Scene{"bone", 83}, Scene{"skin", 40}};
+    use_default_volume(o);
     std::printf("volume: %s (default: 512x512x400 uint8, spacing 1 1 1)\n", o.volume.path.c_str());
   } else {
     std::printf("volume: %s (%llux%llux%llu %s, spacing %g %g %g)\n", o.volume.path.c_str(),

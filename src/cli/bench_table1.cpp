@@ -1,0 +1,594 @@
+// `isocast bench --table1`: the paper's Table 1 protocol (Choi et al.,
+// section 6) on this machine. Cases: 1 brute force, 2 PARC (each macrocell
+// size and the best), 3 image-space bounding surface only, 4 bounding
+// surface with all optimisations, plus the LF min-max map alone. Each row
+// is one renderer rendering a sequence of frames, each turned DEG degrees
+// about the screen's x and then y axis from the previous one (the paper
+// used 5, and notes about 20% more time at 20). Frame 0 is a full frame:
+// reported apart, left out of the medians.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "atomic_file.h"
+#include "bench_common.h"
+#include "cli_common.h"
+#include "error.h"
+#include "json.h"
+#include "orbit.h"
+#include "table.h"
+
+namespace iscli {
+namespace {
+
+// ---------------------------------------------------------------------------
+// The paper's own Table 1 (seconds), as printed. Columns: Figure 7(a)
+// skin+bone, 7(b) skin, 7(c) bone; machines SGI Onyx (196 MHz R10000,
+// InfiniteReality) and PC (450 MHz Pentium II, Matrox Millennium G200).
+// Visible Man CT, 512 slices of 512x512 at 8 bits, 256x256 images. Cases 3
+// and 4: total, polygon rendering, ray casting, bounding-surface generation.
+struct PaperMachine {
+  double brute, parc;
+  double isbs[4];       // case 3: total, polygon, raycast, surface
+  double isbs_full[4];  // case 4
+  double speedup_brute, speedup_parc;  // case 1 / case 4, case 2 / case 4
+};
+struct PaperScene {
+  const char *scene;
+  const char *figure;
+  PaperMachine sgi, pc;
+};
+const PaperScene kPaperTable1[3] = {
+    {"skin+bone", "7(a)",
+     {26.6, 5.25, {2.82, 0.04, 2.58, 0.20}, {1.60, 0.05, 1.28, 0.20}, 16.6, 3.3},
+     {21.19, 4.15, {2.92, 0.13, 2.67, 0.12}, {1.53, 0.15, 1.26, 0.12}, 13.8, 2.7}},
+    {"skin", "7(b)",
+     {23.9, 1.65, {0.93, 0.04, 0.69, 0.20}, {0.74, 0.04, 0.50, 0.20}, 32.3, 2.2},
+     {18.40, 1.20, {0.76, 0.15, 0.49, 0.12}, {0.66, 0.15, 0.39, 0.12}, 27.9, 1.8}},
+    {"bone", "7(c)",
+     {27.3, 2.2, {0.90, 0.02, 0.74, 0.14}, {0.58, 0.02, 0.42, 0.14}, 47.1, 3.8},
+     {21.24, 1.63, {0.59, 0.10, 0.41, 0.08}, {0.51, 0.10, 0.33, 0.08}, 41.6, 3.2}},
+};
+const char *const kPaperSource =
+    "Choi, Shin, Shin, Cleary, \"Efficient Volumetric Ray Casting for Isosurface Rendering\", "
+    "Table 1";
+const char *const kPaperSetup =
+    "the paper's 1999 figures, not measured here: Visible Man CT 512x512x512 8-bit, 256x256 "
+    "images; SGI = Onyx, 196 MHz R10000, InfiniteReality; PC = 450 MHz Pentium II, Matrox "
+    "Millennium G200; cases 3 and 4 with 5-degree turns about x and y between frames (20 "
+    "degrees: about 20% more time); PARC = best of 2^3 to 16^3 macrocells";
+
+// ---------------------------------------------------------------------------
+
+// HOOK (multi-surface): the paper's Figure 7(a) renders skin and bone
+// together. The library refuses more than one isosurface for now
+// (ISC_ERROR_UNSUPPORTED from isc_renderer_set_isosurfaces), so these rows
+// show as unsupported; once multi-surface rendering lands they are measured
+// with no change here. A user's --iso-list takes NAME=A+B the same way.
+std::vector<Scene> table1_default_scenes() {
+  return {Scene{"bone", 83, {83}}, Scene{"skin", 40, {40}},
+          Scene{"skin+bone", 40, {40, 83}}};
+}
+
+// The colours of a scene's surfaces: one surface opaque; several, all but
+// the last (innermost) translucent, as in the paper's Figure 7(a).
+std::vector<isc_isosurface> scene_surfaces(const Scene &s) {
+  std::vector<isc_isosurface> out;
+  for (size_t i = 0; i < s.isos.size(); ++i) {
+    bool last = i + 1 == s.isos.size();
+    isc_isosurface surf = {s.isos[i], {1.0f, 0.94f, 0.86f, 1.0f}};
+    if (!last) surf = {s.isos[i], {1.0f, 0.8f, 0.7f, 0.4f}};
+    out.push_back(surf);
+  }
+  return out;
+}
+
+std::string iso_text(const Scene &s) {
+  std::string t;
+  for (float v : s.isos) t += (t.empty() ? "" : "+") + json_number(v);
+  return t;
+}
+
+// One row of the table: a method with its backend and macrocell size.
+struct Config {
+  int case_no = 0;  // the paper's case 1..4; 0 = min-max alone (not in the paper)
+  isc_method method = ISC_METHOD_BRUTE;
+  bool has_backend = false;
+  isc_poly_backend backend = ISC_POLY_CPU;
+  int parc_cell = 0;  // 0: not PARC
+};
+
+std::string case_label(const Config &c) {
+  switch (c.case_no) {
+    case 1: return "1 brute force";
+    case 2: return "2 PARC m=" + std::to_string(c.parc_cell);
+    case 3: return "3 ISBS only";
+    case 4: return "4 ISBS + all opt.";
+  }
+  return "- minmax only";
+}
+
+std::vector<Config> make_configs(const BenchOptions &o) {
+  std::set<isc_method> want(o.methods.begin(), o.methods.end());
+  std::vector<Config> out;
+  if (want.count(ISC_METHOD_BRUTE)) out.push_back(Config{1, ISC_METHOD_BRUTE});
+  if (want.count(ISC_METHOD_PARC))
+    for (isc_poly_backend b : o.backends)
+      for (int cell : o.parc_cells) out.push_back(Config{2, ISC_METHOD_PARC, true, b, cell});
+  if (want.count(ISC_METHOD_ISBS))
+    for (isc_poly_backend b : o.backends) out.push_back(Config{3, ISC_METHOD_ISBS, true, b});
+  if (want.count(ISC_METHOD_ISBS_FULL))
+    for (isc_poly_backend b : o.backends) out.push_back(Config{4, ISC_METHOD_ISBS_FULL, true, b});
+  if (want.count(ISC_METHOD_MINMAX)) out.push_back(Config{0, ISC_METHOD_MINMAX});
+  return out;
+}
+
+struct Row {
+  size_t scene = 0;  // index into o.scenes
+  Config config;
+  double step_deg = 0;
+  bool supported = true;
+  std::string error;  // why not, when unsupported
+  std::vector<isc_frame_stats> frames;  // frame 0 first
+  // Medians over frames 1..N.
+  double total = NAN, surface = NAN, polygon = NAN, raycast = NAN;
+  double polygons = NAN, rays_cast = NAN, ruled_out = NAN, rays_hit = NAN, samples = NAN,
+         nodes_skipped = NAN;
+  int full_frames = 0;  // among frames 1..N
+  bool parc_best = false;
+  double vs_brute = NAN, vs_parc_best = NAN;
+};
+
+struct Unsupported {};  // thrown inside run_row to stop a refused row
+
+// Calls that may be refused as unsupported mark the row; anything else is
+// an error of the whole run.
+void call(isc_status st, isc_renderer *r, const std::string &what, Row &row) {
+  if (st == ISC_ERROR_UNSUPPORTED) {
+    row.supported = false;
+    row.error = one_line(what + ": " + isc_renderer_error_message(r));
+    throw Unsupported{};
+  }
+  check(st, r, what);
+}
+
+void run_row(const BenchOptions &o, const LoadedVolume &vol, Row &row,
+             std::vector<uint8_t> &rgba) {
+  const Scene &scene = o.scenes[row.scene];
+  const Config &c = row.config;
+  RendererPtr r(isc_renderer_create(o.width, o.height));
+  if (!r) check(isc_last_status(), "cannot create the renderer", isc_last_error_message());
+  isc_renderer *rr = r.get();
+  try {
+    call(isc_renderer_set_int(rr, ISC_PARAM_METHOD, c.method), rr,
+         std::string("method ") + method_name(c.method), row);
+    check(isc_renderer_set_int(rr, ISC_PARAM_THREADS, o.threads), rr, "cannot set --threads");
+    check(isc_renderer_set_float(rr, ISC_PARAM_STEP, o.step), rr, "cannot set --step");
+    set_isect(rr, o.isects[0]);
+    if (o.have_node)
+      check(isc_renderer_set_int(rr, ISC_PARAM_MINMAX_NODE, o.node), rr, "cannot set --node");
+    if (o.have_beta)
+      check(isc_renderer_set_float(rr, ISC_PARAM_MINMAX_BETA, o.beta), rr, "cannot set --beta");
+    const float bg[4] = {0, 0, 0, 1};
+    check(isc_renderer_set_background(rr, bg), rr, "cannot set the background");
+    if (c.has_backend)
+      call(isc_renderer_set_int(rr, ISC_PARAM_POLY_BACKEND, c.backend), rr,
+           std::string("polygon backend ") + poly_backend_name(c.backend), row);
+    if (c.parc_cell)
+      check(isc_renderer_set_int(rr, ISC_PARAM_PARC_CELL, c.parc_cell), rr,
+            "cannot set the PARC macrocell size");
+    if (o.accel.have_brick)
+      call(isc_renderer_set_int(rr, ISC_PARAM_BRICK, o.accel.brick), rr,
+           std::string("--brick ") + brick_mode_name(o.accel.brick), row);
+    AccelOptions rest = o.accel;
+    rest.have_brick = false;
+    apply_accel(rr, rest);
+    std::vector<isc_isosurface> surfs = scene_surfaces(scene);
+    call(isc_renderer_set_isosurfaces(rr, surfs.data(), uint32_t(surfs.size())), rr,
+         "isc_renderer_set_isosurfaces (count " + std::to_string(surfs.size()) + ")", row);
+
+    isc_frame_buffers fb;
+    isc_frame_buffers_init(&fb);
+    fb.rgba = rgba.data();
+    fb.rgba_pitch = size_t(o.width) * 4;
+    const double aspect = double(o.width) / double(o.height);
+    CameraSetup cs = orbit_camera(vol.box, o.azimuth, o.elevation, o.fovy, aspect, o.ortho);
+    for (int f = 0; f <= o.frames; ++f) {
+      if (f > 0) {
+        rotate_view_xy(cs, row.step_deg);
+        fit_clip_to_box(cs, vol.box, aspect);
+      }
+      isc_camera cam;
+      check(make_camera(cs, aspect, &cam), "cannot build the camera");
+      check(isc_renderer_set_camera(rr, &cam), rr, "cannot set the camera");
+      isc_frame_stats st;
+      isc_frame_stats_init(&st);
+      call(isc_renderer_render(rr, vol.handle.get(), &fb, &st), rr, "render", row);
+      row.frames.push_back(st);
+    }
+  } catch (const Unsupported &) {
+    row.frames.clear();
+    return;
+  }
+  std::vector<double> total, surface, polygon, raycast, polygons, rays, ruled, hits, samples,
+      skipped;
+  for (size_t f = 1; f < row.frames.size(); ++f) {
+    const isc_frame_stats &st = row.frames[f];
+    total.push_back(st.ms_total);
+    surface.push_back(st.ms_surface);
+    polygon.push_back(st.ms_polygon);
+    raycast.push_back(st.ms_raycast);
+    polygons.push_back(double(st.polygons));
+    rays.push_back(double(st.rays_cast));
+    ruled.push_back(double(st.rays_ruled_out));
+    hits.push_back(double(st.rays_hit));
+    samples.push_back(double(st.samples));
+    skipped.push_back(double(st.nodes_skipped));
+    row.full_frames += st.full_frame ? 1 : 0;
+  }
+  row.total = median(total);
+  row.surface = median(surface);
+  row.polygon = median(polygon);
+  row.raycast = median(raycast);
+  row.polygons = median(polygons);
+  row.rays_cast = median(rays);
+  row.ruled_out = median(ruled);
+  row.rays_hit = median(hits);
+  row.samples = median(samples);
+  row.nodes_skipped = median(skipped);
+}
+
+bool same_group(const Row &a, const Row &b) { return a.scene == b.scene && a.step_deg == b.step_deg; }
+
+// vs brute, the best PARC macrocell per backend, vs PARC best (the best of
+// the same backend; for rows without a backend the best of any).
+void compute_ratios(std::vector<Row> &rows) {
+  for (Row &r : rows) {
+    if (r.config.case_no != 2 || !r.supported) continue;
+    bool best = true;
+    for (const Row &q : rows)
+      if (&q != &r && q.config.case_no == 2 && q.supported && same_group(q, r) &&
+          q.config.backend == r.config.backend &&
+          (q.total < r.total || (q.total == r.total && q.config.parc_cell < r.config.parc_cell)))
+        best = false;
+    r.parc_best = best;
+  }
+  for (Row &r : rows) {
+    if (!r.supported || !(r.total > 0)) continue;
+    for (const Row &b : rows)
+      if (b.config.case_no == 1 && b.supported && same_group(b, r)) r.vs_brute = b.total / r.total;
+    double parc = NAN;
+    for (const Row &p : rows)
+      if (p.parc_best && same_group(p, r) &&
+          (!r.config.has_backend || p.config.backend == r.config.backend))
+        if (std::isnan(parc) || p.total < parc) parc = p.total;
+    r.vs_parc_best = parc / r.total;
+  }
+}
+
+std::string ms(double v) { return std::isnan(v) ? "-" : format("%.2f", v); }
+std::string ratio(double v) { return std::isnan(v) ? "-" : format("%.1fx", v); }
+
+void add_table_row(TextTable &t, const Row &r, const std::string &label, int frames) {
+  std::string poly = r.config.has_backend ? poly_backend_name(r.config.backend) : "-";
+  if (!r.supported) {
+    t.add_row({label, poly, "unsupported", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
+    return;
+  }
+  t.add_row({label, poly, ms(r.total), ms(r.polygon), ms(r.raycast), ms(r.surface),
+             ratio(r.vs_brute), ratio(r.vs_parc_best), ms(r.frames[0].ms_total),
+             count_text(r.polygons), count_text(r.rays_cast), count_text(r.ruled_out),
+             format("%d/%d", r.full_frames, frames)});
+}
+
+void print_tables(const BenchOptions &o, const std::vector<Row> &rows) {
+  for (double step : o.table1_steps) {
+    for (size_t si = 0; si < o.scenes.size(); ++si) {
+      const Scene &scene = o.scenes[si];
+      std::printf("\nTable 1 (this machine, ms): scene %s (iso %s), %g deg about x and y per "
+                  "frame (%.2f deg between views), medians of frames 1..%d\n",
+                  scene.name.c_str(), iso_text(scene).c_str(), step,
+                  rotate_view_xy_angle(step), o.frames);
+      TextTable t({"case", "poly", "total", "polygon", "raycast", "surface", "vs brute",
+                   "vs PARC best", "frame 0", "polygons", "rays cast", "ruled out", "full"},
+                  {false, false, true, true, true, true, true, true, true, true, true, true, true});
+      for (size_t i = 0; i < rows.size(); ++i) {
+        const Row &r = rows[i];
+        if (r.scene != si || r.step_deg != step) continue;
+        add_table_row(t, r, case_label(r.config), o.frames);
+        // After the last PARC row of a backend: its best macrocell again.
+        bool last_parc = r.config.case_no == 2 &&
+                         (i + 1 == rows.size() || rows[i + 1].config.case_no != 2 ||
+                          rows[i + 1].config.backend != r.config.backend);
+        if (last_parc)
+          for (const Row &b : rows)
+            if (b.parc_best && same_group(b, r) && b.config.backend == r.config.backend)
+              add_table_row(t, b, "2 PARC best (m=" + std::to_string(b.config.parc_cell) + ")",
+                            o.frames);
+      }
+      std::fputs(t.str().c_str(), stdout);
+    }
+  }
+  std::printf("\ncolumns: medians in ms of the whole render (total) and of the paper's three "
+              "components: polygon rendering (ms_polygon), ray casting (ms_raycast), "
+              "bounding-surface generation (ms_surface); vs brute = brute total / total; vs "
+              "PARC best = the best PARC macrocell's total (same backend) / total; frame 0 = "
+              "the first, full frame's total (left out of the medians); polygons, rays cast "
+              "and ruled out are medians; full = full frames among frames 1..N.\n");
+
+  // Why rows were refused, once per message.
+  std::set<std::string> seen;
+  for (const Row &r : rows)
+    if (!r.supported && seen.insert(r.error).second)
+      std::printf("unsupported: %s\n", r.error.c_str());
+
+  // The rotation step's effect, as the paper's "20 degrees: about 20% more".
+  if (o.table1_steps.size() < 2) return;
+  std::vector<std::string> header = {"scene", "case", "poly"};
+  for (size_t k = 1; k < o.table1_steps.size(); ++k)
+    header.push_back(format("%g/%g deg", o.table1_steps[k], o.table1_steps[0]));
+  std::vector<bool> right(header.size(), true);
+  right[0] = right[1] = right[2] = false;
+  TextTable t(header, right);
+  for (const Row &r : rows) {
+    if (r.step_deg != o.table1_steps[0] || (r.config.case_no == 2 && !r.parc_best) ||
+        !r.supported)
+      continue;
+    std::vector<std::string> cells = {o.scenes[r.scene].name,
+                                      r.config.case_no == 2
+                                          ? "2 PARC best (m=" + std::to_string(r.config.parc_cell) + ")"
+                                          : case_label(r.config),
+                                      r.config.has_backend ? poly_backend_name(r.config.backend) : "-"};
+    for (size_t k = 1; k < o.table1_steps.size(); ++k) {
+      double other = NAN;
+      for (const Row &q : rows)
+        if (q.scene == r.scene && q.step_deg == o.table1_steps[k] && q.supported &&
+            q.config.method == r.config.method && q.config.has_backend == r.config.has_backend &&
+            q.config.backend == r.config.backend && q.config.parc_cell == r.config.parc_cell)
+          other = q.total;
+      cells.push_back(std::isnan(other) || !(r.total > 0) ? "-" : format("%.2f", other / r.total));
+    }
+    t.add_row(cells);
+  }
+  std::printf("\nrotation step: median total at the larger step / at %g deg (the paper: about "
+              "1.2 for 20 against 5 degrees; PARC at its best size of the first step)\n%s",
+              o.table1_steps[0], t.str().c_str());
+}
+
+void print_paper_table() {
+  std::printf("\nThe paper's Table 1 (%s), seconds -- %s.\n", kPaperSource, kPaperSetup);
+  std::vector<std::string> header = {"case"};
+  for (const PaperScene &p : kPaperTable1) {
+    header.push_back(std::string(p.figure) + " " + p.scene + " SGI");
+    header.push_back("PC");
+  }
+  std::vector<bool> right(header.size(), true);
+  right[0] = false;
+  TextTable t(header, right);
+  auto row = [&](const std::string &label, double PaperMachine::*field, int index, bool x) {
+    std::vector<std::string> cells = {label};
+    for (const PaperScene &p : kPaperTable1)
+      for (const PaperMachine *m : {&p.sgi, &p.pc}) {
+        double v = field ? m->*field : 0;
+        cells.push_back(x ? format("%.1fx", v) : format("%.2f", v));
+      }
+    (void)index;
+    t.add_row(cells);
+  };
+  auto comp = [&](const std::string &label, bool full, int k) {
+    std::vector<std::string> cells = {label};
+    for (const PaperScene &p : kPaperTable1)
+      for (const PaperMachine *m : {&p.sgi, &p.pc})
+        cells.push_back(format("%.2f", full ? m->isbs_full[k] : m->isbs[k]));
+    t.add_row(cells);
+  };
+  row("1 brute force", &PaperMachine::brute, 0, false);
+  row("2 PARC (best macrocell)", &PaperMachine::parc, 0, false);
+  const char *parts[4] = {"total", "  polygon", "  raycast", "  surface"};
+  for (int k = 0; k < 4; ++k) comp(k ? parts[k] : "3 ISBS only: total", false, k);
+  for (int k = 0; k < 4; ++k) comp(k ? parts[k] : "4 all opt.: total", true, k);
+  row("speed-up 1/4", &PaperMachine::speedup_brute, 0, true);
+  row("speed-up 2/4", &PaperMachine::speedup_parc, 0, true);
+  std::fputs(t.str().c_str(), stdout);
+  std::printf("(as printed; the components of 7(a) SGI case 4 add up to 1.53, not 1.60)\n");
+}
+
+void paper_json(JsonWriter &j) {
+  j.key("paper_table1").begin_object();
+  j.field("source", kPaperSource);
+  j.field("note", kPaperSetup);
+  j.field("units", "seconds");
+  j.key("scenes").begin_array();
+  for (const PaperScene &p : kPaperTable1) {
+    j.begin_object();
+    j.field("scene", p.scene).field("figure", p.figure);
+    for (const auto &mm : {std::make_pair("SGI", &p.sgi), std::make_pair("PC", &p.pc)}) {
+      const PaperMachine &m = *mm.second;
+      j.key(mm.first).begin_object();
+      j.field("brute_total", m.brute).field("parc_best_total", m.parc);
+      for (const auto &cc : {std::make_pair("isbs", m.isbs), std::make_pair("isbs_full", m.isbs_full)}) {
+        j.key(cc.first).begin_object();
+        j.field("total", cc.second[0]).field("polygon", cc.second[1]);
+        j.field("raycast", cc.second[2]).field("surface", cc.second[3]);
+        j.end_object();
+      }
+      j.field("speedup_vs_brute", m.speedup_brute).field("speedup_vs_parc", m.speedup_parc);
+      j.end_object();
+    }
+    j.end_object();
+  }
+  j.end_array();
+  j.end_object();
+}
+
+void write_table1_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol,
+                       const std::vector<Row> &rows, bool have_gl) {
+  JsonWriter j;
+  j.begin_object();
+  j.field("mode", "table1");
+  write_machine_json(j, o, vol, isc_volume_memory_bytes(vol.handle.get()));
+  j.key("size").inline_array().value(o.width).value(o.height).end_array();
+  j.field("threads", o.threads).field("step", double(o.step));
+  j.field("isect", isect_name(o.isects[0]));
+  j.field("frames", o.frames);
+  j.key("camera").begin_object();
+  j.field("azimuth", o.azimuth).field("elevation", o.elevation);
+  j.field("projection", o.ortho ? "ortho" : "perspective");
+  if (!o.ortho) j.field("fovy", o.fovy);
+  j.end_object();
+  j.key("protocol").begin_object();
+  j.field("rotation", "each frame turned step_deg about the screen's y and then x axis through "
+                      "the volume centre from the previous frame");
+  j.key("steps_deg").inline_array();
+  for (double s : o.table1_steps) j.value(s);
+  j.end_array();
+  j.key("view_angle_deg").inline_array();
+  for (double s : o.table1_steps) j.value(rotate_view_xy_angle(s));
+  j.end_array();
+  j.field("medians", "over frames 1..frames; frame 0 (a full frame) is reported apart");
+  j.end_object();
+  j.key("features").begin_object().field("osmesa", have_gl).end_object();
+  j.key("scenes").begin_array();
+  for (const Scene &s : o.scenes) {
+    j.begin_object().field("name", s.name);
+    j.key("isovalues").inline_array();
+    for (float v : s.isos) j.value(double(v));
+    j.end_array().end_object();
+  }
+  j.end_array();
+  j.key("rows").begin_array();
+  for (const Row &r : rows) {
+    const Scene &s = o.scenes[r.scene];
+    j.begin_object();
+    j.field("scene", s.name);
+    j.key("isovalues").inline_array();
+    for (float v : s.isos) j.value(double(v));
+    j.end_array();
+    j.field("case", r.config.case_no).field("case_name", case_label(r.config));
+    j.field("method", method_name(r.config.method));
+    if (r.config.has_backend) j.field("backend", poly_backend_name(r.config.backend));
+    else j.key("backend").null();
+    if (r.config.parc_cell) j.field("parc_cell", r.config.parc_cell);
+    else j.key("parc_cell").null();
+    j.field("parc_best", r.parc_best);
+    j.field("step_deg", r.step_deg).field("view_angle_deg", rotate_view_xy_angle(r.step_deg));
+    j.field("status", r.supported ? "ok" : "unsupported");
+    if (!r.supported) {
+      j.field("error", r.error);
+      j.end_object();
+      continue;
+    }
+    j.field("frames", int(r.frames.size()) - 1);
+    const isc_frame_stats &f0 = r.frames[0];
+    j.key("frame0").begin_object();
+    j.field("ms_total", f0.ms_total).field("ms_surface", f0.ms_surface);
+    j.field("ms_polygon", f0.ms_polygon).field("ms_raycast", f0.ms_raycast);
+    j.field("full_frame", f0.full_frame).field("polygons", f0.polygons);
+    j.end_object();
+    j.key("median_ms").begin_object();
+    j.field("total", r.total).field("surface", r.surface);
+    j.field("polygon", r.polygon).field("raycast", r.raycast);
+    j.end_object();
+    j.key("median").begin_object();
+    j.field("polygons", r.polygons).field("rays_cast", r.rays_cast);
+    j.field("rays_ruled_out", r.ruled_out).field("rays_hit", r.rays_hit);
+    j.field("samples", r.samples).field("nodes_skipped", r.nodes_skipped);
+    j.end_object();
+    j.field("full_frames", r.full_frames);
+    j.field("vs_brute", r.vs_brute).field("vs_parc_best", r.vs_parc_best);
+    j.key("ms_total_per_frame").inline_array();
+    for (const isc_frame_stats &st : r.frames) j.value(st.ms_total);
+    j.end_array();
+    j.end_object();
+  }
+  j.end_array();
+  paper_json(j);
+  j.end_object();
+  std::string text = j.str();
+  file.write(text.data(), text.size());
+}
+
+}  // namespace
+
+int run_table1(BenchOptions &o) {
+  if (!o.have_frames) o.frames = 30;
+  if (!o.have_methods)
+    o.methods = {ISC_METHOD_BRUTE, ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL,
+                 ISC_METHOD_MINMAX};
+  if (!o.have_volume) {
+    if (o.scenes.empty()) o.scenes = table1_default_scenes();
+    use_default_volume(o);
+  }
+  // The GL backend only where the library has it.
+  const bool have_gl = isc_has_feature(ISC_FEATURE_OSMESA) != 0;
+  bool dropped_gl = false;
+  if (!have_gl) {
+    auto gl = std::remove(o.backends.begin(), o.backends.end(), ISC_POLY_GL);
+    dropped_gl = gl != o.backends.end();
+    o.backends.erase(gl, o.backends.end());
+  }
+  std::vector<Config> configs = make_configs(o);
+  if (configs.empty())
+    throw Error("--table1: nothing to measure (no method, or only the gl backend without OSMesa)");
+
+  std::printf("volume: %s (%llux%llux%llu %s, spacing %g %g %g)\n", o.volume.path.c_str(),
+              (unsigned long long)o.volume.dims[0], (unsigned long long)o.volume.dims[1],
+              (unsigned long long)o.volume.dims[2], voxel_type_name(o.volume.type),
+              o.volume.spacing[0], o.volume.spacing[1], o.volume.spacing[2]);
+  std::unique_ptr<AtomicFile> json_file;
+  if (!o.json.empty()) json_file = std::make_unique<AtomicFile>(o.json);
+
+  LoadedVolume vol;
+  load_volume(o.volume, o.prebuild ? ISC_VOLUME_PREBUILD : 0, vol);
+  std::string steps;
+  for (double s : o.table1_steps) steps += (steps.empty() ? "" : ", ") + format("%g", s);
+  std::string backends;
+  for (isc_poly_backend b : o.backends) backends += (backends.empty() ? "" : ",") + std::string(poly_backend_name(b));
+  std::printf("read %.0f ms, isc_volume_create %.1f ms\n", vol.read_ms, vol.create_ms);
+  std::printf("Table 1 protocol: image %ux%u, %d thread%s, %s intersection, step %g; frame 0 "
+              "then %d frames, each turned DEG about the screen's x and y axes (DEG = %s) from "
+              "azimuth %g, elevation %g; polygon backends %s%s\n",
+              o.width, o.height, o.threads, o.threads == 1 ? "" : "s",
+              isect_name(o.isects[0]).c_str(), double(o.step), o.frames, steps.c_str(),
+              o.azimuth, o.elevation, backends.empty() ? "-" : backends.c_str(),
+              dropped_gl ? " (gl: not in this library, isc_has_feature(ISC_FEATURE_OSMESA) = 0)"
+                         : "");
+  std::fflush(stdout);
+
+  std::vector<uint8_t> rgba(size_t(o.width) * o.height * 4);
+  std::vector<Row> rows;
+  for (double step : o.table1_steps)
+    for (size_t si = 0; si < o.scenes.size(); ++si)
+      for (const Config &c : configs) {
+        Row row;
+        row.scene = si;
+        row.config = c;
+        row.step_deg = step;
+        run_row(o, vol, row, rgba);
+        std::printf("  %g deg  %-10s %-18s %-4s %s\n", step, o.scenes[si].name.c_str(),
+                    case_label(c).c_str(), c.has_backend ? poly_backend_name(c.backend) : "-",
+                    row.supported ? format("median %.2f ms, frame 0 %.2f ms", row.total,
+                                           row.frames[0].ms_total)
+                                        .c_str()
+                                  : "unsupported");
+        std::fflush(stdout);
+        rows.push_back(std::move(row));
+      }
+  compute_ratios(rows);
+  print_tables(o, rows);
+  print_paper_table();
+
+  if (json_file) {
+    write_table1_json(*json_file, o, vol, rows, have_gl);
+    json_file->commit();
+    std::printf("json: %s\n", o.json.c_str());
+  }
+  return 0;
+}
+
+}  // namespace iscli
