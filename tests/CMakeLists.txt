@@ -1,6 +1,7 @@
 # isocast tests: unit (internals), analytic (closed forms and the reference
 # tracer, through the C API), capi (C99 header, status codes, allocation),
-# golden (PNG images). Labels: unit, analytic, capi, golden
+# golden (PNG images), cli (the isocast program). Labels: unit, analytic,
+# capi, golden, cli
 # (e.g. `ctest -L golden`).
 #
 # Test data paths are derived from the source tree, never from the machine:
@@ -113,3 +114,17 @@ target_compile_definitions(isocast_golden_tests PRIVATE
 gtest_discover_tests(isocast_golden_tests
   PROPERTIES LABELS golden
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# --- the isocast program (src/cli), run as a user runs it -----------------------
+# tests/cli/test_cli.py: one ctest per check (cli.<name>); the volume and its
+# isovalues can be pointed elsewhere by running the script by hand.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  foreach(check render_bad_flags render_accel_flags render_turntable render_turntable_atomic
+                render_unsupported_method bench_bad_flags bench_legacy bench_table1)
+    add_test(NAME cli.${check}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.py
+              $<TARGET_FILE:isocast_cli> ${check})
+    set_tests_properties(cli.${check} PROPERTIES LABELS cli)
+  endforeach()
+endif()
