@@ -34,7 +34,7 @@ void GlPass::begin(int width, int height, const double matrix[16],
   if (!g.context) {
     g.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
     if (!g.context)
-      fail(ISC_ERROR_UNKNOWN, "OSMesaCreateContextExt failed (24-bit depth)");
+      fail(ISC_ERROR_UNSUPPORTED, "OpenGL backend: OSMesaCreateContextExt failed (24-bit depth)");
   }
   if (width != g.width || height != g.height) {
     g.color.assign(size_t(width) * size_t(height) * 4, 0);
@@ -43,7 +43,7 @@ void GlPass::begin(int width, int height, const double matrix[16],
   }
   if (!OSMesaMakeCurrent(g.context, g.color.data(), GL_UNSIGNED_BYTE, width,
                          height))
-    fail(ISC_ERROR_UNKNOWN, "OSMesaMakeCurrent failed (%dx%d)", width, height);
+    fail(ISC_ERROR_UNSUPPORTED, "OpenGL backend: OSMesaMakeCurrent failed (%dx%d)", width, height);
   glViewport(0, 0, width, height);
   glMatrixMode(GL_PROJECTION);
   glLoadMatrixd(matrix);
