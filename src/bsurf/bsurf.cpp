@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bsurf/raster.h"
+
 namespace isc {
 
 glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
@@ -34,6 +36,69 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
   return r;
 }
 
+namespace {
+
+/// The corners of face (axis a, side) in outward counter-clockwise order.
+void faceCorners(const int dims[3], int a, int side, glm::dvec4 out[4]) {
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1)};
+  const double uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  for (int i = 0; i < 4; ++i) {
+    const int j = side ? i : 3 - i;  // the face at 0 looks the other way
+    glm::dvec4 p(0.0, 0.0, 0.0, 1.0);
+    p[a] = side ? hi[a] : 0.0;
+    p[b] = uv[j][0] * hi[b];
+    p[c] = uv[j][1] * hi[c];
+    out[i] = p;
+  }
+}
+
+}  // namespace
+
+unsigned frontFaces(const glm::dmat4& m, const int dims[3]) {
+  // The eye in homogeneous index space: clip (0, 0, -1, 0) maps back to
+  // the eye point (perspective) or to the direction towards the viewer
+  // (orthographic, w = 0).
+  const glm::dvec4 e = glm::inverse(m) * glm::dvec4(0.0, 0.0, -1.0, 0.0);
+  unsigned bits = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < 2; ++side) {
+      // Outward plane n.p - d with n = +-e_a.
+      const double n = side ? 1.0 : -1.0;
+      const double d = side ? double(dims[a] - 1) : 0.0;
+      const double value = n * e[a] - d * e.w;  // plane . eye
+      const double sign = std::fabs(e.w) > 0.0 ? (e.w > 0.0 ? 1.0 : -1.0) : 1.0;
+      if (value * sign > 0.0) bits |= 1u << (2 * a + side);
+    }
+  return bits;
+}
+
+bool boxInsideView(const glm::dmat4& m, const int dims[3]) {
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
+                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    if (!(p.w > 0.0) || !(std::fabs(p.x) < p.w) || !(std::fabs(p.y) < p.w)) return false;
+  }
+  return true;
+}
+
+void drawBoxFaces(const glm::dmat4& m, const int dims[3], unsigned faces,
+                  float* cover, int width, int height) {
+  std::fill(cover, cover + size_t(width) * size_t(height), 2.0f);
+  DepthTarget t;
+  t.nearZ = cover;
+  t.width = width;
+  t.height = height;
+  t.yEnd = height;
+  for (int f = 0; f < 6; ++f) {
+    if (!(faces & (1u << f))) continue;
+    glm::dvec4 corners[4], clip[4];
+    faceCorners(dims, f / 2, f % 2, corners);
+    for (int i = 0; i < 4; ++i) clip[i] = m * corners[i];
+    rasterPolygon(t, clip, 4);
+  }
+}
+
 void BlockGrid::build(const SavedFrame& f, int blockSize) {
   k = blockSize;
   width = f.width;
@@ -47,24 +112,34 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
   const size_t pixels = size_t(width) * size_t(height);
   rowMin.resize(pixels);
   hitMin.resize(pixels);
+  float* h = hitMin.data();  // first the undilated hit depths
+  for (size_t i = 0; i < pixels; ++i) h[i] = f.kind[i] == kHit ? f.z[i] : HUGE_VALF;
+  // Plain loops over shifted rows, so that the compiler vectorizes them.
   for (int y = 0; y < height; ++y) {
-    const size_t row = size_t(y) * width;
-    for (int x = 0; x < width; ++x) {
-      float m = HUGE_VALF;
-      for (int xx = std::max(0, x - 1); xx <= std::min(width - 1, x + 1); ++xx)
-        if (f.kind[row + xx] == kHit) m = std::min(m, f.z[row + xx]);
-      rowMin[row + x] = m;
-    }
+    const float* in = h + size_t(y) * width;
+    float* out = rowMin.data() + size_t(y) * width;
+    out[0] = width > 1 ? std::min(in[0], in[1]) : in[0];
+    for (int x = 1; x + 1 < width; ++x)
+      out[x] = std::min(std::min(in[x - 1], in[x]), in[x + 1]);
+    if (width > 1) out[width - 1] = std::min(in[width - 2], in[width - 1]);
   }
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) {
-      float m = HUGE_VALF;
-      for (int yy = std::max(0, y - 1); yy <= std::min(height - 1, y + 1); ++yy)
-        m = std::min(m, rowMin[size_t(yy) * width + x]);
-      hitMin[size_t(y) * width + x] = m;
+  for (int y = 0; y < height; ++y) {
+    const float* mid = rowMin.data() + size_t(y) * width;
+    const float* lo = y > 0 ? mid - width : mid;
+    const float* hi = y + 1 < height ? mid + width : mid;
+    float* out = h + size_t(y) * width;
+    for (int x = 0; x < width; ++x) out[x] = std::min(std::min(lo[x], mid[x]), hi[x]);
+  }
+  z.resize(size_t(cols) * rows);
+  kind.resize(size_t(cols) * rows);
+  if (k == 1) {
+    for (size_t i = 0; i < pixels; ++i) {
+      const bool hit = h[i] < HUGE_VALF;
+      kind[i] = hit ? kHit : f.kind[i] == kNoBox ? kNoBox : kMiss;
+      z[i] = hit ? h[i] : f.z[i];
     }
-  z.assign(size_t(cols) * rows, 0.0f);
-  kind.assign(size_t(cols) * rows, kNoBox);
+    return;
+  }
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
       float zHit = HUGE_VALF, zMiss = -HUGE_VALF;
@@ -81,24 +156,34 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
       } else if (zMiss > -HUGE_VALF) {
         kind[b] = kMiss;
         z[b] = zMiss;
+      } else {
+        kind[b] = kNoBox;
+        z[b] = 1.0f;
       }
     }
 }
 
 bool SurfaceStart::seen(const glm::dvec3& p) const noexcept {
-  const glm::dvec4 c = prevIndexToClip * glm::dvec4(p, 1.0);
-  if (!(c.w > 0.0)) return false;
-  const double px = (c.x / c.w + 1.0) * 0.5 * width;
-  const double py = (c.y / c.w + 1.0) * 0.5 * height;
-  const double pz = 0.5 * c.z / c.w + 0.5;
-  // The four pixel centres around (px, py).
-  const double fx = std::floor(px - 0.5), fy = std::floor(py - 0.5);
-  if (!(fx >= 0.0 && fy >= 0.0 && fx + 1.0 < width && fy + 1.0 < height))
+  // In float: a 4x4 transform and four lookups per ray, where double
+  // glm code cost several times more; window units keep float exact
+  // enough (pixels up to 4096, z in [0, 1]).
+  const glm::vec4 c = prevIndexToClipF * glm::vec4(glm::vec3(p), 1.0f);
+  if (!(c.w > 0.0f)) return false;
+  const float inv = 1.0f / c.w;
+  const float px = (c.x * inv + 1.0f) * 0.5f * float(width);
+  const float py = (c.y * inv + 1.0f) * 0.5f * float(height);
+  const float pz = 0.5f * c.z * inv + 0.5f;
+  // The four pixel centres around (px, py); truncation is floor here.
+  if (!(px >= 0.5f && py >= 0.5f && px < float(width) - 0.5f &&
+        py < float(height) - 0.5f))
     return false;
-  const size_t i = size_t(fy) * size_t(width) + size_t(fx);
+  const size_t i = size_t(py - 0.5f) * size_t(width) + size_t(px - 0.5f);
   const size_t idx[4] = {i, i + 1, i + size_t(width), i + size_t(width) + 1};
+  // In front of each one's hit, dilated as the mesh is (or else the mesh
+  // could put a pixel's shadow where this test says "seen").
   for (size_t j : idx)
-    if (prevKind[j] == kNoBox || !(pz < double(prevZ[j]))) return false;
+    if (prevKind[j] == kNoBox || !(pz < prevZ[j]) || !(pz < prevHitNear[j]))
+      return false;
   return true;
 }
 

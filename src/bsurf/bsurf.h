@@ -42,7 +42,8 @@ struct BlockGrid {
   int k = 1, cols = 0, rows = 0, width = 0, height = 0;
   std::vector<float> z;
   std::vector<uint8_t> kind;
-  std::vector<float> rowMin, hitMin;  // scratch of build()
+  std::vector<float> rowMin;  // scratch of build()
+  std::vector<float> hitMin;  // per pixel, the nearest hit of its 3x3
 
   void build(const SavedFrame& f, int k);
   /// The depth a wall between two blocks reaches on this block's side.
@@ -95,6 +96,18 @@ struct BlockGrid {
   }
 };
 
+/// Which faces of the box [0, n-1]^3 face the camera of indexToClip
+/// (bit 2a for the face at 0 on axis a, 2a+1 for the one at n_a - 1).
+unsigned frontFaces(const glm::dmat4& indexToClip, const int dims[3]);
+
+/// Whether the whole box projects inside the viewport, in front of the eye.
+bool boxInsideView(const glm::dmat4& indexToClip, const int dims[3]);
+
+/// Draws the box faces in `faces` (bits as frontFaces) into cover, cleared
+/// to 2 here: covered pixels get their window z (<= 1).
+void drawBoxFaces(const glm::dmat4& indexToClip, const int dims[3],
+                  unsigned faces, float* cover, int width, int height);
+
 /// Narrows the rays of a frame to start at the bounding surface.
 struct SurfaceStart {
   // The rasterized surface: nearest window z per pixel, the minimum over
@@ -106,14 +119,26 @@ struct SurfaceStart {
   // y dy + z dz (fitted projection).
   glm::dvec4 base, dx, dy, dz;
   // The saved frame, for the test of where a ray enters.
-  glm::dmat4 prevIndexToClip{1.0};
+  glm::mat4 prevIndexToClipF{1.0f};
   const float* prevZ = nullptr;
   const uint8_t* prevKind = nullptr;
+  const float* prevHitNear = nullptr;  // BlockGrid::hitMin: dilated hits
   double margin = 0.0;
+  // When set, a pixel the surface does not cover and whose entry cannot
+  // lie on a face the saved frame saw from behind (entryMayBeUnseen >= 2)
+  // is ruled out without setting up its ray: entries on faces the saved
+  // frame saw from the front are seen (docs/bsurf.md).
+  const float* entryMayBeUnseen = nullptr;
+
+  /// Whether pixel i is ruled out before its ray is set up.
+  bool quickRuledOut(size_t i) const noexcept {
+    return entryMayBeUnseen && !(nearest(i) < 1.0f) && !(entryMayBeUnseen[i] < 2.0f);
+  }
 
   /// Whether the point p (index space, on the box) lies in space the saved
-  /// frame saw empty: in front of the saved depth of all four pixel
-  /// centres around its projection, none of them outside the box.
+  /// frame saw empty: in front of the saved depth (and dilated hit) of all
+  /// four pixel centres around its projection, none of them outside the
+  /// box.
   bool seen(const glm::dvec3& p) const noexcept;
 
   /// Sets ray.tStart for window pixel (x, y); false if the ray is ruled

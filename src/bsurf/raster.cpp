@@ -81,13 +81,20 @@ int rasterTriangle(const DepthTarget& t, glm::dvec3 a, glm::dvec3 b,
 int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
                   int n) noexcept {
   glm::dvec4 bufA[8], bufB[8];
-  n = clipAgainst(clip, n, glm::dvec4(0.0, 0.0, 1.0, 1.0), bufA);  // near
-  if (n < 3) return 0;
-  n = clipAgainst(bufA, n, glm::dvec4(0.0, 0.0, -1.0, 1.0), bufB);  // far
-  if (n < 3) return 0;
+  bool inside = true;  // the common case: nothing to clip
+  for (int i = 0; i < n; ++i)
+    inside &= clip[i].z > -clip[i].w && clip[i].z < clip[i].w;
+  const glm::dvec4* poly = clip;
+  if (!inside) {
+    n = clipAgainst(clip, n, glm::dvec4(0.0, 0.0, 1.0, 1.0), bufA);  // near
+    if (n < 3) return 0;
+    n = clipAgainst(bufA, n, glm::dvec4(0.0, 0.0, -1.0, 1.0), bufB);  // far
+    if (n < 3) return 0;
+    poly = bufB;
+  }
   glm::dvec3 win[8];
   for (int i = 0; i < n; ++i) {
-    const glm::dvec4& p = bufB[i];
+    const glm::dvec4& p = poly[i];
     if (!(p.w > 0.0)) return 0;  // only where z = w = 0: the eye itself
     const double inv = 1.0 / p.w;
     win[i] = glm::dvec3((p.x * inv + 1.0) * 0.5 * t.width,

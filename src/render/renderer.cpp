@@ -149,17 +149,32 @@ void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x, int y,
   if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
   if (depth) depth[x] = d;
   if (f.poly->saveZ) {
-    // The hit, or for a miss the exit: what the next frame may skip.
+    // The hit; a miss saw its whole ray empty, which the far end of the
+    // box's depth range (1) says as well as its exit and costs nothing.
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
     f.poly->saveKind[i] = ray ? (hit ? kHit : kMiss) : kNoBox;
-    if (ray) {
-      const double ts = hit ? t : ray->tExit;
+    f.poly->saveZ[i] = 1.0f;
+    if (hit) {
       const glm::dvec4 c =
-          f.poly->fitted * glm::dvec4(ray->o[0] + ts * ray->d[0],
-                                      ray->o[1] + ts * ray->d[1],
-                                      ray->o[2] + ts * ray->d[2], 1.0);
+          f.poly->fitted * glm::dvec4(ray->o[0] + t * ray->d[0],
+                                      ray->o[1] + t * ray->d[1],
+                                      ray->o[2] + t * ray->d[2], 1.0);
       f.poly->saveZ[i] = float(0.5 * c.z / c.w + 0.5);
     }
+  }
+}
+
+/// A pixel the polygon pass ruled out: background, and a miss for the
+/// next frame.
+template <class T>
+void writeRuledOut(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
+                   int y) noexcept {
+  if (rgba) std::memcpy(rgba + size_t(x) * 4, f.backgroundBytes, 4);
+  if (depth) depth[x] = f.noDepth;
+  if (f.poly->saveZ) {
+    const size_t i = size_t(y) * size_t(f.width) + size_t(x);
+    f.poly->saveKind[i] = kMiss;
+    f.poly->saveZ[i] = 1.0f;
   }
 }
 
@@ -206,15 +221,22 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
       writePixel(f, rgba, depth, batchX[i], y, &batch[i], hit[i], t[i], st);
     queued = 0;
   };
+  const SurfaceStart* start = f.poly->start;
   for (int x = x0; x < x1; ++x) {
     Ray ray;
+    if (start && x >= sx0 && x < sx1 &&
+        start->quickRuledOut(size_t(y) * size_t(f.width) + size_t(x))) {
+      ++st.raysRuledOut;
+      writeRuledOut(f, rgba, depth, x, y);
+      continue;
+    }
     if (x < sx0 || x >= sx1 || !setupRay(f, x, y, ray)) {
       writePixel(f, rgba, depth, x, y, nullptr, false, 0.0, st);
       continue;
     }
     if (!narrowRay(f, x, y, ray)) {
       ++st.raysRuledOut;
-      writePixel(f, rgba, depth, x, y, &ray, false, 0.0, st);
+      writeRuledOut(f, rgba, depth, x, y);
       continue;
     }
     ++st.raysCast;
@@ -662,9 +684,21 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       const SavedFrame& prev = mSaved[mSavedCurrent];
       start.partCount = mPoly.parts();
       for (int p = 0; p < start.partCount; ++p) start.parts[p] = mPoly.nearZ(p);
-      start.prevIndexToClip = prev.indexToClip;
+      start.prevIndexToClipF = glm::mat4(prev.indexToClip);
       start.prevZ = prev.z.data();
       start.prevKind = prev.kind.data();
+      start.prevHitNear = mGrid.hitMin.data();
+      // Entries on faces the saved frame saw from the front are seen, if
+      // it saw the whole box: only pixels entering through the faces it
+      // saw from behind need the per-ray test before being ruled out.
+      if (boxInsideView(prev.indexToClip, vol.dims())) {
+        const unsigned exposed = frontFaces(fitted, vol.dims()) &
+                                 ~frontFaces(prev.indexToClip, vol.dims());
+        mEntryCover.resize(pixels);
+        drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),
+                     int(mWidth), int(mHeight));
+        start.entryMayBeUnseen = mEntryCover.data();
+      }
       poly.start = &start;
       s.full_frame = 0;
     }

@@ -111,6 +111,7 @@ class Renderer {
   FrameKey mSavedKey;
   BlockGrid mGrid;
   PolyPass mPoly;
+  std::vector<float> mEntryCover;  // box faces the saved frame saw from behind
   // PARC: macrocell ranges and the faces for the last isovalue range.
   ParcCells mParc;
   std::vector<float> mParcQuads;

@@ -195,6 +195,13 @@ TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
     // The ball is seen from the side at the centre of the image.
     EXPECT_LT(g.depthAt(48, 48), 200.0f) << "the reference sees the ball";
     EXPECT_EQ(differingPixels(f1, g), 0u);
+    if (getenv("ISC_DEBUG_BSURF"))
+      for (uint32_t yy = 0; yy < 96; yy += 4) {
+        for (uint32_t xx = 0; xx < 96; xx += 2)
+          std::printf("%c", std::isinf(g.depthAt(xx, yy)) ? (std::isinf(f1.depthAt(xx, yy)) ? '.' : '+')
+                            : std::isinf(f1.depthAt(xx, yy)) ? 'X' : (f1.depthAt(xx, yy) == g.depthAt(xx, yy) ? 'o' : 'd'));
+        std::printf("\n");
+      }
     size_t depthMismatch = 0;
     for (size_t i = 0; i < g.depth.size(); ++i)
       depthMismatch += !(f1.depth[i] == g.depth[i] || (std::isinf(f1.depth[i]) && std::isinf(g.depth[i])));
