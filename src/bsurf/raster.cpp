@@ -22,6 +22,27 @@ int clipAgainst(const glm::dvec4* in, int n, const glm::dvec4& plane,
   return m;
 }
 
+/// The pixels whose centres (x + 0.5, y + 0.5) may lie in [minX, maxX] x
+/// [minY, maxY], clamped to the target; false if none. Conversions stand
+/// in for floor and ceil (library calls without SSE4.1) once clamped to
+/// the non-negative range, where truncation is floor.
+bool pixelBox(const DepthTarget& t, double minX, double maxX, double minY,
+              double maxY, int& x0, int& x1, int& y0, int& y1) noexcept {
+  if (!(maxX >= 0.5 && minX <= t.width - 0.5 && maxY >= t.yBegin + 0.5 &&
+        minY <= t.yEnd - 0.5))
+    return false;  // also NaN
+  const double lx = std::max(minX - 0.5, 0.0), hx = std::min(maxX - 0.5, t.width - 1.0);
+  const double ly = std::max(minY - 0.5, double(t.yBegin));
+  const double hy = std::min(maxY - 0.5, t.yEnd - 1.0);
+  x0 = int(lx);
+  x0 += double(x0) < lx;  // ceil
+  y0 = int(ly);
+  y0 += double(y0) < ly;
+  x1 = int(hx);
+  y1 = int(hy);
+  return x0 <= x1 && y0 <= y1;
+}
+
 int rasterTriangle(const DepthTarget& t, glm::dvec3 a, glm::dvec3 b,
                    glm::dvec3 c) noexcept {
   double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
@@ -30,14 +51,10 @@ int rasterTriangle(const DepthTarget& t, glm::dvec3 a, glm::dvec3 b,
     std::swap(b, c);
     area = -area;
   }
-  const double minX = std::min({a.x, b.x, c.x}), maxX = std::max({a.x, b.x, c.x});
-  const double minY = std::min({a.y, b.y, c.y}), maxY = std::max({a.y, b.y, c.y});
-  // Pixel x is sampled at x + 0.5.
-  const int x0 = int(std::max(0.0, std::ceil(minX - 0.5)));
-  const int x1 = int(std::min(double(t.width - 1), std::floor(maxX - 0.5)));
-  const int y0 = int(std::max(double(t.yBegin), std::ceil(minY - 0.5)));
-  const int y1 = int(std::min(double(t.yEnd - 1), std::floor(maxY - 0.5)));
-  if (x0 > x1 || y0 > y1) return 0;
+  int x0, x1, y0, y1;
+  if (!pixelBox(t, std::min({a.x, b.x, c.x}), std::max({a.x, b.x, c.x}),
+                std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}), x0, x1, y0, y1))
+    return 0;
   const double dzdx = ((b.z - a.z) * (c.y - a.y) - (c.z - a.z) * (b.y - a.y)) / area;
   const double dzdy = ((c.z - a.z) * (b.x - a.x) - (b.z - a.z) * (c.x - a.x)) / area;
   // Edge function of edge p->q at point s: >= 0 on the inner side.
@@ -101,6 +118,17 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
                         (p.y * inv + 1.0) * 0.5 * t.height,
                         0.5 * p.z * inv + 0.5);
   }
+  // Most polygons of a bounding surface are slivers between neighbours of
+  // nearly equal depth: reject those covering no pixel centre at once.
+  double minX = win[0].x, maxX = win[0].x, minY = win[0].y, maxY = win[0].y;
+  for (int i = 1; i < n; ++i) {
+    minX = std::min(minX, win[i].x);
+    maxX = std::max(maxX, win[i].x);
+    minY = std::min(minY, win[i].y);
+    maxY = std::max(maxY, win[i].y);
+  }
+  int x0, x1, y0, y1;
+  if (!pixelBox(t, minX, maxX, minY, maxY, x0, x1, y0, y1)) return 0;
   int written = 0;
   for (int i = 1; i + 1 < n; ++i)
     written += rasterTriangle(t, win[0], win[i], win[i + 1]);

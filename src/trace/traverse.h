@@ -323,7 +323,14 @@ struct SkipRay {
   SkipRay(const Sampler<T>& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
-        level(l.count), k(lat.kFirst) {}
+        level(startLevel(l, ray)), k(lat.kFirst) {}
+
+  /// A ray narrowed to start at a bounding surface expects a crossing
+  /// soon: it starts at the finest level and climbs if that skips, instead
+  /// of descending from the top through nodes that hold the surface.
+  static int startLevel(const LevelStack<T>& l, const Ray& ray) noexcept {
+    return ray.tStart > ray.tEnter && l.count > 0 ? 1 : l.count;
+  }
 
   float valueAt(float t, TraceCounters& c) const noexcept {
     ++c.samples;
