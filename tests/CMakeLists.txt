@@ -77,7 +77,7 @@ if(Python3_Interpreter_FOUND AND NOT ISC_SANITIZE)
 endif()
 
 # Every documented status code, bounds, versions, struct layout.
-add_executable(isocast_capi_tests capi/test_status_codes.cpp)
+add_executable(isocast_capi_tests capi/test_status_codes.cpp capi/test_brick.cpp)
 target_compile_options(isocast_capi_tests PRIVATE -pedantic)
 target_link_libraries(isocast_capi_tests PRIVATE isocast_test_common GTest::gtest_main)
 gtest_discover_tests(isocast_capi_tests

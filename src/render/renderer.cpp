@@ -14,6 +14,8 @@
 #include "accel/minmax_map.h"
 #include "common/error.h"
 #include "render/params.h"
+#include "trace/bricked_sampler.h"
+#include "volume/bricked.h"
 #include "volume/volume.h"
 
 namespace isc {
@@ -40,10 +42,11 @@ glm::dmat4 toMat(const double* m) {
   return r;
 }
 
-/// Everything a tile task needs, for voxel type T.
-template <class T>
+/// Everything a tile task needs, for voxel type T read through Smp
+/// (Sampler<T>, or a bricked sampler from trace/bricked_sampler.h).
+template <class T, class Smp = Sampler<T>>
 struct FrameT {
-  Sampler<T> sampler;
+  Smp sampler;
   LevelStack<T> levels;
   const LevelStack<T>* levelsOrNull;
   TraceParams params;
@@ -78,8 +81,8 @@ struct FrameT {
 
 /// The ray of window pixel (x, y) in index space, clipped to the box and to
 /// near..far; false if it misses the box.
-template <class T>
-bool setupRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
+template <class T, class Smp>
+bool setupRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
   const double wx = x + 0.5, wy = y + 0.5;
   const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
   const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
@@ -96,8 +99,8 @@ bool setupRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
 }
 
 /// Colour and depth of the surface point at t along ray.
-template <class T>
-void shadeHit(const FrameT<T>& f, const Ray& ray, double t, uint8_t px[4],
+template <class T, class Smp>
+void shadeHit(const FrameT<T, Smp>& f, const Ray& ray, double t, uint8_t px[4],
               float& depthOut) noexcept {
   const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
   const glm::dvec3 dir(ray.d[0], ray.d[1], ray.d[2]);
@@ -120,8 +123,8 @@ void shadeHit(const FrameT<T>& f, const Ray& ray, double t, uint8_t px[4],
 
 /// Writes pixel x of a row: the hit's colour and depth, or the background
 /// and "no surface".
-template <class T>
-void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
+template <class T, class Smp>
+void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x,
                 const Ray* ray, bool hit, double t, ThreadStats& st) noexcept {
   uint8_t px[4];
   float d = f.noDepth;
@@ -136,8 +139,8 @@ void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
 /// Traces one row of a tile. Sampled rays with min-max skipping go in
 /// batches (traceSampledBatch), so that several rays' dependency chains
 /// overlap; the others one by one.
-template <class T>
-void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
+template <class T, class Smp>
+void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
   const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
   uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
   float* depth = f.depth ? reinterpret_cast<float*>(
@@ -182,9 +185,9 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
   if (queued > 0) flush();
 }
 
-template <class T>
+template <class T, class Smp>
 void tileTask(void* context, int thread) {
-  FrameT<T>& f = *static_cast<FrameT<T>*>(context);
+  FrameT<T, Smp>& f = *static_cast<FrameT<T, Smp>*>(context);
   ThreadStats& st = f.stats[thread];
   for (;;) {
     const int tile = f.nextTile.fetch_add(1, std::memory_order_relaxed);
@@ -441,12 +444,12 @@ namespace {
 
 }  // namespace
 
-template <class T>
+template <class T, class Smp>
 void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
                            const TraceParams& params,
                            const isc_frame_buffers& fb) {
   const isc_isosurface& surf = mSurfaces[0];
-  FrameT<T> f(vol);
+  FrameT<T, Smp> f(vol);
   f.params = params;
   f.levelsOrNull = nullptr;
   if (map) {
@@ -488,7 +491,7 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.tilesX = (f.width + kTile - 1) / kTile;
   f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
   f.stats = mThreadStats.data();
-  mPool.run(&tileTask<T>, &f);
+  mPool.run(&tileTask<T, Smp>, &f);
 }
 
 void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
@@ -546,15 +549,26 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   if (mMethod == ISC_METHOD_MINMAX)
     map = &vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
 
+  // Bricked voxels (built once per volume, before anything is drawn).
+  const bool brick = mBrick == ISC_BRICK_ON ||
+                     (mBrick == ISC_BRICK_AUTO && mMethod == ISC_METHOD_ISBS_FULL);
+  const bool parker = brick && defaultBrickSpec().layout == BrickLayout::Parker;
+  if (brick) vol.bricked();
+
   for (ThreadStats& s : mThreadStats) s = ThreadStats();
   const auto tCast = Clock::now();
   const isc_frame_buffers out = fb;
+#define ISC_RENDER_TYPED(T)                                                  \
+  (parker  ? renderTyped<T, ParkerSampler<T>>(vol, map, params, out)         \
+   : brick ? renderTyped<T, BrickedSampler<T>>(vol, map, params, out)        \
+           : renderTyped<T, Sampler<T>>(vol, map, params, out))
   switch (vol.type()) {
-    case ISC_VOXEL_UINT8: renderTyped<uint8_t>(vol, map, params, out); break;
-    case ISC_VOXEL_INT16: renderTyped<int16_t>(vol, map, params, out); break;
-    case ISC_VOXEL_UINT16: renderTyped<uint16_t>(vol, map, params, out); break;
-    case ISC_VOXEL_FLOAT32: renderTyped<float>(vol, map, params, out); break;
+    case ISC_VOXEL_UINT8: ISC_RENDER_TYPED(uint8_t); break;
+    case ISC_VOXEL_INT16: ISC_RENDER_TYPED(int16_t); break;
+    case ISC_VOXEL_UINT16: ISC_RENDER_TYPED(uint16_t); break;
+    case ISC_VOXEL_FLOAT32: ISC_RENDER_TYPED(float); break;
   }
+#undef ISC_RENDER_TYPED
   const double msCast = msSince(tCast);
 
   if (stats) {

@@ -51,7 +51,7 @@ class Renderer {
 
  private:
   void applyThreads();
-  template <class T>
+  template <class T, class Smp>
   void renderTyped(const Volume& volume, const MinMaxMap* map,
                    const TraceParams& params, const isc_frame_buffers& fb);
 

@@ -20,8 +20,8 @@ struct Material {
 
 /// Index-space gradient by central differences of the trilinear field
 /// (one voxel apart; one-sided at the border through clamping).
-template <class T>
-inline glm::vec3 gradientAt(const Sampler<T>& S, float x, float y,
+template <class Smp>
+inline glm::vec3 gradientAt(const Smp& S, float x, float y,
                             float z) noexcept {
   return 0.5f * glm::vec3(S(x + 1.0f, y, z) - S(x - 1.0f, y, z),
                           S(x, y + 1.0f, z) - S(x, y - 1.0f, z),

@@ -241,8 +241,8 @@ inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
 
 /// Locates the crossing inside [tLo, tHi] (values vLo, vHi on opposite
 /// sides of the isovalue) as the intersection mode asks.
-template <class T>
-double refineSampled(const Sampler<T>& S, const float o[3], const float d[3],
+template <class Smp>
+double refineSampled(const Smp& S, const float o[3], const float d[3],
                      float tLo, float vLo, float tHi, float vHi,
                      const TraceParams& p, TraceCounters& c) noexcept {
   if (p.mode == ISC_INTERSECT_SAMPLE) return tHi;
@@ -304,9 +304,9 @@ struct Lattice {
 /// `level` 1..count tests nodes, 0 samples. A level whose test failed is
 /// not tried again before the end of the failed segment (blocked), so a ray
 /// does not bounce between two levels.
-template <class T>
+template <class T, class Smp = Sampler<T>>
 struct SkipRay {
-  const Sampler<T>& S;
+  const Smp& S;
   const LevelStack<T>& L;
   const TraceParams& p;
   const Lattice lat;
@@ -320,7 +320,7 @@ struct SkipRay {
   bool hit = false;
   double tHit = 0.0;
 
-  SkipRay(const Sampler<T>& s, const LevelStack<T>& l, const TraceParams& tp,
+  SkipRay(const Smp& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
         level(l.count), k(lat.kFirst) {}
@@ -382,12 +382,12 @@ struct SkipRay {
 
 /// Sampled modes. levels == nullptr means brute force. Returns true and the
 /// index-space t of the first crossing.
-template <class T>
-bool traceSampled(const Sampler<T>& S, const Ray& ray,
+template <class T, class Smp>
+bool traceSampled(const Smp& S, const Ray& ray,
                   const LevelStack<T>* levels, const TraceParams& p,
                   TraceCounters& c, double& tHit) noexcept {
   if (levels && levels->count > 0) {
-    SkipRay<T> r(S, *levels, p, ray);
+    SkipRay<T, Smp> r(S, *levels, p, ray);
     while (r.step(c)) {
     }
     tHit = r.tHit;
@@ -418,16 +418,16 @@ bool traceSampled(const Sampler<T>& S, const Ray& ray,
 /// call per ray, bit for bit).
 constexpr int kBatch = 4;
 
-template <class T>
-void traceSampledBatch(const Sampler<T>& S, const Ray* rays, int n,
+template <class T, class Smp>
+void traceSampledBatch(const Smp& S, const Ray* rays, int n,
                        const LevelStack<T>& levels, const TraceParams& p,
                        TraceCounters& c, bool hit[], double tHit[]) noexcept {
   // SkipRay holds references, so it is built in place; it is trivially
   // destructible, so nothing is torn down.
-  static_assert(std::is_trivially_destructible_v<SkipRay<T>>);
-  alignas(SkipRay<T>) unsigned char storage[kBatch * sizeof(SkipRay<T>)];
-  SkipRay<T>* r = reinterpret_cast<SkipRay<T>*>(storage);
-  for (int i = 0; i < n; ++i) new (&r[i]) SkipRay<T>(S, levels, p, rays[i]);
+  static_assert(std::is_trivially_destructible_v<SkipRay<T, Smp>>);
+  alignas(SkipRay<T, Smp>) unsigned char storage[kBatch * sizeof(SkipRay<T, Smp>)];
+  SkipRay<T, Smp>* r = reinterpret_cast<SkipRay<T, Smp>*>(storage);
+  for (int i = 0; i < n; ++i) new (&r[i]) SkipRay<T, Smp>(S, levels, p, rays[i]);
   bool live[kBatch];
   int alive = n;
   for (int i = 0; i < kBatch; ++i) live[i] = i < n;
@@ -443,8 +443,8 @@ void traceSampledBatch(const Sampler<T>& S, const Ray* rays, int n,
 /// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
 /// holding p(tFrom); each cell is examined over its whole span inside the
 /// box, so the answer never depends on where a walk started.
-template <class T>
-bool walkCells(const VoxelGrid<T>& g, const int cellMax[3], const Ray& r,
+template <class G>
+bool walkCells(const G& g, const int cellMax[3], const Ray& r,
                double iso, double tFrom, double tTo, TraceCounters& c,
                double& tHit, double& tDone) noexcept {
   int cell[3];
@@ -508,8 +508,8 @@ bool walkCells(const VoxelGrid<T>& g, const int cellMax[3], const Ray& r,
   return false;
 }
 
-template <class T>
-bool traceExact(const Sampler<T>& S, const Ray& r, const LevelStack<T>* levels,
+template <class T, class Smp>
+bool traceExact(const Smp& S, const Ray& r, const LevelStack<T>* levels,
                 const TraceParams& p, TraceCounters& c,
                 double& tHit) noexcept {
   const double iso = p.iso;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "accel/minmax_map.h"
+#include "volume/bricked.h"
 #include "common/enum_bits.h"
 #include "common/error.h"
 
@@ -187,6 +188,8 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
   if (d.flags & ISC_VOLUME_PREBUILD) {
     const float step = 1.0f;
     v->minMaxMap(MinMaxKey::forTraversal(8, 0.0f, step, v->mDims));
+    // Not the bricked copy: it is as large as the voxels and only the
+    // renderers that ask for bricking read it (docs/bricking.md).
   }
   return v;
 }
@@ -240,8 +243,25 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
   return *mMaps.back();
 }
 
+const BrickedVolume& Volume::bricked(const BrickSpec& spec) const {
+  std::lock_guard<std::mutex> lock(mBrickMutex);
+  for (const auto& b : mBricked)
+    if (b->spec() == spec) return *b;
+  const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  mBricked.reserve(mBricked.size() + 1);  // so push_back below cannot throw
+  std::unique_ptr<BrickedVolume> b = BrickedVolume::build(*this, spec, threads);
+  mBrickBytes += b->memoryBytes();
+  mBricked.push_back(std::move(b));
+  return *mBricked.back();
+}
+
+const BrickedVolume& Volume::bricked() const {
+  return bricked(defaultBrickSpec());
+}
+
 uint64_t Volume::memoryBytes() const noexcept {
-  return sizeof(Volume) + mOwned.capacity() + mMapBytes.load();
+  return sizeof(Volume) + mOwned.capacity() + mMapBytes.load() +
+         mBrickBytes.load();
 }
 
 }  // namespace isc

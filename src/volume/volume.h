@@ -1,9 +1,10 @@
 /// \file volume.h
 /// \brief The immutable voxel volume: typed strided access, the
-/// index-to-world matrix, and a cache of the min-max maps built for it.
+/// index-to-world matrix, and caches of the min-max maps and bricked copies
+/// built for it.
 ///
 /// A Volume never changes after create, so many renderers on many threads
-/// may read it; the only mutable part is the map cache, guarded by a mutex.
+/// may read it; the only mutable parts are the caches, guarded by mutexes.
 #pragma once
 
 #include <atomic>
@@ -21,6 +22,8 @@ namespace isc {
 
 class MinMaxMap;
 struct MinMaxKey;
+class BrickedVolume;
+struct BrickSpec;
 
 /// Strided read access to voxels of type T, returning floats.
 /// Out-of-range indices are the caller's responsibility.
@@ -84,6 +87,13 @@ class Volume {
   /// isc::Error or std::bad_alloc when it cannot be built).
   const MinMaxMap& minMaxMap(const MinMaxKey& key) const;
 
+  /// The bricked copy of the voxels in layout `spec` (volume/bricked.h),
+  /// built on first request (thread-safe; throws std::bad_alloc or
+  /// isc::Error when it cannot be built, keeping nothing).
+  const BrickedVolume& bricked(const BrickSpec& spec) const;
+  /// The copy in defaultBrickSpec().
+  const BrickedVolume& bricked() const;
+
   uint64_t memoryBytes() const noexcept;
 
  private:
@@ -104,6 +114,10 @@ class Volume {
   mutable std::mutex mMapMutex;
   mutable std::vector<std::unique_ptr<MinMaxMap>> mMaps;
   mutable std::atomic<uint64_t> mMapBytes{0};
+
+  mutable std::mutex mBrickMutex;
+  mutable std::vector<std::unique_ptr<BrickedVolume>> mBricked;
+  mutable std::atomic<uint64_t> mBrickBytes{0};
 };
 
 size_t voxelSize(isc_voxel_type type) noexcept;

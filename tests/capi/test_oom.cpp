@@ -313,10 +313,11 @@ TEST_P(Oom, SetThreadsKeepsTheOldCount) {
 
 // The first frame builds the min-max map lazily (and may size per-frame
 // scratch): every allocation in it may fail, and no pixel is then written.
-void renderSweep(int kind, int threads, int method) {
+void renderSweep(int kind, int threads, int method, int brick = ISC_BRICK_AUTO) {
   const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
   const uint32_t w = 32, h = 24;
-  std::string what = std::string("first render, ") + methodName(method) + ", threads " + std::to_string(threads);
+  std::string what = std::string("first render, ") + methodName(method) + ", threads " + std::to_string(threads) +
+                     (brick == ISC_BRICK_ON ? ", bricked" : "");
   VolumePtr vol;
   RendererPtr ren;
   std::vector<uint8_t> rgba;
@@ -333,6 +334,7 @@ void renderSweep(int kind, int threads, int method) {
     ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
     ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, threads), ISC_OK);
     ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_BRICK, brick), ISC_OK);
     rgba.assign(size_t(w) * h * 4, 0xA5);
     depth.assign(size_t(w) * h, -777.0f);
     isc_frame_buffers_init(&fb);
@@ -363,7 +365,7 @@ void renderSweep(int kind, int threads, int method) {
                           for (float d : f.depth) hits += std::isfinite(d);
                           EXPECT_GT(hits, 10) << "after failure #" << n;
                         });
-  if (method == ISC_METHOD_MINMAX) {
+  if (method == ISC_METHOD_MINMAX || brick == ISC_BRICK_ON) {
     EXPECT_GT(r.reported, 0) << "building the min-max map must allocate, and its failure be reported";
   }
 }
@@ -371,6 +373,13 @@ void renderSweep(int kind, int threads, int method) {
 TEST_P(Oom, FirstRenderMinmaxOneThread) { renderSweep(GetParam(), 1, ISC_METHOD_MINMAX); }
 TEST_P(Oom, FirstRenderBruteOneThread) { renderSweep(GetParam(), 1, ISC_METHOD_BRUTE); }
 TEST_P(Oom, FirstRenderMinmaxTwoThreads) { renderSweep(GetParam(), 2, ISC_METHOD_MINMAX); }
+// The bricked copy is built on the first bricked frame.
+TEST_P(Oom, FirstRenderBrickedBruteOneThread) {
+  renderSweep(GetParam(), 1, ISC_METHOD_BRUTE, ISC_BRICK_ON);
+}
+TEST_P(Oom, FirstRenderBrickedMinmaxTwoThreads) {
+  renderSweep(GetParam(), 2, ISC_METHOD_MINMAX, ISC_BRICK_ON);
+}
 
 INSTANTIATE_TEST_SUITE_P(Kinds, Oom, ::testing::Values(1, 2),
                          [](const ::testing::TestParamInfo<int> &i) {

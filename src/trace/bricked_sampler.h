@@ -1,0 +1,199 @@
+/// \file bricked_sampler.h
+/// \brief Samplers over a volume's bricked copy (volume/bricked.h) with the
+/// interface of Sampler<T> (traverse.h): at(), operator(), and the members
+/// the exact mode reads (g with atOffset, cellMax). They compute the same
+/// floats as Sampler<T> in the same order, only the addresses differ, so an
+/// image is byte-identical with bricking on or off (tests/unit/test_bricked).
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "trace/traverse.h"
+#include "volume/bricked.h"
+#include "volume/volume.h"
+
+namespace isc {
+
+/// Voxel access through the bricked copy for walkCells, which forms a
+/// corner's address as i*sx + j*sy + k*sz. Here the "strides" pack i, j, k
+/// into disjoint bit fields (sx = 1, sy = 2^bx, sz = 2^(bx+by)), and
+/// atOffset unpacks them into the per-axis byte-offset tables.
+template <class T>
+struct BrickedGrid {
+  const unsigned char* base;
+  const int64_t* ox;
+  const int64_t* oy;
+  const int64_t* oz;
+  int64_t sx, sy, sz;
+  int nx, ny, nz;
+  int shiftY, shiftZ;
+  int64_t maskX, maskY;
+
+  explicit BrickedGrid(const Volume& v, const BrickedVolume& b) noexcept
+      : base(b.data()), ox(b.offsets(0)), oy(b.offsets(1)), oz(b.offsets(2)),
+        nx(v.dim(0)), ny(v.dim(1)), nz(v.dim(2)) {
+    auto bits = [](int n) {
+      int k = 0;
+      while ((int64_t(1) << k) < int64_t(n)) ++k;
+      return k;
+    };
+    const int bx = bits(nx), by = bits(ny);
+    shiftY = bx;
+    shiftZ = bx + by;
+    sx = 1;
+    sy = int64_t(1) << shiftY;
+    sz = int64_t(1) << shiftZ;
+    maskX = sy - 1;
+    maskY = (int64_t(1) << by) - 1;
+  }
+
+  float at(int i, int j, int k) const noexcept {
+    return load(base + (ox[i] + oy[j] + oz[k]));
+  }
+  float atOffset(int64_t packed) const noexcept {
+    return at(int(packed & maskX), int((packed >> shiftY) & maskY),
+              int(packed >> shiftZ));
+  }
+
+ private:
+  static float load(const unsigned char* p) noexcept {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    return static_cast<float>(v);
+  }
+};
+
+/// What both bricked samplers share: clamping as Sampler<T> does.
+template <class T>
+struct BrickedSamplerBase {
+  BrickedGrid<T> g;
+  int cellMax[3];
+  v4f hiV;
+  v4f cellMaxF;
+
+  BrickedSamplerBase(const Volume& v, const BrickedVolume& b) noexcept
+      : g(v, b) {
+    for (int a = 0; a < 3; ++a) {
+      cellMax[a] = std::max(v.dim(a) - 2, 0);
+      hiV[a] = float(v.dim(a) - 1);
+      cellMaxF[a] = float(cellMax[a]);
+    }
+    hiV[3] = 0.0f;
+    cellMaxF[3] = 0.0f;
+  }
+
+ protected:
+  static T load(const unsigned char* p) noexcept {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    return v;
+  }
+  /// The trilinear interpolation of Sampler<T>::at, operation for operation.
+  static float lerp3(v4f lo, v4f hi, v4f f) noexcept {
+    const v4f x = lo + f[0] * (hi - lo);  // x00, x10, x01, x11
+    const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
+    const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
+    const v4f y = xa + f[1] * (xb - xa);                       // y0, y1
+    return y[0] + f[2] * (y[1] - y[0]);
+  }
+};
+
+/// Bricks with a one-voxel apron: a cell's 8 corners are in one brick, at
+/// constant offsets from its lower corner.
+template <class T>
+struct BrickedSampler : BrickedSamplerBase<T> {
+  using Base = BrickedSamplerBase<T>;
+  int64_t next[3];  // in-brick offset to the next voxel (0 on a flat axis)
+
+  explicit BrickedSampler(const Volume& v)
+      : BrickedSampler(v, v.bricked(BrickSpec{BrickLayout::Apron,
+                                              defaultBrickSpec().size})) {}
+  BrickedSampler(const Volume& v, const BrickedVolume& b) noexcept
+      : Base(v, b) {
+    for (int a = 0; a < 3; ++a) next[a] = b.inBrickStride(a);
+  }
+
+  float operator()(float x, float y, float z) const noexcept {
+    const v4f p = {x, y, z, 0.0f};
+    return at(p);
+  }
+
+  float at(v4f p) const noexcept {
+    p = vmin(vmax(p, v4f{}), this->hiV);
+    const v4i c = __builtin_convertvector(vmin(p, this->cellMaxF), v4i);
+    const v4f f = p - __builtin_convertvector(c, v4f);
+    const BrickedGrid<T>& g = this->g;
+    const unsigned char* b = g.base + (g.ox[c[0]] + g.oy[c[1]] + g.oz[c[2]]);
+    const int64_t ox = next[0], oy = next[1], oz = next[2];
+    v4f lo, hi;
+    if constexpr (std::is_integral_v<T>) {
+      const v4i l = {Base::load(b), Base::load(b + oy), Base::load(b + oz),
+                     Base::load(b + oy + oz)};
+      const v4i h = {Base::load(b + ox), Base::load(b + ox + oy),
+                     Base::load(b + ox + oz), Base::load(b + ox + oy + oz)};
+      lo = __builtin_convertvector(l, v4f);
+      hi = __builtin_convertvector(h, v4f);
+    } else {
+      lo = v4f{Base::load(b), Base::load(b + oy), Base::load(b + oz),
+               Base::load(b + oy + oz)};
+      hi = v4f{Base::load(b + ox), Base::load(b + ox + oy),
+               Base::load(b + ox + oz), Base::load(b + ox + oy + oz)};
+    }
+    return Base::lerp3(lo, hi, f);
+  }
+};
+
+/// Parker et al.'s bricks, no duplication: each corner's address is the
+/// sum of one table entry per axis (lower or upper corner).
+template <class T>
+struct ParkerSampler : BrickedSamplerBase<T> {
+  using Base = BrickedSamplerBase<T>;
+  const int64_t* nx1;  // offsets of min(i + 1, n - 1) per axis
+  const int64_t* ny1;
+  const int64_t* nz1;
+
+  explicit ParkerSampler(const Volume& v)
+      : ParkerSampler(v, v.bricked(BrickSpec{BrickLayout::Parker,
+                                             defaultBrickSpec().size})) {}
+  ParkerSampler(const Volume& v, const BrickedVolume& b) noexcept
+      : Base(v, b), nx1(b.offsetsNext(0)), ny1(b.offsetsNext(1)),
+        nz1(b.offsetsNext(2)) {}
+
+  float operator()(float x, float y, float z) const noexcept {
+    const v4f p = {x, y, z, 0.0f};
+    return at(p);
+  }
+
+  float at(v4f p) const noexcept {
+    p = vmin(vmax(p, v4f{}), this->hiV);
+    const v4i c = __builtin_convertvector(vmin(p, this->cellMaxF), v4i);
+    const v4f f = p - __builtin_convertvector(c, v4f);
+    const BrickedGrid<T>& g = this->g;
+    const int64_t x0 = g.ox[c[0]], x1 = nx1[c[0]];
+    const int64_t y0 = g.oy[c[1]], y1 = ny1[c[1]];
+    const int64_t z0 = g.oz[c[2]], z1 = nz1[c[2]];
+    const unsigned char* b00 = g.base + (y0 + z0);
+    const unsigned char* b10 = g.base + (y1 + z0);
+    const unsigned char* b01 = g.base + (y0 + z1);
+    const unsigned char* b11 = g.base + (y1 + z1);
+    v4f lo, hi;
+    if constexpr (std::is_integral_v<T>) {
+      const v4i l = {Base::load(b00 + x0), Base::load(b10 + x0),
+                     Base::load(b01 + x0), Base::load(b11 + x0)};
+      const v4i h = {Base::load(b00 + x1), Base::load(b10 + x1),
+                     Base::load(b01 + x1), Base::load(b11 + x1)};
+      lo = __builtin_convertvector(l, v4f);
+      hi = __builtin_convertvector(h, v4f);
+    } else {
+      lo = v4f{Base::load(b00 + x0), Base::load(b10 + x0),
+               Base::load(b01 + x0), Base::load(b11 + x0)};
+      hi = v4f{Base::load(b00 + x1), Base::load(b10 + x1),
+               Base::load(b01 + x1), Base::load(b11 + x1)};
+    }
+    return Base::lerp3(lo, hi, f);
+  }
+};
+
+}  // namespace isc
