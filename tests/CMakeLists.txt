@@ -113,3 +113,10 @@ target_compile_definitions(isocast_golden_tests PRIVATE
 gtest_discover_tests(isocast_golden_tests
   PROPERTIES LABELS golden
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# --- bench: memory bricking side by side (tests/bench, docs/bricking.md) ---------
+# Not a test: run build/bin/brick_bench by hand (needs ../shared/data).
+add_executable(brick_bench bench/brick_bench.cpp)
+target_link_libraries(brick_bench PRIVATE isocast_core isocast_cli_io)
+target_include_directories(brick_bench PRIVATE ${GLM_INCLUDE_DIR})
+target_compile_definitions(brick_bench PRIVATE ${ISC_TEST_DEFINITIONS})

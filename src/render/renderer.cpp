@@ -552,16 +552,14 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   // Bricked voxels (built once per volume, before anything is drawn).
   const bool brick = mBrick == ISC_BRICK_ON ||
                      (mBrick == ISC_BRICK_AUTO && mMethod == ISC_METHOD_ISBS_FULL);
-  const bool parker = brick && defaultBrickSpec().layout == BrickLayout::Parker;
   if (brick) vol.bricked();
 
   for (ThreadStats& s : mThreadStats) s = ThreadStats();
   const auto tCast = Clock::now();
   const isc_frame_buffers out = fb;
-#define ISC_RENDER_TYPED(T)                                                  \
-  (parker  ? renderTyped<T, ParkerSampler<T>>(vol, map, params, out)         \
-   : brick ? renderTyped<T, BrickedSampler<T>>(vol, map, params, out)        \
-           : renderTyped<T, Sampler<T>>(vol, map, params, out))
+#define ISC_RENDER_TYPED(T)                                    \
+  (brick ? renderTyped<T, BrickedSampler<T>>(vol, map, params, out) \
+         : renderTyped<T, Sampler<T>>(vol, map, params, out))
   switch (vol.type()) {
     case ISC_VOXEL_UINT8: ISC_RENDER_TYPED(uint8_t); break;
     case ISC_VOXEL_INT16: ISC_RENDER_TYPED(int16_t); break;

@@ -1,7 +1,7 @@
 /// \file bricked_sampler.h
-/// \brief Samplers over a volume's bricked copy (volume/bricked.h) with the
+/// \brief The sampler over a volume's bricked copy (volume/bricked.h) with the
 /// interface of Sampler<T> (traverse.h): at(), operator(), and the members
-/// the exact mode reads (g with atOffset, cellMax). They compute the same
+/// the exact mode reads (g with atOffset, cellMax). It computes the same
 /// floats as Sampler<T> in the same order, only the addresses differ, so an
 /// image is byte-identical with bricking on or off (tests/unit/test_bricked).
 #pragma once
@@ -65,7 +65,7 @@ struct BrickedGrid {
   }
 };
 
-/// What both bricked samplers share: clamping as Sampler<T> does.
+/// Clamping as Sampler<T> does, and its interpolation.
 template <class T>
 struct BrickedSamplerBase {
   BrickedGrid<T> g;
@@ -100,64 +100,18 @@ struct BrickedSamplerBase {
   }
 };
 
-/// Bricks with a one-voxel apron: a cell's 8 corners are in one brick, at
-/// constant offsets from its lower corner.
-template <class T>
-struct BrickedSampler : BrickedSamplerBase<T> {
-  using Base = BrickedSamplerBase<T>;
-  int64_t next[3];  // in-brick offset to the next voxel (0 on a flat axis)
-
-  explicit BrickedSampler(const Volume& v)
-      : BrickedSampler(v, v.bricked(BrickSpec{BrickLayout::Apron,
-                                              defaultBrickSpec().size})) {}
-  BrickedSampler(const Volume& v, const BrickedVolume& b) noexcept
-      : Base(v, b) {
-    for (int a = 0; a < 3; ++a) next[a] = b.inBrickStride(a);
-  }
-
-  float operator()(float x, float y, float z) const noexcept {
-    const v4f p = {x, y, z, 0.0f};
-    return at(p);
-  }
-
-  float at(v4f p) const noexcept {
-    p = vmin(vmax(p, v4f{}), this->hiV);
-    const v4i c = __builtin_convertvector(vmin(p, this->cellMaxF), v4i);
-    const v4f f = p - __builtin_convertvector(c, v4f);
-    const BrickedGrid<T>& g = this->g;
-    const unsigned char* b = g.base + (g.ox[c[0]] + g.oy[c[1]] + g.oz[c[2]]);
-    const int64_t ox = next[0], oy = next[1], oz = next[2];
-    v4f lo, hi;
-    if constexpr (std::is_integral_v<T>) {
-      const v4i l = {Base::load(b), Base::load(b + oy), Base::load(b + oz),
-                     Base::load(b + oy + oz)};
-      const v4i h = {Base::load(b + ox), Base::load(b + ox + oy),
-                     Base::load(b + ox + oz), Base::load(b + ox + oy + oz)};
-      lo = __builtin_convertvector(l, v4f);
-      hi = __builtin_convertvector(h, v4f);
-    } else {
-      lo = v4f{Base::load(b), Base::load(b + oy), Base::load(b + oz),
-               Base::load(b + oy + oz)};
-      hi = v4f{Base::load(b + ox), Base::load(b + ox + oy),
-               Base::load(b + ox + oz), Base::load(b + ox + oy + oz)};
-    }
-    return Base::lerp3(lo, hi, f);
-  }
-};
-
 /// Parker et al.'s bricks, no duplication: each corner's address is the
 /// sum of one table entry per axis (lower or upper corner).
 template <class T>
-struct ParkerSampler : BrickedSamplerBase<T> {
+struct BrickedSampler : BrickedSamplerBase<T> {
   using Base = BrickedSamplerBase<T>;
   const int64_t* nx1;  // offsets of min(i + 1, n - 1) per axis
   const int64_t* ny1;
   const int64_t* nz1;
 
-  explicit ParkerSampler(const Volume& v)
-      : ParkerSampler(v, v.bricked(BrickSpec{BrickLayout::Parker,
-                                             defaultBrickSpec().size})) {}
-  ParkerSampler(const Volume& v, const BrickedVolume& b) noexcept
+  explicit BrickedSampler(const Volume& v)
+      : BrickedSampler(v, v.bricked()) {}
+  BrickedSampler(const Volume& v, const BrickedVolume& b) noexcept
       : Base(v, b), nx1(b.offsetsNext(0)), ny1(b.offsetsNext(1)),
         nz1(b.offsetsNext(2)) {}
 

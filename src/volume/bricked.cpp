@@ -38,18 +38,11 @@ std::unique_ptr<BrickedVolume> BrickedVolume::build(const Volume& v,
   std::unique_ptr<BrickedVolume> b(new BrickedVolume());
   b->mSpec = spec;
   const int B = spec.size;
-  const bool apron = spec.layout == BrickLayout::Apron;
   const int64_t esize = int64_t(voxelSize(v.type()));
   for (int a = 0; a < 3; ++a) {
     const int n = v.dim(a);
-    if (apron) {
-      // Bricks own B cells each and hold their B + 1 voxels.
-      b->mExtent[a] = std::min(B + 1, n);
-      b->mBricks[a] = std::max(1, (n - 1 + B - 1) / B);
-    } else {
-      b->mExtent[a] = std::min(B, n);
-      b->mBricks[a] = (n + B - 1) / B;
-    }
+    b->mExtent[a] = std::min(B, n);
+    b->mBricks[a] = (n + B - 1) / B;
   }
   const int64_t inStride[3] = {esize, esize * b->mExtent[0],
                                esize * b->mExtent[0] * b->mExtent[1]};
@@ -63,11 +56,10 @@ std::unique_ptr<BrickedVolume> BrickedVolume::build(const Volume& v,
     throw std::bad_alloc();
   for (int a = 0; a < 3; ++a) {
     const int n = v.dim(a);
-    b->mInStride[a] = n > 1 ? inStride[a] : 0;
     b->mOff[a].resize(size_t(n));
     b->mOffNext[a].resize(size_t(n));
     for (int i = 0; i < n; ++i) {
-      const int br = std::min(i / B, b->mBricks[a] - 1);
+      const int br = i / B;
       b->mOff[a][size_t(i)] = br * brickStride[a] + (i - br * B) * inStride[a];
     }
     for (int i = 0; i < n; ++i)

@@ -5,18 +5,16 @@
 /// visits next are mostly in the same few cache lines, whatever the ray's
 /// direction.
 ///
-/// Both layouts are described by one set of per-axis tables: the byte
-/// offset of voxel (i, j, k) is X[i] + Y[j] + Z[k] (Parker's addressing, no
-/// multiplication or division per access). They differ in what a brick
-/// holds:
+/// Parker et al.'s layout: bricks of B^3 voxels (x fastest inside a brick,
+/// bricks x fastest), no voxel stored twice, the volume padded up to whole
+/// bricks. The byte offset of voxel (i, j, k) is X[i] + Y[j] + Z[k] from
+/// per-axis tables (no multiplication or division per access); a cell on a
+/// brick's upper face has corners in up to 8 bricks, so a trilinear sample
+/// looks up the lower and upper corner's entry per axis.
 ///
-///  - Parker: bricks of B^3 voxels, no duplication; a cell on a brick's
-///    upper face has corners in up to 8 bricks, so a trilinear sample looks
-///    up two table entries per axis.
-///  - Apron: bricks of (B+1)^3 voxels, each repeating its upper neighbour's
-///    first layer, so the 8 corners of any cell are in one brick: one table
-///    lookup per axis and 7 constant offsets (docs/bricking.md compares
-///    them).
+/// Bricks with a one-voxel apron ((B+1)^3, all 8 corners of a cell in one
+/// brick) were measured as well and dropped: no faster within the noise,
+/// 20-95% more memory (docs/bricking.md).
 #pragma once
 
 #include <cstdint>
@@ -29,14 +27,9 @@ namespace isc {
 
 class Volume;
 
-enum class BrickLayout : int { Apron = 0, Parker = 1 };
-
 struct BrickSpec {
-  BrickLayout layout = BrickLayout::Apron;
-  int size = 8;  // B, cells (apron) or voxels (Parker) per brick side
-  bool operator==(const BrickSpec& o) const noexcept {
-    return layout == o.layout && size == o.size;
-  }
+  int size = 8;  // B, voxels per brick side
+  bool operator==(const BrickSpec& o) const noexcept { return size == o.size; }
 };
 
 /// The layout renderers use (docs/bricking.md says why).
@@ -61,9 +54,6 @@ class BrickedVolume {
   const int64_t* offsetsNext(int axis) const noexcept {
     return mOffNext[axis].data();
   }
-  /// Byte offset between neighbouring voxels inside a brick (apron layout:
-  /// a cell's corners), 0 on a flat axis.
-  int64_t inBrickStride(int axis) const noexcept { return mInStride[axis]; }
   int bricks(int axis) const noexcept { return mBricks[axis]; }
   int brickExtent(int axis) const noexcept { return mExtent[axis]; }
   /// Bytes of bricked voxels (what the copy adds, tables included).
@@ -78,7 +68,6 @@ class BrickedVolume {
   std::vector<unsigned char> mStorage;  // mData is mStorage aligned to 64
   const unsigned char* mData = nullptr;
   std::vector<int64_t> mOff[3], mOffNext[3];
-  int64_t mInStride[3] = {0, 0, 0};
   int mBricks[3] = {1, 1, 1};
   int mExtent[3] = {1, 1, 1};
   uint64_t mBrickBytes = 0;

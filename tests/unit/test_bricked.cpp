@@ -1,5 +1,5 @@
 /// \file test_bricked.cpp
-/// \brief The bricked copies (both layouts) read exactly the voxels and
+/// \brief The bricked copies (any brick size) read exactly the voxels and
 /// samples the strided source gives: bit for bit, at random points,
 /// boundary planes and outside, for odd dims, padded and permuted strides
 /// and all four voxel types; traversals on them agree exactly.
@@ -143,12 +143,10 @@ void checkType(uint32_t seed) {
           makeSource<T>(rng, n, perms[variant % 3], pv ? 3 : 0);
       const auto vol = Volume::create(src.desc);
       for (int B : {1, 2, 4, 8, 16}) {
-        const BrickedVolume& a = vol->bricked(BrickSpec{BrickLayout::Apron, B});
-        const BrickedVolume& p = vol->bricked(BrickSpec{BrickLayout::Parker, B});
+        const BrickedVolume& b = vol->bricked(BrickSpec{B});
         SCOPED_TRACE(testing::Message() << "dims " << n[0] << "x" << n[1] << "x"
                                         << n[2] << " B " << B << " pad " << pv);
-        expectSameAsSampler<T>(*vol, BrickedSampler<T>(*vol, a), rng, "apron");
-        expectSameAsSampler<T>(*vol, ParkerSampler<T>(*vol, p), rng, "parker");
+        expectSameAsSampler<T>(*vol, BrickedSampler<T>(*vol, b), rng, "bricked");
       }
     }
   }
@@ -165,29 +163,27 @@ TEST(Bricked, MemoryIsCountedAndLayoutsHaveTheExpectedSize) {
   const StridedSource<int16_t> src = makeSource<int16_t>(rng, n, perm, 0);
   const auto vol = Volume::create(src.desc);
   const uint64_t before = vol->memoryBytes();
-  const BrickedVolume& a = vol->bricked(BrickSpec{BrickLayout::Apron, 8});
-  // Apron: ceil((n-1)/8) bricks of 9 voxels per axis (fewer if n < 9).
-  EXPECT_EQ(a.bricks(0), 5);
-  EXPECT_EQ(a.bricks(1), 3);
-  EXPECT_EQ(a.bricks(2), 2);
-  EXPECT_EQ(a.brickExtent(2), 9);
-  const uint64_t apronVoxels = uint64_t(5 * 9) * (3 * 9) * (2 * 9);
-  EXPECT_GE(a.memoryBytes(), apronVoxels * 2);
-  EXPECT_EQ(vol->memoryBytes(), before + a.memoryBytes());
-  const uint64_t mid = vol->memoryBytes();
-  const BrickedVolume& p = vol->bricked(BrickSpec{BrickLayout::Parker, 8});
+  // ceil(n/8) bricks of 8^3 voxels per axis, padded at the upper faces.
+  const BrickedVolume& p = vol->bricked(BrickSpec{8});
   EXPECT_EQ(p.bricks(0), 5);
+  EXPECT_EQ(p.bricks(1), 3);
   EXPECT_EQ(p.bricks(2), 2);
   EXPECT_EQ(p.brickExtent(2), 8);
-  EXPECT_GE(p.memoryBytes(), uint64_t(40 * 24 * 16) * 2);
-  EXPECT_EQ(vol->memoryBytes(), mid + p.memoryBytes());
+  const uint64_t padded = uint64_t(40 * 24 * 16) * 2;
+  EXPECT_GE(p.memoryBytes(), padded);
+  EXPECT_LT(p.memoryBytes(), padded + 4096);  // + tables and alignment
+  EXPECT_EQ(vol->memoryBytes(), before + p.memoryBytes());
   // A second request returns the cached copy and allocates nothing.
-  EXPECT_EQ(&vol->bricked(BrickSpec{BrickLayout::Parker, 8}), &p);
-  EXPECT_EQ(vol->memoryBytes(), mid + p.memoryBytes());
+  EXPECT_EQ(&vol->bricked(BrickSpec{8}), &p);
+  EXPECT_EQ(vol->memoryBytes(), before + p.memoryBytes());
+  // A brick larger than an axis shrinks to it.
+  const BrickedVolume& q = vol->bricked(BrickSpec{16});
+  EXPECT_EQ(q.brickExtent(2), 11);
+  EXPECT_EQ(q.bricks(2), 1);
 }
 
 /// Whole traversals (sampled with and without skipping, exact) give the
-/// same hits and t through either layout as through the source.
+/// same hits and t through the bricked copy as through the source.
 template <class Smp>
 void expectSameTraces(const Volume& vol, const Smp& B, std::mt19937& rng) {
   const Sampler<uint8_t> S(vol);
@@ -245,10 +241,7 @@ TEST(Bricked, TraversalsAgreeExactlyWithTheSource) {
   const StridedSource<uint8_t> src = makeSource<uint8_t>(rng, n, perm, 2);
   const auto vol = Volume::create(src.desc);
   for (int B : {4, 8}) {
-    expectSameTraces(*vol, BrickedSampler<uint8_t>(
-                               *vol, vol->bricked({BrickLayout::Apron, B})), rng);
-    expectSameTraces(*vol, ParkerSampler<uint8_t>(
-                               *vol, vol->bricked({BrickLayout::Parker, B})), rng);
+    expectSameTraces(*vol, BrickedSampler<uint8_t>(*vol, vol->bricked({B})), rng);
   }
 }
 
