@@ -11,7 +11,7 @@
 //               [--threads N] [--elevation E] [--iso-list name=v,...]
 //               [--methods brute,minmax] [--configs off,4,8,16]
 //
-// (Until commit "Keep Parker's layout" it also took apron:B / parker:B:
+// (Commit 50cd4fe also took apron:B / parker:B, both layouts;
 // docs/bricking.md has both layouts' figures.)
 #include <algorithm>
 #include <chrono>
