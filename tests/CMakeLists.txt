@@ -78,7 +78,7 @@ if(Python3_Interpreter_FOUND AND NOT ISC_SANITIZE)
 endif()
 
 # Every documented status code, bounds, versions, struct layout.
-add_executable(isocast_capi_tests capi/test_status_codes.cpp)
+add_executable(isocast_capi_tests capi/test_status_codes.cpp capi/test_brick.cpp)
 target_compile_options(isocast_capi_tests PRIVATE -pedantic)
 target_link_libraries(isocast_capi_tests PRIVATE isocast_test_common GTest::gtest_main)
 gtest_discover_tests(isocast_capi_tests
@@ -128,3 +128,10 @@ if(Python3_Interpreter_FOUND)
     set_tests_properties(cli.${check} PROPERTIES LABELS cli)
   endforeach()
 endif()
+
+# --- bench: memory bricking side by side (tests/bench, docs/bricking.md) ---------
+# Not a test: run build/bin/brick_bench by hand (needs ../shared/data).
+add_executable(brick_bench bench/brick_bench.cpp)
+target_link_libraries(brick_bench PRIVATE isocast_core isocast_cli_io)
+target_include_directories(brick_bench PRIVATE ${GLM_INCLUDE_DIR})
+target_compile_definitions(brick_bench PRIVATE ${ISC_TEST_DEFINITIONS})

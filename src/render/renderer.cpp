@@ -14,6 +14,8 @@
 #include "accel/minmax_map.h"
 #include "common/error.h"
 #include "render/params.h"
+#include "trace/bricked_sampler.h"
+#include "volume/bricked.h"
 #include "volume/volume.h"
 
 namespace isc {
@@ -56,10 +58,11 @@ struct Renderer::PolyFrame {
 
 namespace {
 
-/// Everything a tile task needs, for voxel type T.
-template <class T>
+/// Everything a tile task needs, for voxel type T read through Smp
+/// (Sampler<T>, or a bricked sampler from trace/bricked_sampler.h).
+template <class T, class Smp = Sampler<T>>
 struct FrameT {
-  Sampler<T> sampler;
+  Smp sampler;
   LevelStack<T> levels;
   const LevelStack<T>* levelsOrNull;
   TraceParams params;
@@ -95,8 +98,8 @@ struct FrameT {
 
 /// The ray of window pixel (x, y) in index space, clipped to the box and to
 /// near..far; false if it misses the box.
-template <class T>
-bool setupRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
+template <class T, class Smp>
+bool setupRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
   const double wx = x + 0.5, wy = y + 0.5;
   const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
   const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
@@ -113,8 +116,8 @@ bool setupRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
 }
 
 /// Colour and depth of the surface point at t along ray.
-template <class T>
-void shadeHit(const FrameT<T>& f, const Ray& ray, double t, uint8_t px[4],
+template <class T, class Smp>
+void shadeHit(const FrameT<T, Smp>& f, const Ray& ray, double t, uint8_t px[4],
               float& depthOut) noexcept {
   const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
   const glm::dvec3 dir(ray.d[0], ray.d[1], ray.d[2]);
@@ -137,8 +140,8 @@ void shadeHit(const FrameT<T>& f, const Ray& ray, double t, uint8_t px[4],
 
 /// Writes pixel x of a row: the hit's colour and depth, or the background
 /// and "no surface".
-template <class T>
-void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x, int y,
+template <class T, class Smp>
+void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int y,
                 const Ray* ray, bool hit, double t, ThreadStats& st) noexcept {
   uint8_t px[4];
   float d = f.noDepth;
@@ -166,8 +169,8 @@ void writePixel(const FrameT<T>& f, uint8_t* rgba, float* depth, int x, int y,
 
 /// A pixel the polygon pass ruled out: background, and a miss for the
 /// next frame.
-template <class T>
-void writeRuledOut(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
+template <class T, class Smp>
+void writeRuledOut(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x,
                    int y) noexcept {
   if (rgba) std::memcpy(rgba + size_t(x) * 4, f.backgroundBytes, 4);
   if (depth) depth[x] = f.noDepth;
@@ -179,8 +182,8 @@ void writeRuledOut(const FrameT<T>& f, uint8_t* rgba, float* depth, int x,
 }
 
 /// Narrows ray to what the polygon pass allows; false if it rules it out.
-template <class T>
-bool narrowRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
+template <class T, class Smp>
+bool narrowRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
   const Renderer::PolyFrame& p = *f.poly;
   if (p.start) return p.start->apply(x, y, ray);
   if (!p.parc) return true;
@@ -199,8 +202,8 @@ bool narrowRay(const FrameT<T>& f, int x, int y, Ray& ray) noexcept {
 /// Traces one row of a tile. Sampled rays with min-max skipping go in
 /// batches (traceSampledBatch), so that several rays' dependency chains
 /// overlap; the others one by one.
-template <class T>
-void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
+template <class T, class Smp>
+void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
   const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
   uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
   float* depth = f.depth ? reinterpret_cast<float*>(
@@ -257,9 +260,9 @@ void traceRow(FrameT<T>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
   if (queued > 0) flush();
 }
 
-template <class T>
+template <class T, class Smp>
 void tileTask(void* context, int thread) {
-  FrameT<T>& f = *static_cast<FrameT<T>*>(context);
+  FrameT<T, Smp>& f = *static_cast<FrameT<T, Smp>*>(context);
   ThreadStats& st = f.stats[thread];
   for (;;) {
     const int tile = f.nextTile.fetch_add(1, std::memory_order_relaxed);
@@ -551,12 +554,12 @@ void Renderer::drawParc(const Volume& vol, float isoLo, float isoHi,
   s.polygons = res.polygons;
 }
 
-template <class T>
+template <class T, class Smp>
 void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
                            const TraceParams& params,
                            const isc_frame_buffers& fb, const PolyFrame& poly) {
   const isc_isosurface& surf = mSurfaces[0];
-  FrameT<T> f(vol);
+  FrameT<T, Smp> f(vol);
   f.params = params;
   f.levelsOrNull = nullptr;
   if (map) {
@@ -599,7 +602,7 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
   f.stats = mThreadStats.data();
   f.poly = &poly;
-  mPool.run(&tileTask<T>, &f);
+  mPool.run(&tileTask<T, Smp>, &f);
 }
 
 void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
@@ -656,6 +659,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   const MinMaxMap* map = nullptr;
   if (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL)
     map = &vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
+  // Bricked voxels (built once per volume, before anything is drawn).
+  const bool brick = mBrick == ISC_BRICK_ON ||
+                     (mBrick == ISC_BRICK_AUTO && mMethod == ISC_METHOD_ISBS_FULL);
+  if (brick) vol.bricked();
 
   isc_frame_stats s;
   std::memset(&s, 0, sizeof s);
@@ -734,12 +741,16 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   for (ThreadStats& t : mThreadStats) t = ThreadStats();
   const auto tCast = Clock::now();
   const isc_frame_buffers out = fb;
+#define ISC_RENDER_TYPED(T)                                    \
+  (brick ? renderTyped<T, BrickedSampler<T>>(vol, map, params, out, poly) \
+         : renderTyped<T, Sampler<T>>(vol, map, params, out, poly))
   switch (vol.type()) {
-    case ISC_VOXEL_UINT8: renderTyped<uint8_t>(vol, map, params, out, poly); break;
-    case ISC_VOXEL_INT16: renderTyped<int16_t>(vol, map, params, out, poly); break;
-    case ISC_VOXEL_UINT16: renderTyped<uint16_t>(vol, map, params, out, poly); break;
-    case ISC_VOXEL_FLOAT32: renderTyped<float>(vol, map, params, out, poly); break;
+    case ISC_VOXEL_UINT8: ISC_RENDER_TYPED(uint8_t); break;
+    case ISC_VOXEL_INT16: ISC_RENDER_TYPED(int16_t); break;
+    case ISC_VOXEL_UINT16: ISC_RENDER_TYPED(uint16_t); break;
+    case ISC_VOXEL_FLOAT32: ISC_RENDER_TYPED(float); break;
   }
+#undef ISC_RENDER_TYPED
   const double msCast = msSince(tCast);
   if (isbs) {
     mSavedCurrent = 1 - mSavedCurrent;
