@@ -51,6 +51,26 @@ struct BlockGrid {
     return kind[b] == kNoBox ? 1.0f : z[b];
   }
 
+  /// The walls over the whole depth range on the viewport's border, for
+  /// block (r, c) if it lies there. Returns their count.
+  template <class Sink>
+  int emitBorder(int r, int c, Sink& sink) const {
+    if (c != 0 && c != cols - 1 && r != 0 && r != rows - 1) return 0;
+    const double x0 = double(c) * k, x1 = std::min(double(c + 1) * k, double(width));
+    const double y0 = double(r) * k, y1 = std::min(double(r + 1) * k, double(height));
+    int n = 0;
+    auto wall = [&](double ax, double ay, double bx, double by) {
+      const glm::dvec3 v[4] = {{ax, ay, 0.0}, {bx, by, 0.0}, {bx, by, 1.0}, {ax, ay, 1.0}};
+      sink(v);
+      ++n;
+    };
+    if (c == 0) wall(x0, y0, x0, y1);
+    if (c == cols - 1) wall(x1, y0, x1, y1);
+    if (r == 0) wall(x0, y0, x1, y0);
+    if (r == rows - 1) wall(x0, y1, x1, y1);
+    return n;
+  }
+
   /// Emits the mesh of block rows [r0, r1) as quads in the saved frame's
   /// window coordinates (x, y in pixels, z window): per hit block a
   /// rectangle at its depth; between neighbours of different depth, at
@@ -80,12 +100,7 @@ struct BlockGrid {
           sink(v);
           ++quads;
         }
-        if (kind[b] != kNoBox) {
-          if (c == 0) wall(x0, y0, x0, y1, 0.0, 1.0);
-          if (c == cols - 1) wall(x1, y0, x1, y1, 0.0, 1.0);
-          if (r == 0) wall(x0, y0, x1, y0, 0.0, 1.0);
-          if (r == rows - 1) wall(x0, y1, x1, y1, 0.0, 1.0);
-        }
+        if (kind[b] != kNoBox) quads += emitBorder(r, c, sink);
         if (c + 1 < cols && (hit || kind[b + 1] == kHit))
           wall(x1, y0, x1, y1, wallDepth(b), wallDepth(b + 1));
         if (r + 1 < rows && (hit || kind[b + cols] == kHit))

@@ -18,7 +18,7 @@ double msSince(Clock::time_point t0) {
 }
 
 constexpr size_t kChunkQuads = 16384;  // GL vertex batch
-constexpr int kRowsPerItem = 4;        // block rows per CPU work item
+constexpr int kRowsPerItem = 8;        // block rows per CPU work item
 constexpr size_t kQuadsPerItem = 1024;
 
 /// One CPU raster job: items handed out from an atomic counter to the
@@ -142,15 +142,83 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
     mUsedParts = 1;
     return r;
   }
-  auto work = [&](int item, const DepthTarget& t) -> uint64_t {
+  // CPU: each block's four corners are transformed once, at the depth its
+  // walls meet it (BlockGrid::wallDepth), and shared by its rectangle and
+  // the walls to its right and upper neighbours.
+  mCorners.resize(size_t(kMaxParts) * 2 * grid.cols * 5);
+  Corner* const cornerBase = mCorners.data();
+  const size_t perPart = size_t(2) * grid.cols * 5;
+  auto work = [&, cornerBase, perPart](int item, const DepthTarget& t) -> uint64_t {
+    const int part = int((t.nearZ - mNear.data()) / ptrdiff_t(mPixels));
+    Corner* rowsBuf[2] = {cornerBase + part * perPart,
+                          cornerBase + part * perPart + size_t(grid.cols) * 5};
     const int r0 = item * kRowsPerItem;
     const int r1 = std::min(grid.rows, r0 + kRowsPerItem);
-    auto sink = [&](const glm::dvec3 (&v)[4]) {
-      glm::dvec4 clip[4];
-      for (int i = 0; i < 4; ++i) clip[i] = full * glm::dvec4(v[i], 1.0);
-      rasterPolygon(t, clip, 4);
+    // Corner slot 4 of each block holds its stamp (the row + 1) in w.
+    for (Corner* rb : rowsBuf)
+      for (int c = 0; c < grid.cols; ++c) rb[c * 5 + 4].clip.w = 0.0;
+    auto corners = [&](int r, int c) -> const Corner* {
+      Corner* q = rowsBuf[r & 1] + size_t(c) * 5;
+      if (q[4].clip.w != double(r + 1)) {
+        const double z = grid.wallDepth(size_t(r) * grid.cols + c);
+        const double x0 = double(c) * grid.k, x1 = std::min(double(c + 1) * grid.k, double(grid.width));
+        const double y0 = double(r) * grid.k, y1 = std::min(double(r + 1) * grid.k, double(grid.height));
+        const double xy[4][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+        for (int i = 0; i < 4; ++i) {
+          q[i].clip = full * glm::dvec4(xy[i][0], xy[i][1], z, 1.0);
+          q[i].inside = insideDepth(q[i].clip);
+          if (q[i].inside) q[i].win = toWindow(t, q[i].clip);
+        }
+        q[4].clip.w = double(r + 1);
+      }
+      return q;
     };
-    return uint64_t(grid.emit(r0, r1, sink));
+    auto draw = [&](const Corner& a, const Corner& b, const Corner& c, const Corner& d) {
+      if (a.inside && b.inside && c.inside && d.inside) {
+        const glm::dvec3 win[4] = {a.win, b.win, c.win, d.win};
+        rasterWindowPolygon(t, win, 4);
+      } else {
+        const glm::dvec4 clip[4] = {a.clip, b.clip, c.clip, d.clip};
+        rasterPolygon(t, clip, 4);
+      }
+    };
+    uint64_t quads = 0;
+    for (int r = r0; r < r1; ++r) {
+      // The border walls and anything unusual go through the generic path.
+      auto border = [&](const glm::dvec3 (&v)[4]) {
+        glm::dvec4 clip[4];
+        for (int i = 0; i < 4; ++i) clip[i] = full * glm::dvec4(v[i], 1.0);
+        rasterPolygon(t, clip, 4);
+      };
+      for (int c = 0; c < grid.cols; ++c) {
+        const size_t b = size_t(r) * grid.cols + c;
+        const bool hit = grid.kind[b] == kHit;
+        const bool right = c + 1 < grid.cols && (hit || grid.kind[b + 1] == kHit) &&
+                           grid.wallDepth(b) != grid.wallDepth(b + 1);
+        const bool up = r + 1 < grid.rows && (hit || grid.kind[b + grid.cols] == kHit) &&
+                        grid.wallDepth(b) != grid.wallDepth(b + grid.cols);
+        if (hit || right || up) {
+          const Corner* q = corners(r, c);
+          if (hit) {
+            draw(q[0], q[1], q[2], q[3]);
+            ++quads;
+          }
+          if (right) {
+            const Corner* n = corners(r, c + 1);
+            draw(q[1], q[2], n[3], n[0]);
+            ++quads;
+          }
+          if (up) {
+            const Corner* n = corners(r + 1, c);
+            draw(q[3], q[2], n[1], n[0]);
+            ++quads;
+          }
+        }
+        if (grid.kind[b] != kNoBox)
+          quads += uint64_t(grid.emitBorder(r, c, border));
+      }
+    }
+    return quads;
   };
   return runCpu(work, (grid.rows + kRowsPerItem - 1) / kRowsPerItem, pool,
                 false);

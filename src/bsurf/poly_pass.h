@@ -56,10 +56,17 @@ class PolyPass {
   template <class Work>
   Result runCpu(Work& work, int items, ThreadPool& pool, bool withFar);
 
+  struct Corner {
+    glm::dvec4 clip;
+    glm::dvec3 win;
+    bool inside;
+  };
+
   int mWidth = 0, mHeight = 0, mParts = 0, mUsedParts = 0;
   size_t mPixels = 0;
   std::vector<float> mNear, mFar;
-  std::vector<float> mChunk;  // GL vertex batch
+  std::vector<float> mChunk;     // GL vertex batch
+  std::vector<Corner> mCorners;  // CPU: two rows of block corners per part
   GlPass mGl;
 };
 

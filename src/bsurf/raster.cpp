@@ -43,64 +43,13 @@ bool pixelBox(const DepthTarget& t, double minX, double maxX, double minY,
   return x0 <= x1 && y0 <= y1;
 }
 
-int rasterTriangle(const DepthTarget& t, glm::dvec3 a, glm::dvec3 b,
-                   glm::dvec3 c) noexcept {
-  double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-  if (!(area != 0.0) || !std::isfinite(area)) return 0;
-  if (area < 0.0) {
-    std::swap(b, c);
-    area = -area;
-  }
-  int x0, x1, y0, y1;
-  if (!pixelBox(t, std::min({a.x, b.x, c.x}), std::max({a.x, b.x, c.x}),
-                std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}), x0, x1, y0, y1))
-    return 0;
-  const double dzdx = ((b.z - a.z) * (c.y - a.y) - (c.z - a.z) * (b.y - a.y)) / area;
-  const double dzdy = ((c.z - a.z) * (b.x - a.x) - (b.z - a.z) * (c.x - a.x)) / area;
-  // Edge function of edge p->q at point s: >= 0 on the inner side.
-  struct Edge {
-    double ex, ey, c;  // e(s) = ex * s.x + ey * s.y + c
-  };
-  auto edge = [](const glm::dvec3& p, const glm::dvec3& q) {
-    Edge e;
-    e.ex = -(q.y - p.y);
-    e.ey = q.x - p.x;
-    e.c = -(e.ex * p.x + e.ey * p.y);
-    return e;
-  };
-  const Edge e0 = edge(a, b), e1 = edge(b, c), e2 = edge(c, a);
-  int written = 0;
-  for (int y = y0; y <= y1; ++y) {
-    const double py = y + 0.5, px0 = x0 + 0.5;
-    double f0 = e0.ex * px0 + e0.ey * py + e0.c;
-    double f1 = e1.ex * px0 + e1.ey * py + e1.c;
-    double f2 = e2.ex * px0 + e2.ey * py + e2.c;
-    double z = a.z + dzdx * (px0 - a.x) + dzdy * (py - a.y);
-    const size_t row = size_t(y) * size_t(t.width);
-    for (int x = x0; x <= x1; ++x) {
-      if (f0 >= 0.0 && f1 >= 0.0 && f2 >= 0.0) {
-        const float zf = float(std::min(1.0, std::max(0.0, z)));
-        if (t.nearZ && zf < t.nearZ[row + x]) t.nearZ[row + x] = zf;
-        if (t.farZ && zf > t.farZ[row + x]) t.farZ[row + x] = zf;
-        ++written;
-      }
-      f0 += e0.ex;
-      f1 += e1.ex;
-      f2 += e2.ex;
-      z += dzdx;
-    }
-  }
-  return written;
-}
-
 }  // namespace
 
 int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
                   int n) noexcept {
   glm::dvec4 bufA[8], bufB[8];
   bool inside = true;  // the common case: nothing to clip
-  for (int i = 0; i < n; ++i)
-    inside &= clip[i].z > -clip[i].w && clip[i].z < clip[i].w;
+  for (int i = 0; i < n; ++i) inside &= insideDepth(clip[i]);
   const glm::dvec4* poly = clip;
   if (!inside) {
     n = clipAgainst(clip, n, glm::dvec4(0.0, 0.0, 1.0, 1.0), bufA);  // near
@@ -111,13 +60,14 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
   }
   glm::dvec3 win[8];
   for (int i = 0; i < n; ++i) {
-    const glm::dvec4& p = poly[i];
-    if (!(p.w > 0.0)) return 0;  // only where z = w = 0: the eye itself
-    const double inv = 1.0 / p.w;
-    win[i] = glm::dvec3((p.x * inv + 1.0) * 0.5 * t.width,
-                        (p.y * inv + 1.0) * 0.5 * t.height,
-                        0.5 * p.z * inv + 0.5);
+    if (!(poly[i].w > 0.0)) return 0;  // only where z = w = 0: the eye itself
+    win[i] = toWindow(t, poly[i]);
   }
+  return rasterWindowPolygon(t, win, n);
+}
+
+int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
+                        int n) noexcept {
   // Most polygons of a bounding surface are slivers between neighbours of
   // nearly equal depth: reject those covering no pixel centre at once.
   double minX = win[0].x, maxX = win[0].x, minY = win[0].y, maxY = win[0].y;
@@ -129,9 +79,59 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
   }
   int x0, x1, y0, y1;
   if (!pixelBox(t, minX, maxX, minY, maxY, x0, x1, y0, y1)) return 0;
+  // One convex polygon, not a fan of triangles: one setup, one scan. Its
+  // orientation from the shoelace sum; the depth plane from the larger of
+  // two triangles (a planar polygon has window z affine in x and y).
+  double area = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const glm::dvec3& a = win[i];
+    const glm::dvec3& b = win[(i + 1) % n];
+    area += a.x * b.y - b.x * a.y;
+  }
+  if (!(area != 0.0) || !std::isfinite(area)) return 0;
+  const double sign = area > 0.0 ? 1.0 : -1.0;
+  auto cross = [&](const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+    return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+  };
+  int pb = 1, pc = 2;
+  double best = std::fabs(cross(win[0], win[1], win[2]));
+  for (int i = 2; i + 1 < n; ++i) {
+    const double ar = std::fabs(cross(win[0], win[i], win[i + 1]));
+    if (ar > best) {
+      best = ar;
+      pb = i;
+      pc = i + 1;
+    }
+  }
+  if (!(best > 0.0)) return 0;
+  const glm::dvec3 &a = win[0], &b = win[pb], &c = win[pc];
+  const double det = cross(a, b, c);
+  const double dzdx = ((b.z - a.z) * (c.y - a.y) - (c.z - a.z) * (b.y - a.y)) / det;
+  const double dzdy = ((c.z - a.z) * (b.x - a.x) - (b.z - a.z) * (c.x - a.x)) / det;
+  double ex[8], ey[8], ec[8];  // edge i: ex * x + ey * y + ec >= 0 inside
+  for (int i = 0; i < n; ++i) {
+    const glm::dvec3& p = win[i];
+    const glm::dvec3& q = win[(i + 1) % n];
+    ex[i] = -(q.y - p.y) * sign;
+    ey[i] = (q.x - p.x) * sign;
+    ec[i] = -(ex[i] * p.x + ey[i] * p.y);
+  }
   int written = 0;
-  for (int i = 1; i + 1 < n; ++i)
-    written += rasterTriangle(t, win[0], win[i], win[i + 1]);
+  for (int y = y0; y <= y1; ++y) {
+    const double py = y + 0.5;
+    const size_t row = size_t(y) * size_t(t.width);
+    for (int x = x0; x <= x1; ++x) {
+      const double px = x + 0.5;
+      bool in = true;
+      for (int i = 0; i < n; ++i) in &= ex[i] * px + ey[i] * py + ec[i] >= 0.0;
+      if (!in) continue;
+      const double z = a.z + dzdx * (px - a.x) + dzdy * (py - a.y);
+      const float zf = float(std::min(1.0, std::max(0.0, z)));
+      if (t.nearZ && zf < t.nearZ[row + x]) t.nearZ[row + x] = zf;
+      if (t.farZ && zf > t.farZ[row + x]) t.farZ[row + x] = zf;
+      ++written;
+    }
+  }
   return written;
 }
 

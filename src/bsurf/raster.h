@@ -29,4 +29,22 @@ struct DepthTarget {
 int rasterPolygon(const DepthTarget& target, const glm::dvec4* clip,
                   int n) noexcept;
 
+/// The same for a convex polygon already in window coordinates (in front
+/// of the eye and between the near and far planes).
+int rasterWindowPolygon(const DepthTarget& target, const glm::dvec3* win,
+                        int n) noexcept;
+
+/// Window coordinates of a clip-space point with w > 0.
+inline glm::dvec3 toWindow(const DepthTarget& t, const glm::dvec4& p) noexcept {
+  const double inv = 1.0 / p.w;
+  return glm::dvec3((p.x * inv + 1.0) * 0.5 * t.width,
+                    (p.y * inv + 1.0) * 0.5 * t.height, 0.5 * p.z * inv + 0.5);
+}
+
+/// Whether a clip-space point needs no clipping: strictly between the near
+/// and far planes (so in front of the eye).
+inline bool insideDepth(const glm::dvec4& p) noexcept {
+  return p.z > -p.w && p.z < p.w;
+}
+
 }  // namespace isc
