@@ -428,10 +428,12 @@ typedef enum isc_param {
    *  docs/results.md). Bounds [0, 1]. */
   ISC_PARAM_POLY_BACKEND = 300,
   /** int, bounding-surface block k: one rectangle per k x k pixels at
-   *  their nearest depth; default 1 (per pixel), bounds [1, 16]. */
+   *  their nearest depth; default 2, bounds [1, 16] (1 = per pixel). */
   ISC_PARAM_BSURF_BLOCK = 301,
   /** float, voxels each ray starts before the bounding surface, against
-   *  features thinner than a pixel; default 2, bounds [0, 1024]. */
+   *  features thinner than a pixel or a sampling step; default 4, bounds
+   *  [0, 1024]. The defaults keep isbs-full within 0.05% of the pixels of
+   *  minmax over 36 frames turned 5 degrees (docs/bsurf.md). */
   ISC_PARAM_BSURF_MARGIN = 302,
   /** float, degrees: a view rotated more than this from the previous frame
    *  is rendered as a full frame; default 30, bounds [0, 180]. */

@@ -135,3 +135,10 @@ add_executable(brick_bench bench/brick_bench.cpp)
 target_link_libraries(brick_bench PRIVATE isocast_core isocast_cli_io)
 target_include_directories(brick_bench PRIVATE ${GLM_INCLUDE_DIR})
 target_compile_definitions(brick_bench PRIVATE ${ISC_TEST_DEFINITIONS})
+
+# Not a test either: isbs-full against minmax images along a turntable
+# (docs/bsurf.md); run build/bin/bsurf_accuracy by hand (needs ../shared/data).
+add_executable(bsurf_accuracy bench/bsurf_accuracy.cpp)
+target_link_libraries(bsurf_accuracy PRIVATE isocast isocast_cli_io)
+target_include_directories(bsurf_accuracy PRIVATE ${GLM_INCLUDE_DIR} ${PROJECT_SOURCE_DIR}/src/cli)
+target_compile_definitions(bsurf_accuracy PRIVATE ${ISC_TEST_DEFINITIONS})

@@ -96,8 +96,8 @@ class Renderer {
   int mThreads = 0;
   isc_brick_mode mBrick = ISC_BRICK_AUTO;
   isc_poly_backend mPolyBackend = ISC_POLY_CPU;
-  int mBsurfBlock = 1;
-  float mBsurfMargin = 2.0f;
+  int mBsurfBlock = 2;
+  float mBsurfMargin = 4.0f;
   float mBsurfMaxAngle = 30.0f;
   int mParcCell = 4;
   ThreadPool mPool;
