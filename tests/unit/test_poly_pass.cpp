@@ -1,0 +1,247 @@
+// The two polygon backends draw the same bounding-surface mesh and PARC
+// faces to the same depth: the CPU rasterizer against OpenGL on OSMesa
+// (24-bit depth), on several views. Also the rasterizer's own rules.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "bsurf/bsurf.h"
+#include "bsurf/poly_pass.h"
+#include "bsurf/raster.h"
+#include "render/thread_pool.h"
+
+using namespace isc;
+
+namespace {
+
+const int kDims[3] = {64, 48, 40};
+
+glm::dmat4 view(double azDeg, double elDeg, int w, int h) {
+  const glm::dvec3 c(31.5, 23.5, 19.5);
+  const double az = glm::radians(azDeg), el = glm::radians(elDeg);
+  const glm::dvec3 dir(std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az), std::sin(el));
+  const glm::dmat4 v = glm::lookAt(c + 150.0 * dir, c, glm::dvec3(0, 0, 1));
+  const glm::dmat4 p = glm::perspective(glm::radians(35.0), double(w) / h, 60.0, 260.0);
+  return fitDepthToBox(p * v, kDims);
+}
+
+/// A saved frame with a smooth surface, a step in it, misses and pixels
+/// outside the box.
+SavedFrame syntheticFrame(const glm::dmat4& m, int w, int h) {
+  SavedFrame f;
+  f.width = w;
+  f.height = h;
+  f.indexToClip = m;
+  f.valid = true;
+  f.z.resize(size_t(w) * h);
+  f.kind.resize(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      const double u = (x + 0.5) / w - 0.5, v = (y + 0.5) / h - 0.5;
+      if (std::fabs(u) > 0.45 || std::fabs(v) > 0.45) {
+        f.kind[i] = kNoBox;
+        f.z[i] = 1.0f;
+      } else if (u * u + v * v > 0.12) {
+        f.kind[i] = kMiss;
+        f.z[i] = 1.0f;
+      } else {
+        f.kind[i] = kHit;
+        f.z[i] = float(0.35 + 0.6 * (u * u + v * v) + (x > w / 2 && y > h / 3 ? 0.2 : 0.0));
+      }
+    }
+  return f;
+}
+
+// OpenGL (llvmpipe) transforms float vertices with a float matrix: its
+// window z is good to about 1e-6 here (a vertex's clip z sums terms a
+// hundred times larger, each rounded to 2^-24 relative), which its 24-bit
+// buffer then rounds to 2^-24. The CPU computes in double.
+const double kDepthTolerance = 4e-6;
+
+struct Comparison {
+  size_t both = 0, onlyOne = 0, covered = 0;
+  size_t apart = 0;    // both covered, farther apart than kDepthTolerance
+  size_t cpuFarther = 0;  // ... with the CPU's depth the farther one
+  double maxDiff = 0.0;
+};
+
+/// a: the CPU's nearest depth, b: OpenGL's.
+Comparison compare(const float* a, const float* b, size_t n) {
+  Comparison c;
+  for (size_t i = 0; i < n; ++i) {
+    const bool ca = a[i] < 1.0f, cb = b[i] < 1.0f;
+    if (ca && cb) {
+      ++c.both;
+      const double d = std::fabs(double(a[i]) - double(b[i]));
+      c.maxDiff = std::max(c.maxDiff, d);
+      if (d > kDepthTolerance) {
+        ++c.apart;
+        c.cpuFarther += a[i] > b[i];
+      }
+    } else if (ca != cb) {
+      ++c.onlyOne;
+    }
+    c.covered += ca || cb;
+  }
+  return c;
+}
+
+}  // namespace
+
+// Coverage is inclusive and shared edges leave no crack: two triangles of a
+// square cover every pixel centre inside it exactly once or twice, never 0.
+TEST(Raster, SharedEdgesLeaveNoCrack) {
+  const int w = 32, h = 32;
+  std::vector<float> zbuf(size_t(w) * h, 1.0f);
+  DepthTarget t;
+  t.nearZ = zbuf.data();
+  t.width = w;
+  t.height = h;
+  t.yEnd = h;
+  // A rotated square made of 8 fan quads around its centre, in window
+  // coordinates through an identity-like clip mapping.
+  const glm::dvec2 c(16.2, 15.7);
+  for (int k = 0; k < 8; ++k) {
+    const double a0 = k * M_PI / 4 + 0.3, a1 = (k + 1) * M_PI / 4 + 0.3;
+    const glm::dvec3 win[4] = {{c.x, c.y, 0.5},
+                               {c.x + 11 * std::cos(a0), c.y + 11 * std::sin(a0), 0.5},
+                               {c.x + 11 * std::cos(0.5 * (a0 + a1)) / std::cos(M_PI / 8),
+                                c.y + 11 * std::sin(0.5 * (a0 + a1)) / std::cos(M_PI / 8), 0.5},
+                               {c.x + 11 * std::cos(a1), c.y + 11 * std::sin(a1), 0.5}};
+    rasterWindowPolygon(t, win, 4);
+  }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double dx = x + 0.5 - c.x, dy = y + 0.5 - c.y;
+      if (dx * dx + dy * dy < 10.0 * 10.0) {
+        EXPECT_EQ(zbuf[size_t(y) * w + x], 0.5f) << x << "," << y;
+      }
+    }
+}
+
+// Polygons crossing the near or far plane are clipped like OpenGL's.
+TEST(Raster, ClipsAtNearAndFar) {
+  const int w = 16, h = 16;
+  std::vector<float> nearZ(size_t(w) * h, 1.0f), farZ(size_t(w) * h, 0.0f);
+  DepthTarget t;
+  t.nearZ = nearZ.data();
+  t.farZ = farZ.data();
+  t.width = w;
+  t.height = h;
+  t.yEnd = h;
+  // A quad whose z runs from -2w to +2w across x (clip space, w = 1).
+  const glm::dvec4 clip[4] = {{-1, -1, -2, 1}, {1, -1, 2, 1}, {1, 1, 2, 1}, {-1, 1, -2, 1}};
+  EXPECT_GT(rasterPolygon(t, clip, 4), 0);
+  for (int x = 0; x < w; ++x) {
+    const double ndcX = (x + 0.5) / w * 2 - 1, z = 2 * ndcX;
+    const bool inside = z > -1 && z < 1;
+    EXPECT_EQ(nearZ[8 * w + x] < 1.0f, inside) << x;
+    if (inside) {
+      EXPECT_NEAR(nearZ[8 * w + x], 0.5 * z + 0.5, 1e-6);
+    }
+  }
+}
+
+// The CPU rasterizer and OpenGL agree on the bounding surface of several
+// view changes, within OpenGL's float precision (kDepthTolerance), except
+// where a pixel centre lies within rounding of a polygon's edge.
+TEST(PolyPass, BackendsAgreeOnTheBoundingSurface) {
+  if (!GlPass::available()) GTEST_SKIP() << "built without OSMesa";
+  const int w = 96, h = 80;
+  ThreadPool pool;
+  pool.resize(2);
+  PolyPass cpu, gl;
+  cpu.resize(w, h, 2, false);
+  gl.resize(w, h, 1, false);
+  const double views[][4] = {{30, 20, 35, 25}, {30, 20, 50, 10}, {-20, 40, -10, 35}, {100, 5, 130, -10}};
+  for (const auto& v : views)
+    for (int k : {1, 2, 4}) {
+      SCOPED_TRACE(testing::Message() << "view " << v[0] << "," << v[1] << " -> " << v[2] << "," << v[3]
+                                      << " k " << k);
+      const glm::dmat4 prev = view(v[0], v[1], w, h), next = view(v[2], v[3], w, h);
+      const SavedFrame f = syntheticFrame(prev, w, h);
+      BlockGrid grid;
+      grid.build(f, k);
+      const glm::dmat4 m = next * glm::inverse(prev);
+      const PolyPass::Result rc = cpu.drawMesh(grid, m, ISC_POLY_CPU, pool);
+      const PolyPass::Result rg = gl.drawMesh(grid, m, ISC_POLY_GL, pool);
+      EXPECT_EQ(rc.polygons, rg.polygons);
+      std::vector<float> cpuZ(size_t(w) * h);
+      for (size_t i = 0; i < cpuZ.size(); ++i) {
+        float z = cpu.nearZ(0)[i];
+        for (int p = 1; p < cpu.parts(); ++p) z = std::min(z, cpu.nearZ(p)[i]);
+        cpuZ[i] = z;
+      }
+      const Comparison c = compare(cpuZ.data(), gl.nearZ(0), cpuZ.size());
+      std::printf("view %g,%g -> %g,%g k %d: %zu pixels both, %zu one only, %zu apart (%zu with the CPU "
+                  "farther), max |dz| %.3g\n",
+                  v[0], v[1], v[2], v[3], k, c.both, c.onlyOne, c.apart, c.cpuFarther, c.maxDiff);
+      EXPECT_GT(c.both, size_t(w) * h / 10);
+      EXPECT_LE(c.onlyOne, c.covered / 200 + 2);
+      // Only pixel centres within rounding of a steep wall's edge may
+      // differ (measured: at most 6 of about 4000 per view).
+      EXPECT_LE(c.apart, c.both / 500 + 2);
+    }
+}
+
+// PARC's faces: nearest and farthest depth agree the same way.
+TEST(PolyPass, BackendsAgreeOnParcFaces) {
+  if (!GlPass::available()) GTEST_SKIP() << "built without OSMesa";
+  const int w = 80, h = 80;
+  ThreadPool pool;
+  pool.resize(2);
+  PolyPass cpu, gl;
+  cpu.resize(w, h, 2, true);
+  gl.resize(w, h, 1, true);
+  // Two boxes' faces in index space.
+  std::vector<float> quads;
+  auto box = [&](float x0, float y0, float z0, float x1, float y1, float z1) {
+    const float f[6][12] = {{x0, y0, z0, x0, y1, z0, x0, y1, z1, x0, y0, z1},
+                            {x1, y0, z0, x1, y1, z0, x1, y1, z1, x1, y0, z1},
+                            {x0, y0, z0, x1, y0, z0, x1, y0, z1, x0, y0, z1},
+                            {x0, y1, z0, x1, y1, z0, x1, y1, z1, x0, y1, z1},
+                            {x0, y0, z0, x1, y0, z0, x1, y1, z0, x0, y1, z0},
+                            {x0, y0, z1, x1, y0, z1, x1, y1, z1, x0, y1, z1}};
+    for (const auto& q : f) quads.insert(quads.end(), q, q + 12);
+  };
+  box(4, 4, 4, 30, 20, 24);
+  box(36, 24, 10, 60, 44, 36);
+  for (const auto& v : {glm::dvec2(30, 20), glm::dvec2(-60, 45), glm::dvec2(170, -30)}) {
+    SCOPED_TRACE(testing::Message() << "view " << v.x << "," << v.y);
+    const glm::dmat4 m = view(v.x, v.y, w, h);
+    cpu.drawQuads(quads.data(), quads.size() / 12, m, ISC_POLY_CPU, pool);
+    gl.drawQuads(quads.data(), quads.size() / 12, m, ISC_POLY_GL, pool);
+    std::vector<float> nearC(size_t(w) * h), farC(size_t(w) * h);
+    for (size_t i = 0; i < nearC.size(); ++i) {
+      nearC[i] = cpu.nearZ(0)[i];
+      farC[i] = cpu.farZ(0)[i];
+      for (int p = 1; p < cpu.parts(); ++p) {
+        nearC[i] = std::min(nearC[i], cpu.nearZ(p)[i]);
+        farC[i] = std::max(farC[i], cpu.farZ(p)[i]);
+      }
+    }
+    const Comparison cn = compare(nearC.data(), gl.nearZ(0), nearC.size());
+    EXPECT_GT(cn.both, size_t(w) * h / 10);
+    EXPECT_LE(cn.onlyOne, cn.covered / 200 + 2);
+    EXPECT_LE(cn.apart, cn.both / 500 + 2);
+    // Far: covered where > 0.
+    size_t both = 0, one = 0, apart = 0;
+    for (size_t i = 0; i < farC.size(); ++i) {
+      const bool a = farC[i] > 0.0f, b = gl.farZ(0)[i] > 0.0f;
+      if (a && b) {
+        ++both;
+        apart += std::fabs(double(farC[i]) - double(gl.farZ(0)[i])) > kDepthTolerance;
+      } else if (a != b) {
+        ++one;
+      }
+    }
+    EXPECT_GT(both, size_t(w) * h / 10);
+    EXPECT_LE(one, cn.covered / 200 + 2);
+    EXPECT_LE(apart, both / 500 + 2) << "the faces' farthest depth";
+  }
+}
