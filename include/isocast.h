@@ -642,8 +642,14 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   fb or stats struct_size, pitch too small, misaligned depth buffer,
  *   unknown depth mode or flags),
  *   ISC_ERROR_INVALID_OPERATION (no isosurface set),
- *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map on first use).
- * After the first frame of a viewport, a render performs no heap allocation.
+ *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map, the bricked copy or
+ *   PARC's macrocells on first use),
+ *   ISC_ERROR_UNSUPPORTED (ISC_POLY_GL and OSMesa cannot make a context).
+ * Nothing the caller owns is written on failure, and a renderer's saved
+ * frame (ISC_METHOD_ISBS*) is kept.
+ * After the first frame of a viewport with a given method (for PARC: and
+ * isovalue and macrocell size), a render with the CPU polygon backend
+ * performs no heap allocation (OSMesa allocates inside Mesa).
  * The volume may be shared; the renderer must not be used concurrently.
  * Since v0.1.
  */

@@ -99,6 +99,14 @@ void drawBoxFaces(const glm::dmat4& m, const int dims[3], unsigned faces,
   }
 }
 
+void BlockGrid::reserve(int w, int h) {
+  const size_t pixels = size_t(w) * size_t(h);
+  z.reserve(pixels);
+  kind.reserve(pixels);
+  rowMin.reserve(pixels);
+  hitMin.reserve(pixels);
+}
+
 void BlockGrid::build(const SavedFrame& f, int blockSize) {
   k = blockSize;
   width = f.width;

@@ -46,6 +46,8 @@ struct BlockGrid {
   std::vector<float> hitMin;  // per pixel, the nearest hit of its 3x3
 
   void build(const SavedFrame& f, int k);
+  /// Allocates what build() needs for any k on a width x height frame.
+  void reserve(int width, int height);
   /// The depth a wall between two blocks reaches on this block's side.
   float wallDepth(size_t b) const noexcept {
     return kind[b] == kNoBox ? 1.0f : z[b];

@@ -70,8 +70,11 @@ void PolyPass::resize(int width, int height, int parts, bool withFar) {
     return;
   std::vector<float> nearZ(pixels * parts);
   std::vector<float> farZ(withFar || !mFar.empty() ? pixels * parts : 0);
+  // Two rows of block corners per part, for blocks of 1 pixel or more.
+  std::vector<Corner> corners(size_t(kMaxParts) * 2 * size_t(width) * 5);
   mNear.swap(nearZ);
   mFar.swap(farZ);
+  mCorners.swap(corners);
   mWidth = width;
   mHeight = height;
   mParts = parts;
@@ -145,7 +148,6 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
   // CPU: each block's four corners are transformed once, at the depth its
   // walls meet it (BlockGrid::wallDepth), and shared by its rectangle and
   // the walls to its right and upper neighbours.
-  mCorners.resize(size_t(kMaxParts) * 2 * grid.cols * 5);
   Corner* const cornerBase = mCorners.data();
   const size_t perPart = size_t(2) * grid.cols * 5;
   auto work = [&, cornerBase, perPart](int item, const DepthTarget& t) -> uint64_t {

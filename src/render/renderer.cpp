@@ -507,6 +507,10 @@ void Renderer::applyThreads() {
   std::vector<ThreadStats> stats(static_cast<size_t>(n));
   mPool.resize(n);
   mThreadStats.swap(stats);
+  // The polygon pass keeps a buffer per raster thread: size them here, in
+  // the setter, rather than in the next render.
+  if (mPoly.width() > 0)
+    mPoly.resize(mPoly.width(), mPoly.height(), n, mPoly.hasFar());
 }
 
 namespace {
@@ -685,8 +689,15 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     key.height = mHeight;
     SavedFrame& next = mSaved[1 - mSavedCurrent];
     const size_t pixels = size_t(mWidth) * mHeight;
-    next.z.resize(pixels);  // allocates on the first frame of a viewport
-    next.kind.resize(pixels);
+    // Everything a bounding-surface frame needs is allocated by the first
+    // (full) frame of a viewport, so later frames allocate nothing.
+    for (SavedFrame& f : mSaved) {
+      f.z.resize(pixels);
+      f.kind.resize(pixels);
+    }
+    mGrid.reserve(int(mWidth), int(mHeight));
+    mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
+    mEntryCover.resize(pixels);
     if (drawBoundingSurface(key, fitted, s)) {
       const SavedFrame& prev = mSaved[mSavedCurrent];
       start.partCount = mPoly.parts();
@@ -701,7 +712,6 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       if (boxInsideView(prev.indexToClip, vol.dims())) {
         const unsigned exposed = frontFaces(fitted, vol.dims()) &
                                  ~frontFaces(prev.indexToClip, vol.dims());
-        mEntryCover.resize(pixels);
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),
                      int(mWidth), int(mHeight));
         start.entryMayBeUnseen = mEntryCover.data();

@@ -280,6 +280,39 @@ TEST(NoAlloc, RendersAfterTheFirstFrameAllocateNothing) {
   EXPECT_EQ(gCount.load(), 0);
 }
 
+// The polygon methods (CPU backend): their first frame of a viewport
+// allocates their buffers (and, for PARC, its macrocells and faces of the
+// isovalue); turning frames with the bounding surface then allocate nothing.
+TEST(NoAlloc, PolygonMethodsAfterTheirFirstFrame) {
+  for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL, ISC_METHOD_PARC})
+    for (int threads : {1, 2}) {
+      SCOPED_TRACE(testing::Message() << methodName(method) << ", threads " << threads);
+      Scene s;
+      ASSERT_NO_FATAL_FAILURE(s.init(ISC_VOLUME_PREBUILD, threads));
+      ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_BRICK, ISC_BRICK_OFF), ISC_OK);
+      Outputs out(kW, kH);
+      isc_status st;
+      long first = armedRender(s.r.get(), s.vol.get(), &out, &st);
+      ASSERT_EQ(st, ISC_OK);
+      std::printf("[no-alloc] %s first frame: %ld allocations (allowed)\n", methodName(method), first);
+      Vec3 lo, hi;
+      s.ml.worldBounds(&lo, &hi);
+      int surfaceFrames = 0;
+      for (int f = 1; f <= 8; ++f) {
+        const isc_camera cam = orbitCamera(lo, hi, 30 + 5 * f, 20, 30, double(kW) / kH, 3.0);
+        ASSERT_EQ(isc_renderer_set_camera(s.r.get(), &cam), ISC_OK);
+        const long n = armedRender(s.r.get(), s.vol.get(), &out, &st);
+        ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+        EXPECT_EQ(n, 0) << "frame " << f;
+        surfaceFrames += out.stats.full_frame == 0;
+      }
+      if (method != ISC_METHOD_PARC) {
+        EXPECT_EQ(surfaceFrames, 8) << "frames used the bounding surface";
+      }
+    }
+}
+
 TEST(NoAlloc, LazilyBuiltMapThenNothing) {
   // No PREBUILD: the first (minmax) frame builds the map; none after.
   for (int node : {8, 4, 13}) {
