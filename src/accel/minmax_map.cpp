@@ -85,7 +85,17 @@ MinMaxRange<T> emptyRange() {
 
 template <class T>
 inline void widen(MinMaxRange<T>& r, T v) {
-  if (v < r.lo) r.lo = v;  // NaN compares false: ignored
+  if (v != v) {
+    // NaN: the sampled modes treat a NaN sample as outside the surface (the
+    // inside test v >= iso fails), so a node holding one may hold a
+    // crossing for any isovalue and must never be skipped.
+    if constexpr (std::numeric_limits<T>::has_infinity) {
+      r.lo = -std::numeric_limits<T>::infinity();
+      r.hi = std::numeric_limits<T>::infinity();
+    }
+    return;
+  }
+  if (v < r.lo) r.lo = v;
   if (v > r.hi) r.hi = v;
 }
 
