@@ -14,7 +14,7 @@
 namespace iscli {
 namespace {
 
-std::string quoted(const std::string &path) { return "'" + path + "'"; }
+std::string quoted(const std::string &path) { return "'" + printable(path) + "'"; }
 
 bool host_is_little_endian() {
   const uint16_t probe = 1;
@@ -158,7 +158,9 @@ FloatImage read_pfm(const std::string &path) {
   if (std::fscanf(f.get(), "%lu %lu %lf", &w, &h, &scale) != 3 || w == 0 || h == 0 ||
       !std::isfinite(scale) || scale == 0)
     throw Error(quoted(path) + " has a bad PFM header");
-  if (uint64_t(w) * uint64_t(h) > kMaxImagePixels)
+  // Each side first: the product of two unsigned longs can wrap (and
+  // fscanf's %lu reads "-1" as ULONG_MAX).
+  if (w > kMaxImagePixels || h > kMaxImagePixels || uint64_t(w) * uint64_t(h) > kMaxImagePixels)
     throw Error(quoted(path) + " is too large (" + std::to_string(w) + "x" + std::to_string(h) + ")");
   int sep = std::fgetc(f.get());
   if (sep != '\n' && sep != ' ' && sep != '\r' && sep != '\t')

@@ -15,7 +15,7 @@
 namespace iscli {
 namespace {
 
-std::string quoted(const std::string &path) { return "'" + path + "'"; }
+std::string quoted(const std::string &path) { return "'" + printable(path) + "'"; }
 
 std::string bytes_text(uint64_t n) { return std::to_string(n) + " bytes"; }
 
@@ -45,7 +45,7 @@ VoxelType parse_voxel_type(const std::string &name) {
   if (name == "int16" || name == "i16") return VoxelType::Int16;
   if (name == "uint16" || name == "u16") return VoxelType::UInt16;
   if (name == "float32" || name == "f32" || name == "float") return VoxelType::Float32;
-  throw Error("unknown voxel type '" + name + "' (expected uint8, int16, uint16 or float32)");
+  throw Error("unknown voxel type '" + printable(name) + "' (expected uint8, int16, uint16 or float32)");
 }
 
 const char *voxel_type_name(VoxelType type) {
