@@ -26,6 +26,15 @@ if(ISC_SANITIZE)
   add_compile_options(-fsanitize=${ISC_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${ISC_SANITIZE})
 endif()
+# libFuzzer: coverage instrumentation for everything; the fuzz_* targets
+# link the fuzzer's main (fuzz/CMakeLists.txt). Needs clang.
+if(ISC_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ISC_BUILD_FUZZ needs clang (CC=clang CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -66,7 +75,12 @@ set_target_properties(isocast PROPERTIES
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
   LINK_DEPENDS ${PROJECT_SOURCE_DIR}/capi/isocast.map)
 target_link_options(isocast PRIVATE
-  -Wl,--version-script=${PROJECT_SOURCE_DIR}/capi/isocast.map -Wl,--no-undefined)
+  -Wl,--version-script=${PROJECT_SOURCE_DIR}/capi/isocast.map)
+# clang links sanitizer runtimes into executables only, so an instrumented
+# shared library has undefined references until then.
+if(NOT (ISC_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang"))
+  target_link_options(isocast PRIVATE -Wl,--no-undefined)
+endif()
 
 # --- the CLI, on the public header only -------------------------------------
 add_subdirectory(src/cli)
@@ -76,10 +90,12 @@ if(ISC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(ISC_BUILD_FUZZ)
+# fuzz/: the libFuzzer targets (ISC_BUILD_FUZZ) and, in every build with
+# tests, their replay drivers that ctest runs over the committed corpora.
+if(ISC_BUILD_FUZZ OR ISC_BUILD_TESTS)
   if(EXISTS ${PROJECT_SOURCE_DIR}/fuzz/CMakeLists.txt)
     add_subdirectory(fuzz)
-  else()
-    message(WARNING "ISC_BUILD_FUZZ: this version has no fuzz targets yet (fuzz/README.md)")
+  elseif(ISC_BUILD_FUZZ)
+    message(WARNING "ISC_BUILD_FUZZ: this version has no fuzz targets (fuzz/README.md)")
   endif()
 endif()

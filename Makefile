@@ -3,6 +3,10 @@
 
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+TSAN_BUILD ?= build-tsan
+# Seconds per fuzz target: make fuzz FUZZ_TIME=3600
+FUZZ_TIME  ?= 600
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_ARGS ?=
 ISOCAST    := $(BUILD)/bin/isocast
@@ -19,7 +23,8 @@ SAMPLE := tests/data/vhf_head_ct_half.raw.gz --dims 128 128 117 --type int16 \
 
 # Targets run their prerequisites in order (deps before the build).
 .NOTPARALLEL:
-.PHONY: all deps demo test bench golden-update asan-test clean help
+.PHONY: all deps demo test bench golden-update asan-test fuzz-build fuzz fuzz-smoke \
+        tsan-test valgrind-test clean help
 
 all: $(BUILD)/Makefile
 	cmake --build $(BUILD) -j$(JOBS)
@@ -71,8 +76,22 @@ asan-test: deps
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j2 --timeout 900
 
+# libFuzzer targets (fuzz/README.md): clang, ASan+UBSan, in $(FUZZ_BUILD)/.
+fuzz-build: deps
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DISC_BUILD_FUZZ=ON -DISC_BUILD_TESTS=OFF -DISC_SANITIZE=address,undefined $(CMAKE_ARGS)
+	cmake --build $(FUZZ_BUILD) -j$(JOBS)
+
+# Each target for FUZZ_TIME seconds, one after the other.
+fuzz: fuzz-build
+	fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_TIME)
+
+# Each target for 60 seconds (part of .ci/run).
+fuzz-smoke: fuzz-build
+	fuzz/run_fuzzers.sh $(FUZZ_BUILD) 60
+
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) $(TSAN_BUILD) out
 
 help:
 	@echo "make [all]          build into $(BUILD)/ (Release): lib/libisocast.so, bin/isocast"
@@ -82,4 +101,6 @@ help:
 	@echo "make bench          all, run 'isocast bench' with its defaults"
 	@echo "make golden-update  all, rewrite the golden images (ISC_GOLDEN_UPDATE=1)"
 	@echo "make asan-test      Debug + ASan/UBSan build in $(ASAN_BUILD)/, run its tests"
-	@echo "make clean          remove $(BUILD)/, $(ASAN_BUILD)/ and out/"
+	@echo "make fuzz           clang libFuzzer build in $(FUZZ_BUILD)/, each target FUZZ_TIME=$(FUZZ_TIME) s"
+	@echo "make fuzz-smoke     the same, 60 s per target (CI)"
+	@echo "make clean          remove $(BUILD)/, $(ASAN_BUILD)/, $(FUZZ_BUILD)/, $(TSAN_BUILD)/ and out/"

@@ -1,0 +1,297 @@
+/**
+ * \file fuzz_traverse_diff.cpp
+ * \brief Fuzz target: differential traversal. Aborts when two ways of
+ *        tracing the same rays disagree beyond their documented tolerance.
+ *
+ * On a valid fuzzed volume (fuzz_volume.h) and orbit camera, viewport up to
+ * 32x32, with fuzzed intersection mode, step, secant steps, node size and
+ * beta:
+ *  1. ISC_METHOD_MINMAX against ISC_METHOD_BRUTE: skipping must be
+ *     invisible, so RGBA and depth must be identical bit for bit (the
+ *     contract tests/analytic/test_minmax_vs_brute.cpp also holds).
+ *  2. A turntable of 4 frames (small azimuth steps, so frame-to-frame reuse
+ *     applies) with ISC_METHOD_PARC, ISC_METHOD_ISBS and
+ *     ISC_METHOD_ISBS_FULL against ISC_METHOD_MINMAX, each only when
+ *     isc_renderer_set_int accepts the method (they answer
+ *     ISC_ERROR_UNSUPPORTED until they land). They only move where a ray's
+ *     search starts and stops, conservatively, on the same sample lattice,
+ *     so the frames must be identical too (kAccelMismatchPixels = 0).
+ *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
+ *     reference tracer (tests/common/reference_tracer.h), on volumes whose
+ *     voxels are all finite: depth within 1e-3 voxel along the ray and the
+ *     same hit mask, except on rays the reference measures as grazing the
+ *     surface within 1e-3 voxel, and rays that enter the box inside the
+ *     solid (the same rules as tests/analytic/analytic_util.h).
+ */
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "fuzz_data.h"
+#include "fuzz_volume.h"
+#include "isocast.h"
+#include "reference_tracer.h"
+
+using namespace iscfuzz;
+
+namespace {
+
+constexpr int kAccelMismatchPixels = 0;
+constexpr double kExactDepthTol = 1e-3;  // voxels along the ray
+constexpr double kGrazeEps = 1e-3;       // voxels
+
+struct Image {
+  std::vector<uint8_t> rgba;
+  std::vector<float> depth;
+};
+
+Image render(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h) {
+  Image im;
+  im.rgba.assign(size_t(w) * h * 4, 0);
+  im.depth.assign(size_t(w) * h, 0.0f);
+  isc_frame_buffers fb;
+  isc_frame_buffers_init(&fb);
+  fb.rgba = im.rgba.data();
+  fb.rgba_pitch = size_t(w) * 4;
+  fb.depth = im.depth.data();
+  fb.depth_pitch = size_t(w) * 4;
+  fb.depth_mode = ISC_DEPTH_EYE;
+  const isc_status st = isc_renderer_render(r, vol, &fb, nullptr);
+  if (st != ISC_OK) fail("render failed:", isc_renderer_error_message(r));
+  return im;
+}
+
+int differingPixels(const Image &a, const Image &b, int *first) {
+  int n = 0;
+  *first = -1;
+  for (size_t i = 0; i < a.depth.size(); ++i)
+    if (std::memcmp(&a.depth[i], &b.depth[i], 4) != 0 ||
+        std::memcmp(&a.rgba[4 * i], &b.rgba[4 * i], 4) != 0) {
+      if (*first < 0) *first = int(i);
+      ++n;
+    }
+  return n;
+}
+
+void reportDiff(const char *what, const Image &a, const Image &b, int i, uint32_t w) {
+  std::fprintf(stderr, "%s: first difference at pixel (%d,%d): depth %.9g vs %.9g, rgba %u,%u,%u,%u vs %u,%u,%u,%u\n",
+               what, i % int(w), i / int(w), a.depth[i], b.depth[i], a.rgba[4 * i],
+               a.rgba[4 * i + 1], a.rgba[4 * i + 2], a.rgba[4 * i + 3], b.rgba[4 * i],
+               b.rgba[4 * i + 1], b.rgba[4 * i + 2], b.rgba[4 * i + 3]);
+}
+
+/** Stored voxel (i,j,k) of the fuzzed buffer as a double. */
+double storedVoxel(const FuzzVolume &fv, uint64_t i, uint64_t j, uint64_t k) {
+  const isc_volume_desc &d = fv.desc;
+  const size_t es = voxelBytes(d.type);
+  const bool packed = !d.strides[0] && !d.strides[1] && !d.strides[2];
+  const int64_t sx = packed ? int64_t(es) : d.strides[0];
+  const int64_t sy = packed ? int64_t(es * d.dims[0]) : d.strides[1];
+  const int64_t sz = packed ? int64_t(es * d.dims[0] * d.dims[1]) : d.strides[2];
+  const uint8_t *p = fv.buffer.data() + i * sx + j * sy + k * sz;
+  switch (d.type) {
+    case ISC_VOXEL_UINT8: return *p;
+    case ISC_VOXEL_INT16: {
+      int16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case ISC_VOXEL_UINT16: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    default: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+  }
+}
+
+void setCommon(isc_renderer *r, int method, int mode, float step, int secant, int node,
+               float beta) {
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_METHOD, method) == ISC_OK, "method");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_INTERSECT, mode) == ISC_OK, "intersect");
+  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_STEP, step) == ISC_OK, "step");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_SECANT_STEPS, secant) == ISC_OK, "secant");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_MINMAX_NODE, node) == ISC_OK, "node");
+  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_MINMAX_BETA, beta) == ISC_OK, "beta");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_THREADS, 1) == ISC_OK, "threads");
+}
+
+void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam, float iso,
+                           const Image &lib, uint32_t w, uint32_t h) {
+  const isc_volume_desc &d = fv.desc;
+  isct::RefVolume rv;
+  for (int a = 0; a < 3; ++a) rv.dims[a] = int(d.dims[a]);
+  rv.values.resize(size_t(d.dims[0] * d.dims[1] * d.dims[2]));
+  size_t n = 0;
+  for (uint64_t k = 0; k < d.dims[2]; ++k)
+    for (uint64_t j = 0; j < d.dims[1]; ++j)
+      for (uint64_t i = 0; i < d.dims[0]; ++i) {
+        const double v = storedVoxel(fv, i, j, k);
+        if (!std::isfinite(v)) return;  // the reference assumes finite voxels
+        rv.values[n++] = v;
+      }
+  isct::Mat4 m = isct::Mat4::identity();
+  if (d.flags & ISC_VOLUME_MATRIX) {
+    m = isct::Mat4::fromArray(d.index_to_world);
+  } else {
+    for (int a = 0; a < 3; ++a) {
+      m(a, a) = d.spacing[a];
+      m(a, 3) = d.origin[a];
+    }
+  }
+  rv.index_to_world = m;
+  // The reference works in stored units, as the library does.
+  const double isoStored = (double(iso) - d.rescale_intercept) / d.rescale_slope;
+  isct::ReferenceTracer tracer(rv);
+  isct::RefCamera rc;
+  rc.view = isct::Mat4::fromArray(cam.view);
+  rc.proj = isct::Mat4::fromArray(cam.projection);
+  rc.width = int(w);
+  rc.height = int(h);
+  for (uint32_t row = 0; row < h; ++row)
+    for (uint32_t x = 0; x < w; ++x) {
+      const isct::RefRay ray = tracer.pixelRay(rc, int(x), int(row));
+      const isct::RefHit ref = tracer.trace(rc, ray, isoStored);
+      if (ref.box_hit && ref.starts_inside) continue;
+      if (ref.clearance < kGrazeEps) continue;
+      const float dl = lib.depth[size_t(row) * w + x];
+      const bool hit = std::isfinite(dl);
+      char detail[256];
+      std::snprintf(detail, sizeof detail,
+                    "pixel (%u,%u): library depth %.9g, reference hit %d depth %.9g t %.9g "
+                    "clearance %.3g",
+                    x, row, dl, int(ref.hit), ref.depth, ref.t, ref.clearance);
+      if (hit != ref.hit) fail("exact vs reference: hit mask differs at", detail);
+      if (!hit) continue;
+      const double err = (double(dl) - ref.depth) / ref.ddepth_dt;
+      // float depth output: allow its rounding as well.
+      const double floatUlp = std::fabs(ref.depth) * 1.2e-7 / std::fabs(ref.ddepth_dt);
+      if (!(std::fabs(err) <= kExactDepthTol + floatUlp))
+        fail("exact vs reference: depth differs at", detail);
+    }
+}
+
+/** ISC_FUZZ_VERBOSE=1: the case in words, to turn a finding into a test. */
+void describe(const FuzzVolume &fv, uint32_t w, uint32_t h, const Orbit &o, float iso, int mode,
+              float step, int secant, int node, float beta) {
+  const isc_volume_desc &d = fv.desc;
+  std::fprintf(stderr,
+               "traverse_diff: type %d dims %llu %llu %llu strides %lld %lld %lld flags 0x%x "
+               "rescale %.9g %.9g\n",
+               int(d.type), (unsigned long long)d.dims[0], (unsigned long long)d.dims[1],
+               (unsigned long long)d.dims[2], (long long)d.strides[0], (long long)d.strides[1],
+               (long long)d.strides[2], d.flags, d.rescale_slope, d.rescale_intercept);
+  if (d.flags & ISC_VOLUME_MATRIX) {
+    std::fprintf(stderr, "  matrix");
+    for (double m : d.index_to_world) std::fprintf(stderr, " %.9g", m);
+    std::fprintf(stderr, "\n");
+  } else {
+    std::fprintf(stderr, "  spacing %.9g %.9g %.9g origin %.9g %.9g %.9g\n", d.spacing[0],
+                 d.spacing[1], d.spacing[2], d.origin[0], d.origin[1], d.origin[2]);
+  }
+  std::fprintf(stderr, "  voxels:");
+  for (uint64_t k = 0; k < d.dims[2]; ++k)
+    for (uint64_t j = 0; j < d.dims[1]; ++j)
+      for (uint64_t i = 0; i < d.dims[0]; ++i) std::fprintf(stderr, " %.9g", storedVoxel(fv, i, j, k));
+  std::fprintf(stderr,
+               "\n  viewport %ux%u orbit az %.9g el %.9g dist %.9g fovy %.9g ortho %d near %.9g "
+               "far %.9g\n  iso %.9g mode %d step %.9g secant %d node %d beta %.9g\n",
+               w, h, o.azimuth, o.elevation, o.distance, o.fovy, int(o.ortho), o.nearFactor,
+               o.farFactor, double(iso), mode, double(step), secant, node, double(beta));
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  Data in(data, size);
+  FuzzVolume fv;
+  makeVolume(in, false, &fv);
+  isc_volume *vol = isc_volume_create(&fv.desc);
+  if (!vol) fail("a valid volume was refused:", isc_last_error_message());
+  const uint32_t w = uint32_t(in.range(1, 32)), h = uint32_t(in.range(1, 32));
+  Orbit orbit = makeOrbit(in);
+  isc_camera cam;
+  if (!orbitCamera(fv.desc, orbit, double(w) / h, &cam)) {
+    isc_volume_destroy(vol);
+    return 0;
+  }
+  double lo, hi;
+  isc_volume_value_range(vol, &lo, &hi);
+  float iso;
+  switch (in.range(0, 3)) {
+    case 0: iso = float(std::round(in.unit(lo, hi))); break;  // a stored value, often
+    case 1: iso = float(in.flag() ? lo : hi); break;
+    default: iso = float(in.unit(lo, hi)); break;
+  }
+  const int mode = int(in.range(0, 3));
+  const float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
+  const int secant = int(in.range(1, 16));
+  const int node = int(in.range(2, 16));
+  const float beta = in.flag() ? 0.0f : float(in.unit(0.5, 8));
+
+  if (std::getenv("ISC_FUZZ_VERBOSE")) describe(fv, w, h, orbit, iso, mode, step, secant, node, beta);
+  isc_renderer *r = isc_renderer_create(w, h);
+  ISC_FUZZ_CHECK(r, "renderer");
+  isc_isosurface surf = {iso, {0.9f, 0.8f, 0.7f, 1.0f}};
+  ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(r, &surf, 1) == ISC_OK, "isosurface");
+  ISC_FUZZ_CHECK(isc_renderer_set_camera(r, &cam) == ISC_OK, "camera");
+
+  // 1. minmax == brute.
+  setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
+  const Image minmax = render(r, vol, w, h);
+  setCommon(r, ISC_METHOD_BRUTE, mode, step, secant, node, beta);
+  const Image brute = render(r, vol, w, h);
+  int first;
+  if (differingPixels(minmax, brute, &first) != 0) {
+    reportDiff("minmax vs brute", minmax, brute, first, w);
+    fail("minmax and brute differ");
+  }
+
+  // 3. exact vs the reference.
+  if (mode == ISC_INTERSECT_EXACT) exactAgainstReference(fv, cam, iso, minmax, w, h);
+
+  // 2. accelerated methods on a turntable, when this build has them.
+  const double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
+  for (int method : {ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+    isc_renderer *acc = isc_renderer_create(w, h);
+    ISC_FUZZ_CHECK(acc, "renderer");
+    const isc_status st = isc_renderer_set_int(acc, ISC_PARAM_METHOD, method);
+    if (st == ISC_ERROR_UNSUPPORTED) {
+      isc_renderer_destroy(acc);
+      continue;
+    }
+    ISC_FUZZ_CHECK(st == ISC_OK, "set method");
+    setCommon(acc, method, mode, step, secant, node, beta);
+    setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
+    ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(acc, &surf, 1) == ISC_OK, "isosurface");
+    Orbit o = orbit;
+    for (int frame = 0; frame < 4; ++frame) {
+      isc_camera c;
+      if (!orbitCamera(fv.desc, o, double(w) / h, &c)) break;
+      ISC_FUZZ_CHECK(isc_renderer_set_camera(acc, &c) == ISC_OK, "camera");
+      ISC_FUZZ_CHECK(isc_renderer_set_camera(r, &c) == ISC_OK, "camera");
+      const Image a = render(acc, vol, w, h), b = render(r, vol, w, h);
+      const int n = differingPixels(a, b, &first);
+      if (n > kAccelMismatchPixels) {
+        char what[96];
+        std::snprintf(what, sizeof what, "method %d vs minmax, turntable frame %d (%d pixels)",
+                      method, frame, n);
+        reportDiff(what, a, b, first, w);
+        fail("an accelerated method differs from minmax:", what);
+      }
+      o.azimuth += dAz;
+      o.elevation = std::max(-89.0, std::min(89.0, o.elevation + dEl));
+    }
+    isc_renderer_destroy(acc);
+  }
+
+  isc_renderer_destroy(r);
+  isc_volume_destroy(vol);
+  return 0;
+}
