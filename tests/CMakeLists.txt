@@ -1,6 +1,7 @@
 # isocast tests: unit (internals), analytic (closed forms and the reference
 # tracer, through the C API), capi (C99 header, status codes, allocation),
-# golden (PNG images). Labels: unit, analytic, capi, golden
+# golden (PNG images), extremes (numerical extremes), fuzz (corpus replay).
+# Labels: unit, analytic, capi, golden, extremes, fuzz
 # (e.g. `ctest -L golden`).
 #
 # Test data paths are derived from the source tree, never from the machine:
@@ -54,6 +55,14 @@ add_executable(isocast_analytic_tests ${ISC_ANALYTIC_SOURCES})
 target_link_libraries(isocast_analytic_tests PRIVATE isocast_test_common GTest::gtest_main)
 gtest_discover_tests(isocast_analytic_tests
   PROPERTIES LABELS analytic
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# --- extremes: numerical extremes, each case asserting its behaviour ----------
+add_executable(isocast_extremes_tests extremes/test_extremes.cpp)
+target_include_directories(isocast_extremes_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/analytic)
+target_link_libraries(isocast_extremes_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_extremes_tests
+  PROPERTIES LABELS extremes
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
 
 # --- capi ------------------------------------------------------------------------
