@@ -70,7 +70,7 @@ inline void storeVoxel(uint8_t *p, int type, double v) {
       std::memcpy(p, &x, 4);
       break;
     }
-    default: *p = uint8_t(v); break;  // an unknown type: one byte per voxel
+    default: *p = uint8_t(std::min(255.0, std::max(0.0, v))); break;  // unknown type: 1 byte
   }
 }
 
