@@ -133,6 +133,10 @@ std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expe
   std::unique_ptr<gzFile_s, GzCloser> gz(gzopen(path.c_str(), "rb"));
   if (!gz) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
   gzbuffer(gz.get(), 1u << 18);
+  // zlib would copy a file without a gzip header through unchanged; a name
+  // ending in .gz promises gzip data, so anything else is an error.
+  if (gzdirect(gz.get()) && expected > 0)
+    throw Error("cannot read " + quoted(path) + ": not gzip data (the name ends in .gz)");
   std::vector<uint8_t> buf;
   resize_buffer(buf, expected, path);
   uint64_t got = 0;
