@@ -13,7 +13,7 @@ ISOCAST    := $(BUILD)/bin/isocast
 
 # Debian packages the build and the tests need (make deps installs them).
 DEPS := cmake pkg-config libosmesa6-dev libglm-dev libpng-dev zlib1g-dev \
-        libgtest-dev clang g++ make python3
+        libgtest-dev clang g++ make python3 valgrind
 
 # The shipped sample CT head (tests/data/README.md). Its z axis runs from the
 # neck to the vertex, and the CLI's orbit camera keeps +z up by default, so
@@ -76,6 +76,18 @@ asan-test: deps
 	ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j2 --timeout 900
 
+# ThreadSanitizer: the thread-rule tests (label threads) in $(TSAN_BUILD)/.
+tsan-test: deps
+	cmake -S . -B $(TSAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DISC_SANITIZE=thread $(CMAKE_ARGS)
+	cmake --build $(TSAN_BUILD) -j$(JOBS) --target isocast_thread_rules_tests isocast_analytic_tests
+	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	  ctest --test-dir $(TSAN_BUILD) -R "^(ThreadRules|Threads)\." --output-on-failure -j1 --timeout 900
+
+# valgrind memcheck of the CLI rendering the shipped sample at a small size.
+valgrind-test: all
+	tests/valgrind_cli.sh $(ISOCAST)
+
 # libFuzzer targets (fuzz/README.md): clang, ASan+UBSan, in $(FUZZ_BUILD)/.
 fuzz-build: deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -101,6 +113,8 @@ help:
 	@echo "make bench          all, run 'isocast bench' with its defaults"
 	@echo "make golden-update  all, rewrite the golden images (ISC_GOLDEN_UPDATE=1)"
 	@echo "make asan-test      Debug + ASan/UBSan build in $(ASAN_BUILD)/, run its tests"
+	@echo "make tsan-test      ThreadSanitizer build in $(TSAN_BUILD)/, run the thread-rule tests"
+	@echo "make valgrind-test  valgrind memcheck of the CLI on a small volume (no errors, no leaks)"
 	@echo "make fuzz           clang libFuzzer build in $(FUZZ_BUILD)/, each target FUZZ_TIME=$(FUZZ_TIME) s"
 	@echo "make fuzz-smoke     the same, 60 s per target (CI)"
 	@echo "make clean          remove $(BUILD)/, $(ASAN_BUILD)/, $(FUZZ_BUILD)/, $(TSAN_BUILD)/ and out/"

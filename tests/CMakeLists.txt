@@ -1,7 +1,8 @@
 # isocast tests: unit (internals), analytic (closed forms and the reference
 # tracer, through the C API), capi (C99 header, status codes, allocation),
-# golden (PNG images), extremes (numerical extremes), fuzz (corpus replay).
-# Labels: unit, analytic, capi, golden, extremes, fuzz
+# golden (PNG images), extremes (numerical extremes), fuzz (corpus replay),
+# cli (hostile input, valgrind). Labels: unit, analytic, capi, golden,
+# extremes, fuzz, threads, cli, valgrind
 # (e.g. `ctest -L golden`).
 #
 # Test data paths are derived from the source tree, never from the machine:
@@ -93,6 +94,14 @@ gtest_discover_tests(isocast_capi_tests
   PROPERTIES LABELS capi
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
 
+# The header's thread rules: renderers sharing one volume on different
+# threads. `make tsan-test` runs the label threads under ThreadSanitizer.
+add_executable(isocast_thread_rules_tests capi/test_thread_rules.cpp)
+target_link_libraries(isocast_thread_rules_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_thread_rules_tests
+  PROPERTIES LABELS "capi;threads"
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
 # OUT_OF_MEMORY and UNKNOWN: this executable replaces the global operator
 # new, which interposes on the shared library's allocations.
 add_executable(isocast_capi_oom_tests capi/test_oom.cpp)
@@ -108,6 +117,23 @@ target_link_libraries(isocast_capi_no_alloc_tests PRIVATE isocast_test_common GT
 gtest_discover_tests(isocast_capi_no_alloc_tests
   PROPERTIES LABELS capi ENVIRONMENT "LD_BIND_NOW=1"
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
+# --- cli: hostile input to the isocast program, and valgrind memcheck of it ----
+add_test(NAME cli.hostile_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli_errors.sh $<TARGET_FILE:isocast_cli>)
+set_tests_properties(cli.hostile_input PROPERTIES LABELS cli)
+# Not in sanitizer builds (valgrind and the sanitizer runtimes exclude each
+# other); skipped with a message when valgrind is not installed.
+find_program(ISC_VALGRIND valgrind)
+if(NOT ISC_SANITIZE)
+  if(ISC_VALGRIND)
+    add_test(NAME cli.valgrind_memcheck
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/valgrind_cli.sh $<TARGET_FILE:isocast_cli>)
+    set_tests_properties(cli.valgrind_memcheck PROPERTIES LABELS "cli;valgrind" TIMEOUT 600)
+  else()
+    message(STATUS "valgrind not found: cli.valgrind_memcheck is not registered (make deps installs it)")
+  endif()
+endif()
 
 # --- golden images ---------------------------------------------------------------
 # Compared with tests/golden/*.png (per-channel tolerance 2/255, at most 0.1%

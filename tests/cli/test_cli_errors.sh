@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# Hostile input to the CLI (issue 6): truncated and over-long files, wrong
+# dims, garbage and truncated gzip, huge declared sizes, bad types, and
+# unwritable outputs. Each must exit with status 2, print exactly one line
+# "isocast: error: ..." on stderr, and leave no output file behind (not
+# even the outputs that could have been written).
+#
+#   tests/cli/test_cli_errors.sh path/to/isocast
+set -u
+isocast=${1:?usage: test_cli_errors.sh ISOCAST}
+isocast="$(cd "$(dirname "$isocast")" && pwd)/$(basename "$isocast")"
+work=$(mktemp -d "${TMPDIR:-/tmp}/isc_cli_errors.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$work" || exit 1
+
+# A 24^3 uint8 ball (13824 bytes) and its gzip.
+python3 - <<'PY'
+import gzip
+n = 24
+b = bytes(max(0, min(255, int(200 - 20 * ((i - 11.5) ** 2 + (j - 11.2) ** 2 + (k - 11.7) ** 2) ** 0.5)))
+          for k in range(n) for j in range(n) for i in range(n))
+open("vol.raw", "wb").write(b)
+open("vol.raw.gz", "wb").write(gzip.compress(b, mtime=0))
+open("short.raw", "wb").write(b[:1000])
+open("long.raw", "wb").write(b + b"\0")
+g = gzip.compress(b, mtime=0)
+open("cut.raw.gz", "wb").write(g[: len(g) // 2])
+open("crc.raw.gz", "wb").write(g[:-8] + b"\0" * 8)
+open("garbage.raw.gz", "wb").write(b"\x1f\x8b\x08garbage")
+open("notgz.raw.gz", "wb").write(b)
+PY
+mkdir adir
+ok="--dims 24 24 24 --type uint8 --iso 100 --size 16x16"
+fails=0
+passes=0
+
+expect_error() {  # name, then the arguments after "isocast render"
+  local name=$1
+  shift
+  rm -f out.png out.pfm out.json
+  "$isocast" render "$@" >stdout.txt 2>stderr.txt
+  local rc=$? lines
+  lines=$(wc -l <stderr.txt)
+  local bad=""
+  [ "$rc" -eq 2 ] || bad="$bad exit status $rc (want 2);"
+  [ "$lines" -eq 1 ] || bad="$bad $lines stderr lines (want 1);"
+  grep -q '^isocast: error: ' stderr.txt || bad="$bad no 'isocast: error:' line;"
+  for f in out.png out.pfm out.json; do [ -e "$f" ] && bad="$bad left $f behind;"; done
+  if ls .*.tmp* *.tmp* >/dev/null 2>&1; then bad="$bad left a temporary file;"; fi
+  if [ -n "$bad" ]; then
+    echo "FAIL $name:$bad stderr: $(head -c 300 stderr.txt)"
+    fails=$((fails + 1))
+  else
+    echo "ok   $name: $(cat stderr.txt)"
+    passes=$((passes + 1))
+  fi
+}
+
+outs="--out out.png --depth-out out.pfm --stats out.json"
+expect_error "truncated raw"        short.raw $ok $outs
+expect_error "raw one byte long"    long.raw $ok $outs
+expect_error "wrong dims"           vol.raw --dims 24 24 25 --type uint8 --iso 100 $outs
+expect_error "wrong type size"      vol.raw --dims 24 24 24 --type int16 --iso 100 $outs
+expect_error "unknown type"         vol.raw --dims 24 24 24 --type int128 --iso 100 $outs
+expect_error "zero dim"             vol.raw --dims 0 24 24 --type uint8 --iso 100 $outs
+expect_error "dim too large"        vol.raw --dims 65537 1 1 --type uint8 --iso 100 $outs
+expect_error "huge declared size"   vol.raw --dims 65536 65536 65536 --type float32 --iso 100 $outs
+expect_error "truncated gzip"       cut.raw.gz $ok $outs
+expect_error "gzip bad crc"         crc.raw.gz $ok $outs
+expect_error "garbage gzip header"  garbage.raw.gz $ok $outs
+expect_error "raw data named .gz"   notgz.raw.gz $ok $outs
+expect_error "missing file"         nothere.raw $ok $outs
+expect_error "directory as volume"  adir $ok $outs
+expect_error "non-finite iso"       vol.raw --dims 24 24 24 --type uint8 --iso nan $outs
+expect_error "unwritable image"     vol.raw $ok --out /nonexistent/dir/out.png --depth-out out.pfm
+expect_error "image under a file"   vol.raw $ok --out vol.raw/out.png --stats out.json
+expect_error "unwritable depth"     vol.raw $ok --out out.png --depth-out /nonexistent/out.pfm
+expect_error "unwritable stats"     vol.raw $ok --out out.png --stats /nonexistent/out.json
+expect_error "image is a directory" vol.raw $ok --out adir --depth-out out.pfm
+
+# And the good input works, writing all three outputs.
+rm -f out.png out.pfm out.json
+if "$isocast" render vol.raw.gz $ok $outs >/dev/null 2>stderr.txt && [ -s out.png ] && [ -s out.pfm ] && [ -s out.json ]; then
+  echo "ok   good input renders all outputs"
+  passes=$((passes + 1))
+else
+  echo "FAIL good input: $(cat stderr.txt)"
+  fails=$((fails + 1))
+fi
+echo "cli errors: $passes passed, $fails failed"
+[ "$fails" -eq 0 ]
