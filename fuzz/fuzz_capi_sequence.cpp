@@ -34,6 +34,7 @@ using namespace iscfuzz;
 namespace {
 
 constexpr uint8_t kGuard = 0xA5;
+constexpr uint64_t kPixelBudget = 4 * 64 * 64;
 constexpr size_t kGuardBytes = 64;
 
 bool isOneOf(isc_status s, std::initializer_list<isc_status> allowed) {
@@ -71,6 +72,7 @@ struct State {
   Orbit orbit;
   bool saneCamera = false;  // built by isc_camera_*: window z must be in [0,1]
   int renders = 0;
+  uint64_t pixels = 0;   // pixels asked for so far (the cost budget)
   int rendered = 0;      // successful renders
   uint64_t hits = 0;     // pixels hit in them
 };
@@ -158,7 +160,9 @@ void opIsosurfaces(Data &in, State &s) {
 
 void opSetInt(Data &in, State &s) {
   isc_param p = kIntParams[in.range(0, sizeof kIntParams / sizeof kIntParams[0] - 1)];
-  if (in.range(0, 15) == 0) p = static_cast<isc_param>(in.range(-5, 400));
+  // Any value C++ allows for the enum (0..511: the enumerators need 9 bits);
+  // C callers may pass more, which the library reads as plain bits.
+  if (in.range(0, 15) == 0) p = static_cast<isc_param>(in.range(0, 511));
   double lo = 0, hi = 0;
   int isFloat = 0;
   const bool known = isc_param_bounds(p, &lo, &hi, nullptr, &isFloat) == ISC_OK;
@@ -184,13 +188,13 @@ void opSetInt(Data &in, State &s) {
 
 void opSetFloat(Data &in, State &s) {
   isc_param p = kFloatParams[in.range(0, sizeof kFloatParams / sizeof kFloatParams[0] - 1)];
-  if (in.range(0, 15) == 0) p = static_cast<isc_param>(in.range(-5, 400));
+  if (in.range(0, 15) == 0) p = static_cast<isc_param>(in.range(0, 511));
   double lo = 0, hi = 0;
   int isFloat = 0;
   const bool known = isc_param_bounds(p, &lo, &hi, nullptr, &isFloat) == ISC_OK;
   float v = in.range(0, 7) ? float(in.unit(lo, hi)) : in.rawFloat();
-  // Tiny steps are valid but make brute force slow: keep most >= 1/8.
-  if (p == ISC_PARAM_STEP && v < 0.125f && in.range(0, 7)) v = 0.125f;
+  // Tiny steps are valid but make brute force slow: only on small viewports.
+  if (p == ISC_PARAM_STEP && v < 0.25f && uint64_t(s.w) * s.h > 256) v = 0.25f;
   float before = -1, after = -1;
   const bool readable = isc_renderer_get_float(s.r, p, &before) == ISC_OK;
   const isc_status st = isc_renderer_set_float(s.r, p, v);
@@ -224,9 +228,12 @@ void opBackground(Data &in, State &s) {
 
 /** plain: both outputs, exact pitches, eye depth, stats (the last render). */
 void opRender(Data &in, State &s, bool plain = false) {
-  if (s.renders >= 6) return;
-  ++s.renders;
   const uint32_t w = s.w, h = s.h;
+  // At most 6 renders and 4 full 64x64 frames per input, so that inputs
+  // stay fast under the sanitizers (the fuzzer drifts towards slow ones).
+  if (!plain && (s.renders >= 6 || s.pixels + uint64_t(w) * h > kPixelBudget)) return;
+  ++s.renders;
+  s.pixels += uint64_t(w) * h;
   const uint8_t mode = plain ? 0xff : in.u8();
   const bool withRgba = (mode & 3) != 0, withDepth = (mode & 12) != 0;
   size_t rgbaPitch = size_t(w) * 4 + size_t(in.range(0, 3)) * (in.flag() ? 1 : 4);
@@ -332,7 +339,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                    "a successful create left an error");
     double lo = 0, hi = 0;
     ISC_FUZZ_CHECK(isc_volume_value_range(vol, &lo, &hi) == ISC_OK, "value_range");
-    ISC_FUZZ_CHECK(std::isfinite(lo) && std::isfinite(hi) && lo <= hi, "value range");
+    // +-Inf voxels give an infinite range; NaN voxels are ignored.
+    ISC_FUZZ_CHECK(!std::isnan(lo) && !std::isnan(hi) && lo <= hi, "value range");
     ISC_FUZZ_CHECK(isc_volume_memory_bytes(vol) > 0, "memory_bytes");
     ISC_FUZZ_CHECK(isc_volume_value_range(vol, nullptr, &hi) == ISC_ERROR_INVALID_ARGUMENT,
                    "value_range(NULL)");

@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -167,8 +168,10 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam, float is
   rc.proj = isct::Mat4::fromArray(cam.projection);
   rc.width = int(w);
   rc.height = int(h);
-  for (uint32_t row = 0; row < h; ++row)
-    for (uint32_t x = 0; x < w; ++x) {
+  // At most ~128 pixels (a regular subset): the reference is slow.
+  const uint32_t stride = uint32_t(std::ceil(std::sqrt(double(w) * h / 128.0)));
+  for (uint32_t row = 0; row < h; row += stride)
+    for (uint32_t x = 0; x < w; x += stride) {
       const isct::RefRay ray = tracer.pixelRay(rc, int(x), int(row));
       const isct::RefHit ref = tracer.trace(rc, ray, isoStored);
       if (ref.box_hit && ref.starts_inside) continue;
@@ -236,12 +239,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   }
   double lo, hi;
   isc_volume_value_range(vol, &lo, &hi);
-  float iso;
+  double isoD;
   switch (in.range(0, 3)) {
-    case 0: iso = float(std::round(in.unit(lo, hi))); break;  // a stored value, often
-    case 1: iso = float(in.flag() ? lo : hi); break;
-    default: iso = float(in.unit(lo, hi)); break;
+    case 0: isoD = std::round(in.unit(lo, hi)); break;  // a stored value, often
+    case 1: isoD = in.flag() ? lo : hi; break;
+    default: isoD = in.unit(lo, hi); break;
   }
+  // Rescaled ranges of float volumes may exceed float: clamp to finite.
+  const double fmax = std::numeric_limits<float>::max();
+  float iso = float(std::max(-fmax, std::min(fmax, isoD)));
   const int mode = int(in.range(0, 3));
   // KNOWN ISSUE (fuzz/crashes/README.md, "exact-touch-at-isovalue"): exact
   // mode takes a point where the field only touches the isovalue (a voxel,
@@ -251,7 +257,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES") &&
       isStoredValue(fv, iso))
     iso = std::nextafter(iso, HUGE_VALF);
-  const float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
+  float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
+  if (step < 0.25f && w * h > 144) step = 0.25f;  // tiny steps on small viewports only
   const int secant = int(in.range(1, 16));
   const int node = int(in.range(2, 16));
   const float beta = in.flag() ? 0.0f : float(in.unit(0.5, 8));

@@ -87,7 +87,7 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
   const uint8_t mode = in.u8();
   const bool bad = hostile && (mode & 0x80);  // this one may be invalid
   int type = int(in.range(ISC_VOXEL_UINT8, ISC_VOXEL_FLOAT32));
-  if (bad && in.range(0, 7) == 0) type = int(in.range(-2, 7));  // maybe unknown
+  if (bad && in.range(0, 7) == 0) type = int(in.range(0, 7));  // maybe unknown (C++ range)
   d.type = static_cast<isc_voxel_type>(type);
   const size_t es = voxelBytes(type);
 
