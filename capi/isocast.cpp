@@ -131,6 +131,17 @@ isc_status isc_volume_value_range(const isc_volume* v, double* lo, double* hi) {
   return ISC_OK;
 }
 
+isc_status isc_volume_set_limit(isc_volume* v, isc_limit limit, uint64_t value) {
+  if (!v) return nullArg(nullptr, "volume");
+  return guard(&v->error, [&] { v->core->setLimit(int(isc::enumBits(limit)), value); });
+}
+
+isc_status isc_volume_get_limit(const isc_volume* v, isc_limit limit, uint64_t* value) {
+  if (!v) return nullArg(nullptr, "volume");
+  if (!value) return nullArg(&v->error, "value");
+  return guard(&v->error, [&] { *value = v->core->limit(int(isc::enumBits(limit))); });
+}
+
 const char* isc_volume_error_message(const isc_volume* v) {
   return v ? v->error.c_str() : "";
 }

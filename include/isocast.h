@@ -177,6 +177,9 @@ ISC_API const char *isc_last_error_message(void);
 #define ISC_MAX_ISOSURFACES 16u
 /** Default cap on the voxels of one volume (isc_volume_desc.max_voxels). */
 #define ISC_DEFAULT_MAX_VOXELS (1ull << 34)
+/** Default cap on the bytes the library may hold for one volume
+ *  (ISC_LIMIT_MAX_MEMORY): 64 GiB. Since v0.2. */
+#define ISC_DEFAULT_MAX_MEMORY (1ull << 36)
 
 /* ======================================================================== */
 /*  Volume                                                                  */
@@ -286,6 +289,37 @@ ISC_API uint64_t isc_volume_memory_bytes(const isc_volume *volume);
 ISC_API isc_status isc_volume_value_range(const isc_volume *volume,
                                           double *min_value,
                                           double *max_value);
+
+/** \brief Limits of one volume (isc_volume_set_limit()). Explicit values,
+ *         never renumbered. Since v0.2. */
+typedef enum isc_limit {
+  /** Bytes the library may hold for the volume, as isc_volume_memory_bytes()
+   *  counts them, including what building a structure needs at its peak
+   *  (estimated from above): a min-max map (or, later, a bricked copy) that
+   *  would pass it is not built, and the render that needs it fails with
+   *  ISC_ERROR_LIMIT instead of ISC_ERROR_OUT_OF_MEMORY. Structures built
+   *  before the limit was lowered are kept. Default ISC_DEFAULT_MAX_MEMORY.
+   *  The copy made by ISC_VOLUME_COPY is bounded by max_voxels instead
+   *  (it is made at create, before any limit can be set). */
+  ISC_LIMIT_MAX_MEMORY = 1
+} isc_limit;
+
+/**
+ * \brief Sets a limit of the volume. value 0 restores the default. May be
+ *        called while renderers use the volume (later builds see it).
+ * \return ISC_ERROR_INVALID_ARGUMENT for a NULL volume or an unknown limit
+ *   (the volume keeps its limits). Thread-safe. Since v0.2.
+ */
+ISC_API isc_status isc_volume_set_limit(isc_volume *volume, isc_limit limit,
+                                        uint64_t value);
+
+/**
+ * \brief Reads a limit of the volume into *value.
+ * \return ISC_ERROR_INVALID_ARGUMENT for a NULL pointer or an unknown limit
+ *   (*value is then unchanged). Thread-safe. Since v0.2.
+ */
+ISC_API isc_status isc_volume_get_limit(const isc_volume *volume,
+                                        isc_limit limit, uint64_t *value);
 
 /**
  * \brief The message of the volume's last error ("" if none). Owned by the
@@ -640,6 +674,8 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   fb or stats struct_size, pitch too small, misaligned depth buffer,
  *   unknown depth mode or flags),
  *   ISC_ERROR_INVALID_OPERATION (no isosurface set),
+ *   ISC_ERROR_LIMIT (the min-max map this frame needs would pass the
+ *   volume's ISC_LIMIT_MAX_MEMORY; since v0.2),
  *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map on first use).
  * After the first frame of a viewport, a render performs no heap allocation.
  * The volume may be shared; the renderer must not be used concurrently.

@@ -102,6 +102,13 @@ gtest_discover_tests(isocast_thread_rules_tests
   PROPERTIES LABELS "capi;threads"
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
 
+# ISC_LIMIT_MAX_MEMORY: limits and ISC_ERROR_LIMIT from a render.
+add_executable(isocast_limits_tests capi/test_limits.cpp)
+target_link_libraries(isocast_limits_tests PRIVATE isocast_test_common GTest::gtest_main)
+gtest_discover_tests(isocast_limits_tests
+  PROPERTIES LABELS capi
+  DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+
 # OUT_OF_MEMORY and UNKNOWN: this executable replaces the global operator
 # new, which interposes on the shared library's allocations.
 add_executable(isocast_capi_oom_tests capi/test_oom.cpp)

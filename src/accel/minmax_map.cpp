@@ -248,6 +248,29 @@ std::unique_ptr<MinMaxMap> MinMaxMap::build(const Volume& volume,
   fail(ISC_ERROR_UNKNOWN, "min-max map: unknown voxel type");
 }
 
+uint64_t MinMaxMap::buildBytes(const Volume& volume,
+                               const MinMaxKey& key) noexcept {
+  // Counts of ranges, in doubles (no overflow for any accepted dims):
+  // level 1's x pass (rows) and y pass (xy) are alive together, then the
+  // finest level; each coarser level copies the finest and keeps at most
+  // two of its passes alive. Summing all of them bounds the peak.
+  const int* n = volume.dims();
+  const int m = key.node;
+  const double fx = nodeCount(n[0], m), fy = nodeCount(n[1], m),
+               fz = nodeCount(n[2], m);
+  double ranges = fx * n[1] * n[2] + fx * fy * n[2] + fx * fy * fz;
+  int size = m;
+  for (int l = 1; l < key.levels; ++l) {
+    size *= kMinMaxLevelFactor;
+    const double cx = nodeCount(n[0], size), cy = nodeCount(n[1], size),
+                 cz = nodeCount(n[2], size);
+    ranges += fx * fy * fz + cx * fy * fz + cx * cy * fz + cx * cy * cz;
+  }
+  const double bytes = ranges * 2.0 * double(voxelSize(volume.type())) +
+                       double(sizeof(MinMaxMapT<float>)) + 4096.0;
+  return bytes >= 1.8e19 ? UINT64_MAX : uint64_t(bytes);
+}
+
 template class MinMaxMapT<uint8_t>;
 template class MinMaxMapT<int16_t>;
 template class MinMaxMapT<uint16_t>;

@@ -232,12 +232,33 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
   std::lock_guard<std::mutex> lock(mMapMutex);
   for (const auto& m : mMaps)
     if (m->key() == key) return *m;
+  // ISC_LIMIT_MAX_MEMORY: refuse before allocating anything.
+  const uint64_t need = MinMaxMap::buildBytes(*this, key);
+  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
+  if (need > cap || held > cap - need)
+    fail(ISC_ERROR_LIMIT,
+         "the min-max map (node %d) needs up to %llu bytes; with the %llu the "
+         "volume holds that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
+         key.node, (unsigned long long)need, (unsigned long long)held,
+         (unsigned long long)cap);
   const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
   mMaps.reserve(mMaps.size() + 1);  // so push_back below cannot throw
   std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, threads);
   mMapBytes += map->memoryBytes();
   mMaps.push_back(std::move(map));
   return *mMaps.back();
+}
+
+void Volume::setLimit(int limit, uint64_t value) {
+  if (limit != ISC_LIMIT_MAX_MEMORY)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown limit %d", limit);
+  mMaxMemory.store(value ? value : ISC_DEFAULT_MAX_MEMORY);
+}
+
+uint64_t Volume::limit(int limit) const {
+  if (limit != ISC_LIMIT_MAX_MEMORY)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown limit %d", limit);
+  return mMaxMemory.load();
 }
 
 uint64_t Volume::memoryBytes() const noexcept {

@@ -86,6 +86,10 @@ class Volume {
 
   uint64_t memoryBytes() const noexcept;
 
+  /// ISC_LIMIT_* as an int (validated here; throws isc::Error).
+  void setLimit(int limit, uint64_t value);
+  uint64_t limit(int limit) const;
+
  private:
   Volume() = default;
   void computeRange();
@@ -104,6 +108,7 @@ class Volume {
   mutable std::mutex mMapMutex;
   mutable std::vector<std::unique_ptr<MinMaxMap>> mMaps;
   mutable std::atomic<uint64_t> mMapBytes{0};
+  std::atomic<uint64_t> mMaxMemory{ISC_DEFAULT_MAX_MEMORY};
 };
 
 size_t voxelSize(isc_voxel_type type) noexcept;
