@@ -139,6 +139,9 @@ void setCommon(isc_renderer *r, int method, int mode, float step, int secant, in
 void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam, float iso,
                            const Image &lib, uint32_t w, uint32_t h) {
   const isc_volume_desc &d = fv.desc;
+  // An axis of one voxel makes the box flat: only rays lying exactly in
+  // its plane meet it, and whether they do is rounding (not compared).
+  if (d.dims[0] < 2 || d.dims[1] < 2 || d.dims[2] < 2) return;
   isct::RefVolume rv;
   for (int a = 0; a < 3; ++a) rv.dims[a] = int(d.dims[a]);
   rv.values.resize(size_t(d.dims[0] * d.dims[1] * d.dims[2]));

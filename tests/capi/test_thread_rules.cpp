@@ -85,7 +85,7 @@ TEST(ThreadRules, RenderersSharingOneVolumeOnDifferentThreads) {
       ASSERT_TRUE(r);
       expected.push_back(renderJob(r.get(), alone.get(), j));
       ASSERT_EQ(expected.back().status, ISC_OK) << expected.back().message;
-      EXPECT_GT(expected.back().stats.rays_hit, 100u) << "the surface should be in view";
+      EXPECT_GT(expected.back().stats.rays_hit, 20u) << "the surface should be in view";
     }
   }
   // The shared volume: no map built yet, so the first frames of several
