@@ -331,6 +331,47 @@ TEST(NoAlloc, ResizedViewportFirstFrameThenNothing) {
   }
 }
 
+// Every method (issue 6): after its first frame, no frame allocates, on a
+// turntable (small steps, so the bounding-surface methods reuse the last
+// frame), with isovalue, mode and output-convention changes in between.
+// Methods this build reserves (ISC_ERROR_UNSUPPORTED) are reported and
+// skipped, so the test covers them as soon as they land.
+TEST(NoAlloc, EveryMethodAfterItsFirstFrameAllocatesNothing) {
+  int covered = 0;
+  for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX, ISC_METHOD_PARC, ISC_METHOD_ISBS,
+                     ISC_METHOD_ISBS_FULL}) {
+    SCOPED_TRACE(methodName(method));
+    Scene s;
+    ASSERT_NO_FATAL_FAILURE(s.init(0, 2));
+    const isc_status set = isc_renderer_set_int(s.r.get(), ISC_PARAM_METHOD, method);
+    if (set == ISC_ERROR_UNSUPPORTED) {
+      std::printf("[no-alloc] %s: not in this build (UNSUPPORTED), skipped\n", methodName(method));
+      continue;
+    }
+    ASSERT_EQ(set, ISC_OK) << isc_renderer_error_message(s.r.get());
+    ++covered;
+    Vec3 lo, hi;
+    s.ml.worldBounds(&lo, &hi);
+    Outputs out(kW, kH);
+    isc_status st;
+    const long first = armedRender(s.r.get(), s.vol.get(), &out, &st);
+    ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+    std::printf("[no-alloc] %s: first frame %ld allocations (allowed)\n", methodName(method), first);
+    for (int i = 1; i <= 12; ++i) {
+      const isc_camera cam = orbitCamera(lo, hi, 30 + 2.0 * i, 20 + 0.5 * i, 30, double(kW) / kH, 3.0);
+      ASSERT_EQ(isc_renderer_set_camera(s.r.get(), &cam), ISC_OK);
+      if (i % 4 == 0) ASSERT_EQ(setSurface(s.r.get(), i % 8 ? 0.45 : 0.55), ISC_OK);
+      if (i % 3 == 0)
+        ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_INTERSECT, (i / 3) % 4), ISC_OK);
+      out.fb.depth_mode = (i & 1) ? ISC_DEPTH_WINDOW_Z : ISC_DEPTH_EYE;
+      const long n = armedRender(s.r.get(), s.vol.get(), &out, &st);
+      ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+      EXPECT_EQ(n, 0) << methodName(method) << ", turntable frame " << i << " allocated";
+    }
+  }
+  EXPECT_GE(covered, 2) << "brute and minmax at least";
+}
+
 // Measured only: what a failed render allocates (building its message).
 TEST(NoAlloc, FailedRenderAllocationsAreMeasured) {
   Scene s;
