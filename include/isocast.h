@@ -55,13 +55,25 @@
  * failures leave theirs in per-thread state read by isc_last_status() and
  * isc_last_error_message(). No C++ exception ever leaves the library.
  *
- * Thread safety: a volume is immutable after creation and may be used by
- * any number of renderers on any number of threads at once. A renderer may
- * be driven by one thread at a time (calls on different renderers may run
- * concurrently). Each renderer owns its worker threads; they are created when
- * the thread count is set (or at the first render) and never per frame.
- * Functions without a handle (version, status strings, camera helpers, the
- * _init functions) may be called from any thread at any time.
+ * Thread safety (tested by tests/capi/test_thread_rules.cpp, also under
+ * ThreadSanitizer: make tsan-test):
+ *  - A volume is immutable after creation and may be used by any number of
+ *    renderers on any number of threads at once: renders, value_range,
+ *    memory_bytes and set/get_limit may all run concurrently on it. Maps
+ *    built lazily for it are built once, whichever render asks first.
+ *  - A renderer may be driven by one thread at a time; calls on different
+ *    renderers may run concurrently. It need not stay on one thread.
+ *  - isc_volume_destroy() and isc_renderer_destroy() must not run while
+ *    another call uses the same handle (for a volume: while any renderer
+ *    renders it).
+ *  - A handle's error message belongs to that handle: read it on the
+ *    thread driving the handle. isc_last_status() and
+ *    isc_last_error_message() are per thread.
+ *  - Each renderer owns its worker threads; they are created when the
+ *    thread count is set (or at the first render) and never per frame.
+ *  - Functions without a handle (version, status strings, feature and
+ *    parameter queries, camera helpers, the _init functions) may be called
+ *    from any thread at any time.
  */
 #ifndef ISOCAST_H
 #define ISOCAST_H
