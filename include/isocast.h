@@ -62,7 +62,7 @@
  *    memory_bytes and set/get_limit may all run concurrently on it. Maps
  *    built lazily for it are built once, whichever render asks first.
  *  - A renderer may be driven by one thread at a time; calls on different
- *    renderers may run concurrently. It need not stay on one thread.
+ *    renderers may run concurrently.
  *  - isc_volume_destroy() and isc_renderer_destroy() must not run while
  *    another call uses the same handle (for a volume: while any renderer
  *    renders it).
