@@ -165,6 +165,19 @@ FloatImage read_pfm(const std::string &path) {
   int sep = std::fgetc(f.get());
   if (sep != '\n' && sep != ' ' && sep != '\r' && sep != '\t')
     throw Error(quoted(path) + " has a bad PFM header");
+  // Check the size the header declares against the file before allocating
+  // (a 20-byte header may declare a gigabyte).
+  const long dataStart = std::ftell(f.get());
+  if (dataStart >= 0 && std::fseek(f.get(), 0, SEEK_END) == 0) {
+    const long end = std::ftell(f.get());
+    const uint64_t need = uint64_t(w) * h * 4, have = end >= dataStart ? uint64_t(end - dataStart) : 0;
+    if (end >= 0 && have != need)
+      throw Error(quoted(path) + (have < need ? " is shorter" : " is longer") +
+                  " than its PFM header says (" + std::to_string(have) + " data bytes, " +
+                  std::to_string(w) + "x" + std::to_string(h) + " floats need " +
+                  std::to_string(need) + ")");
+    std::fseek(f.get(), dataStart, SEEK_SET);
+  }
   FloatImage img;
   img.width = uint32_t(w);
   img.height = uint32_t(h);
