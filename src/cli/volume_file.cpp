@@ -137,12 +137,15 @@ std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expe
   // ending in .gz promises gzip data, so anything else is an error.
   if (gzdirect(gz.get()) && expected > 0)
     throw Error("cannot read " + quoted(path) + ": not gzip data (the name ends in .gz)");
+  // The buffer grows with the data that actually arrives, so a tiny file
+  // with huge declared dims fails without first allocating them all.
+  check_allocatable(expected);
   std::vector<uint8_t> buf;
-  resize_buffer(buf, expected, path);
   uint64_t got = 0;
-  const uint64_t kChunk = uint64_t(1) << 30;  // gzread takes an unsigned int
+  const uint64_t kChunk = uint64_t(1) << 26;  // gzread takes an unsigned int
   while (got < expected) {
     unsigned want = unsigned(std::min(kChunk, expected - got));
+    resize_buffer(buf, got + want, path);
     int n = gzread(gz.get(), buf.data() + got, want);
     if (n < 0) {
       int errnum = 0;

@@ -28,6 +28,7 @@ open("cut.raw.gz", "wb").write(g[: len(g) // 2])
 open("crc.raw.gz", "wb").write(g[:-8] + b"\0" * 8)
 open("garbage.raw.gz", "wb").write(b"\x1f\x8b\x08garbage")
 open("notgz.raw.gz", "wb").write(b)
+open("tiny.raw.gz", "wb").write(gzip.compress(b"abc", mtime=0))
 PY
 mkdir adir
 ok="--dims 24 24 24 --type uint8 --iso 100 --size 16x16"
@@ -66,6 +67,11 @@ expect_error "zero dim"             vol.raw --dims 0 24 24 --type uint8 --iso 10
 expect_error "dim too large"        vol.raw --dims 65537 1 1 --type uint8 --iso 100 $outs
 expect_error "huge declared size"   vol.raw --dims 65536 65536 65536 --type float32 --iso 100 $outs
 expect_error "truncated gzip"       cut.raw.gz $ok $outs
+# 16 GiB declared by a 23-byte file: must fail at once, without allocating
+# the 16 GiB (the buffer grows with the data; ulimit makes sure).
+if ( fails=0; ulimit -v 4000000
+     expect_error "tiny gzip, 16 GiB declared" tiny.raw.gz --dims 2048 2048 1024 --type float32 --iso 1 $outs
+     [ "$fails" -eq 0 ] ); then passes=$((passes + 1)); else fails=$((fails + 1)); fi
 expect_error "gzip bad crc"         crc.raw.gz $ok $outs
 expect_error "garbage gzip header"  garbage.raw.gz $ok $outs
 expect_error "raw data named .gz"   notgz.raw.gz $ok $outs
