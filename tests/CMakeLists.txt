@@ -129,6 +129,9 @@ gtest_discover_tests(isocast_capi_no_alloc_tests
 add_test(NAME cli.hostile_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli_errors.sh $<TARGET_FILE:isocast_cli>)
 set_tests_properties(cli.hostile_input PROPERTIES LABELS cli)
+if(ISC_SANITIZE)
+  set_tests_properties(cli.hostile_input PROPERTIES ENVIRONMENT "ISC_SANITIZED=1")
+endif()
 # Not in sanitizer builds (valgrind and the sanitizer runtimes exclude each
 # other); skipped with a message when valgrind is not installed.
 find_program(ISC_VALGRIND valgrind)

@@ -68,8 +68,9 @@ expect_error "dim too large"        vol.raw --dims 65537 1 1 --type uint8 --iso 
 expect_error "huge declared size"   vol.raw --dims 65536 65536 65536 --type float32 --iso 100 $outs
 expect_error "truncated gzip"       cut.raw.gz $ok $outs
 # 16 GiB declared by a 23-byte file: must fail at once, without allocating
-# the 16 GiB (the buffer grows with the data; ulimit makes sure).
-if ( fails=0; ulimit -v 4000000
+# the 16 GiB (the buffer grows with the data; ulimit makes sure, except in
+# sanitizer builds, whose shadow memory needs the address space).
+if ( fails=0; [ -n "${ISC_SANITIZED:-}" ] || ulimit -v 4000000
      expect_error "tiny gzip, 16 GiB declared" tiny.raw.gz --dims 2048 2048 1024 --type float32 --iso 1 $outs
      [ "$fails" -eq 0 ] ); then passes=$((passes + 1)); else fails=$((fails + 1)); fi
 expect_error "gzip bad crc"         crc.raw.gz $ok $outs
