@@ -40,7 +40,9 @@ class Data {
     return lo + int64_t(v % (span + 1));
   }
   /** A double in [lo, hi] with 16 bits of resolution. */
-  double unit(double lo, double hi) { return lo + (hi - lo) * (u16() / 65535.0); }
+  double unit(double lo, double hi) {
+    return lo + (hi - lo) * (u16() / 65535.0);
+  }
   /** Any float bit pattern (NaN, Inf, denormals included). */
   float rawFloat() {
     uint32_t b = u32();
@@ -57,12 +59,18 @@ class Data {
   /** Mostly ordinary values in [lo, hi], sometimes an extreme one. */
   double number(double lo, double hi) {
     switch (u8() % 16) {
-      case 0: return 0.0;
-      case 1: return std::numeric_limits<double>::quiet_NaN();
-      case 2: return (u8() & 1) ? HUGE_VAL : -HUGE_VAL;
-      case 3: return rawDouble();
-      case 4: return (u8() & 1 ? 1e-300 : 1e300) * (u8() & 1 ? -1 : 1);
-      default: return unit(lo, hi);
+      case 0:
+        return 0.0;
+      case 1:
+        return std::numeric_limits<double>::quiet_NaN();
+      case 2:
+        return (u8() & 1) ? HUGE_VAL : -HUGE_VAL;
+      case 3:
+        return rawDouble();
+      case 4:
+        return (u8() & 1 ? 1e-300 : 1e300) * (u8() & 1 ? -1 : 1);
+      default:
+        return unit(lo, hi);
     }
   }
   /** Copies up to n bytes into out; returns how many were available. */
@@ -93,9 +101,9 @@ class Data {
   std::abort();
 }
 
-#define ISC_FUZZ_CHECK(cond, detail)                                       \
-  do {                                                                     \
-    if (!(cond)) ::iscfuzz::fail("(" #cond ") at " __FILE__, (detail));     \
+#define ISC_FUZZ_CHECK(cond, detail)                                    \
+  do {                                                                  \
+    if (!(cond)) ::iscfuzz::fail("(" #cond ") at " __FILE__, (detail)); \
   } while (0)
 
 }  // namespace iscfuzz

@@ -48,7 +48,8 @@ void checkMessage(const iscli::Error &e) {
 const std::string &scratchDir() {
   static std::string dir = [] {
     const char *tmp = std::getenv("TMPDIR");
-    std::string templ = std::string(tmp && *tmp ? tmp : "/tmp") + "/isc_fuzz_XXXXXX";
+    std::string templ =
+        std::string(tmp && *tmp ? tmp : "/tmp") + "/isc_fuzz_XXXXXX";
     std::vector<char> buf(templ.begin(), templ.end());
     buf.push_back('\0');
     if (!mkdtemp(buf.data())) fail("mkdtemp failed");
@@ -61,7 +62,8 @@ std::string writeScratch(const char *name, const uint8_t *data, size_t size) {
   const std::string path = scratchDir() + "/" + name;
   std::FILE *f = std::fopen(path.c_str(), "wb");
   if (!f) fail("cannot write the scratch file");
-  if (size && std::fwrite(data, 1, size, f) != size) fail("short scratch write");
+  if (size && std::fwrite(data, 1, size, f) != size)
+    fail("short scratch write");
   std::fclose(f);
   return path;
 }
@@ -77,26 +79,31 @@ uint64_t pngPixels(const uint8_t *p, size_t n) {
 
 void volumeReader(Data &in, bool gz) {
   uint64_t dims[3];
-  for (uint64_t &d : dims) d = in.range(0, 15) ? uint64_t(in.range(1, 64)) : in.u32();
+  for (uint64_t &d : dims)
+    d = in.range(0, 15) ? uint64_t(in.range(1, 64)) : in.u32();
   const iscli::VoxelType type = static_cast<iscli::VoxelType>(in.range(0, 3));
   size_t n;
   const uint8_t *file = in.rest(&n);
   const std::string path = writeScratch(gz ? "v.raw.gz" : "v.raw", file, n);
   try {
     iscli::VolumeData v = iscli::read_volume_file(path, dims, type, kMaxBytes);
-    const uint64_t want = dims[0] * dims[1] * dims[2] * iscli::voxel_type_size(type);
+    const uint64_t want =
+        dims[0] * dims[1] * dims[2] * iscli::voxel_type_size(type);
     ISC_FUZZ_CHECK(v.voxels.size() == want, "wrong voxel byte count");
-    ISC_FUZZ_CHECK(v.type == type && v.dims[0] == dims[0] && v.dims[1] == dims[1] &&
-                       v.dims[2] == dims[2],
+    ISC_FUZZ_CHECK(v.type == type && v.dims[0] == dims[0] &&
+                       v.dims[1] == dims[1] && v.dims[2] == dims[2],
                    "wrong dims or type");
-    if (!gz) ISC_FUZZ_CHECK(n == want && std::memcmp(v.voxels.data(), file, n) == 0, "raw bytes");
+    if (!gz)
+      ISC_FUZZ_CHECK(n == want && std::memcmp(v.voxels.data(), file, n) == 0,
+                     "raw bytes");
   } catch (const iscli::Error &e) {
     checkMessage(e);
   }
 }
 
 void gunzipMemory(Data &in) {
-  const uint64_t expected = in.range(0, 15) ? uint64_t(in.range(0, 1 << 16)) : in.u64() % kMaxBytes;
+  const uint64_t expected =
+      in.range(0, 15) ? uint64_t(in.range(0, 1 << 16)) : in.u64() % kMaxBytes;
   size_t n;
   const uint8_t *p = in.rest(&n);
   try {
@@ -112,10 +119,12 @@ void pngReader(Data &in, bool fromFile) {
   const uint8_t *p = in.rest(&n);
   if (pngPixels(p, n) > kMaxPngPixels) return;
   try {
-    iscli::RgbaImage img = fromFile ? iscli::read_png_rgba(writeScratch("i.png", p, n))
-                                    : iscli::decode_png_rgba(p, n);
+    iscli::RgbaImage img =
+        fromFile ? iscli::read_png_rgba(writeScratch("i.png", p, n))
+                 : iscli::decode_png_rgba(p, n);
     ISC_FUZZ_CHECK(img.width > 0 && img.height > 0, "empty PNG accepted");
-    ISC_FUZZ_CHECK(img.pixels.size() == size_t(img.width) * img.height * 4, "PNG pixel count");
+    ISC_FUZZ_CHECK(img.pixels.size() == size_t(img.width) * img.height * 4,
+                   "PNG pixel count");
   } catch (const iscli::Error &e) {
     checkMessage(e);
   }
@@ -127,7 +136,8 @@ void pfmReader(Data &in) {
   try {
     iscli::FloatImage img = iscli::read_pfm(writeScratch("d.pfm", p, n));
     ISC_FUZZ_CHECK(img.width > 0 && img.height > 0, "empty PFM accepted");
-    ISC_FUZZ_CHECK(img.values.size() == size_t(img.width) * img.height, "PFM value count");
+    ISC_FUZZ_CHECK(img.values.size() == size_t(img.width) * img.height,
+                   "PFM value count");
     // A file must hold its header plus exactly the declared floats.
     ISC_FUZZ_CHECK(n >= img.values.size() * 4 + 6, "PFM shorter than its data");
   } catch (const iscli::Error &e) {
@@ -151,8 +161,9 @@ void namesAndSizes(Data &in) {
   try {
     const uint64_t bytes = iscli::volume_byte_size(dims, type, cap);
     ISC_FUZZ_CHECK(bytes <= cap, "volume_byte_size: over the cap");
-    ISC_FUZZ_CHECK(bytes == dims[0] * dims[1] * dims[2] * iscli::voxel_type_size(type),
-                   "volume_byte_size: wrong product");
+    ISC_FUZZ_CHECK(
+        bytes == dims[0] * dims[1] * dims[2] * iscli::voxel_type_size(type),
+        "volume_byte_size: wrong product");
   } catch (const iscli::Error &e) {
     checkMessage(e);
   }
@@ -168,9 +179,10 @@ void roundTrips(Data &in) {
   iscli::FloatImage back = iscli::read_pfm(pfm);
   ISC_FUZZ_CHECK(back.width == w && back.height == h, "PFM round trip dims");
   for (uint32_t y = 0; y < h; ++y)
-    ISC_FUZZ_CHECK(std::memcmp(&back.values[size_t(y) * w], &depth[size_t(y) * (w + pad / 4)],
-                               size_t(w) * 4) == 0,
-                   "PFM round trip values");
+    ISC_FUZZ_CHECK(
+        std::memcmp(&back.values[size_t(y) * w],
+                    &depth[size_t(y) * (w + pad / 4)], size_t(w) * 4) == 0,
+        "PFM round trip values");
   std::vector<uint8_t> rgba((size_t(w) * 4 + pad) * h);
   in.bytes(rgba.data(), rgba.size());
   const std::string png = scratchDir() + "/rt.png";
@@ -184,7 +196,8 @@ void roundTrips(Data &in) {
       // libpng's simplified API keeps RGB exactly where alpha is 255 and
       // may not where colour is invisible; alpha is always kept.
       ISC_FUZZ_CHECK(a[3] == b[3], "PNG round trip alpha");
-      if (b[3] == 255) ISC_FUZZ_CHECK(std::memcmp(a, b, 3) == 0, "PNG round trip colour");
+      if (b[3] == 255)
+        ISC_FUZZ_CHECK(std::memcmp(a, b, 3) == 0, "PNG round trip colour");
     }
 }
 
@@ -193,14 +206,30 @@ void roundTrips(Data &in) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   Data in(data, size);
   switch (in.u8() % 8) {
-    case 0: volumeReader(in, false); break;
-    case 1: volumeReader(in, true); break;
-    case 2: gunzipMemory(in); break;
-    case 3: pngReader(in, false); break;
-    case 4: pngReader(in, true); break;
-    case 5: pfmReader(in); break;
-    case 6: namesAndSizes(in); break;
-    default: roundTrips(in); break;
+    case 0:
+      volumeReader(in, false);
+      break;
+    case 1:
+      volumeReader(in, true);
+      break;
+    case 2:
+      gunzipMemory(in);
+      break;
+    case 3:
+      pngReader(in, false);
+      break;
+    case 4:
+      pngReader(in, true);
+      break;
+    case 5:
+      pfmReader(in);
+      break;
+    case 6:
+      namesAndSizes(in);
+      break;
+    default:
+      roundTrips(in);
+      break;
   }
   return 0;
 }

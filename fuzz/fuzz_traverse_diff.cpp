@@ -76,11 +76,15 @@ int differingPixels(const Image &a, const Image &b, int *first) {
   return n;
 }
 
-void reportDiff(const char *what, const Image &a, const Image &b, int i, uint32_t w) {
-  std::fprintf(stderr, "%s: first difference at pixel (%d,%d): depth %.9g vs %.9g, rgba %u,%u,%u,%u vs %u,%u,%u,%u\n",
-               what, i % int(w), i / int(w), a.depth[i], b.depth[i], a.rgba[4 * i],
-               a.rgba[4 * i + 1], a.rgba[4 * i + 2], a.rgba[4 * i + 3], b.rgba[4 * i],
-               b.rgba[4 * i + 1], b.rgba[4 * i + 2], b.rgba[4 * i + 3]);
+void reportDiff(const char *what, const Image &a, const Image &b, int i,
+                uint32_t w) {
+  std::fprintf(stderr,
+               "%s: first difference at pixel (%d,%d): depth %.9g vs %.9g, "
+               "rgba %u,%u,%u,%u vs %u,%u,%u,%u\n",
+               what, i % int(w), i / int(w), a.depth[i], b.depth[i],
+               a.rgba[4 * i], a.rgba[4 * i + 1], a.rgba[4 * i + 2],
+               a.rgba[4 * i + 3], b.rgba[4 * i], b.rgba[4 * i + 1],
+               b.rgba[4 * i + 2], b.rgba[4 * i + 3]);
 }
 
 /** Stored voxel (i,j,k) of the fuzzed buffer as a double. */
@@ -90,10 +94,12 @@ double storedVoxel(const FuzzVolume &fv, uint64_t i, uint64_t j, uint64_t k) {
   const bool packed = !d.strides[0] && !d.strides[1] && !d.strides[2];
   const int64_t sx = packed ? int64_t(es) : d.strides[0];
   const int64_t sy = packed ? int64_t(es * d.dims[0]) : d.strides[1];
-  const int64_t sz = packed ? int64_t(es * d.dims[0] * d.dims[1]) : d.strides[2];
+  const int64_t sz =
+      packed ? int64_t(es * d.dims[0] * d.dims[1]) : d.strides[2];
   const uint8_t *p = fv.buffer.data() + i * sx + j * sy + k * sz;
   switch (d.type) {
-    case ISC_VOXEL_UINT8: return *p;
+    case ISC_VOXEL_UINT8:
+      return *p;
     case ISC_VOXEL_INT16: {
       int16_t v;
       std::memcpy(&v, p, 2);
@@ -125,19 +131,28 @@ bool isStoredValue(const FuzzVolume &fv, float v) {
   return false;
 }
 
-void setCommon(isc_renderer *r, int method, int mode, float step, int secant, int node,
-               float beta) {
-  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_METHOD, method) == ISC_OK, "method");
-  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_INTERSECT, mode) == ISC_OK, "intersect");
-  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_STEP, step) == ISC_OK, "step");
-  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_SECANT_STEPS, secant) == ISC_OK, "secant");
-  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_MINMAX_NODE, node) == ISC_OK, "node");
-  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_MINMAX_BETA, beta) == ISC_OK, "beta");
-  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_THREADS, 1) == ISC_OK, "threads");
+void setCommon(isc_renderer *r, int method, int mode, float step, int secant,
+               int node, float beta) {
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_METHOD, method) == ISC_OK,
+                 "method");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_INTERSECT, mode) == ISC_OK,
+                 "intersect");
+  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_STEP, step) == ISC_OK,
+                 "step");
+  ISC_FUZZ_CHECK(
+      isc_renderer_set_int(r, ISC_PARAM_SECANT_STEPS, secant) == ISC_OK,
+      "secant");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_MINMAX_NODE, node) == ISC_OK,
+                 "node");
+  ISC_FUZZ_CHECK(
+      isc_renderer_set_float(r, ISC_PARAM_MINMAX_BETA, beta) == ISC_OK, "beta");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_THREADS, 1) == ISC_OK,
+                 "threads");
 }
 
-void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam, float iso,
-                           const Image &lib, uint32_t w, uint32_t h) {
+void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
+                           float iso, const Image &lib, uint32_t w,
+                           uint32_t h) {
   const isc_volume_desc &d = fv.desc;
   // An axis of one voxel makes the box flat: only rays lying exactly in
   // its plane meet it, and whether they do is rounding (not compared).
@@ -164,7 +179,8 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam, float is
   }
   rv.index_to_world = m;
   // The reference works in stored units, as the library does.
-  const double isoStored = (double(iso) - d.rescale_intercept) / d.rescale_slope;
+  const double isoStored =
+      (double(iso) - d.rescale_intercept) / d.rescale_slope;
   isct::ReferenceTracer tracer(rv);
   isct::RefCamera rc;
   rc.view = isct::Mat4::fromArray(cam.view);
@@ -183,46 +199,58 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam, float is
       const bool hit = std::isfinite(dl);
       char detail[256];
       std::snprintf(detail, sizeof detail,
-                    "pixel (%u,%u): library depth %.9g, reference hit %d depth %.9g t %.9g "
+                    "pixel (%u,%u): library depth %.9g, reference hit %d depth "
+                    "%.9g t %.9g "
                     "clearance %.3g",
                     x, row, dl, int(ref.hit), ref.depth, ref.t, ref.clearance);
-      if (hit != ref.hit) fail("exact vs reference: hit mask differs at", detail);
+      if (hit != ref.hit)
+        fail("exact vs reference: hit mask differs at", detail);
       if (!hit) continue;
       const double err = (double(dl) - ref.depth) / ref.ddepth_dt;
       // float depth output: allow its rounding as well.
-      const double floatUlp = std::fabs(ref.depth) * 1.2e-7 / std::fabs(ref.ddepth_dt);
+      const double floatUlp =
+          std::fabs(ref.depth) * 1.2e-7 / std::fabs(ref.ddepth_dt);
       if (!(std::fabs(err) <= kExactDepthTol + floatUlp))
         fail("exact vs reference: depth differs at", detail);
     }
 }
 
 /** ISC_FUZZ_VERBOSE=1: the case in words, to turn a finding into a test. */
-void describe(const FuzzVolume &fv, uint32_t w, uint32_t h, const Orbit &o, float iso, int mode,
-              float step, int secant, int node, float beta) {
+void describe(const FuzzVolume &fv, uint32_t w, uint32_t h, const Orbit &o,
+              float iso, int mode, float step, int secant, int node,
+              float beta) {
   const isc_volume_desc &d = fv.desc;
   std::fprintf(stderr,
-               "traverse_diff: type %d dims %llu %llu %llu strides %lld %lld %lld flags 0x%x "
+               "traverse_diff: type %d dims %llu %llu %llu strides %lld %lld "
+               "%lld flags 0x%x "
                "rescale %.9g %.9g\n",
-               int(d.type), (unsigned long long)d.dims[0], (unsigned long long)d.dims[1],
-               (unsigned long long)d.dims[2], (long long)d.strides[0], (long long)d.strides[1],
-               (long long)d.strides[2], d.flags, d.rescale_slope, d.rescale_intercept);
+               int(d.type), (unsigned long long)d.dims[0],
+               (unsigned long long)d.dims[1], (unsigned long long)d.dims[2],
+               (long long)d.strides[0], (long long)d.strides[1],
+               (long long)d.strides[2], d.flags, d.rescale_slope,
+               d.rescale_intercept);
   if (d.flags & ISC_VOLUME_MATRIX) {
     std::fprintf(stderr, "  matrix");
     for (double m : d.index_to_world) std::fprintf(stderr, " %.9g", m);
     std::fprintf(stderr, "\n");
   } else {
-    std::fprintf(stderr, "  spacing %.9g %.9g %.9g origin %.9g %.9g %.9g\n", d.spacing[0],
-                 d.spacing[1], d.spacing[2], d.origin[0], d.origin[1], d.origin[2]);
+    std::fprintf(stderr, "  spacing %.9g %.9g %.9g origin %.9g %.9g %.9g\n",
+                 d.spacing[0], d.spacing[1], d.spacing[2], d.origin[0],
+                 d.origin[1], d.origin[2]);
   }
   std::fprintf(stderr, "  voxels:");
   for (uint64_t k = 0; k < d.dims[2]; ++k)
     for (uint64_t j = 0; j < d.dims[1]; ++j)
-      for (uint64_t i = 0; i < d.dims[0]; ++i) std::fprintf(stderr, " %.9g", storedVoxel(fv, i, j, k));
-  std::fprintf(stderr,
-               "\n  viewport %ux%u orbit az %.9g el %.9g dist %.9g fovy %.9g ortho %d near %.9g "
-               "far %.9g\n  iso %.9g mode %d step %.9g secant %d node %d beta %.9g\n",
-               w, h, o.azimuth, o.elevation, o.distance, o.fovy, int(o.ortho), o.nearFactor,
-               o.farFactor, double(iso), mode, double(step), secant, node, double(beta));
+      for (uint64_t i = 0; i < d.dims[0]; ++i)
+        std::fprintf(stderr, " %.9g", storedVoxel(fv, i, j, k));
+  std::fprintf(
+      stderr,
+      "\n  viewport %ux%u orbit az %.9g el %.9g dist %.9g fovy %.9g ortho %d "
+      "near %.9g "
+      "far %.9g\n  iso %.9g mode %d step %.9g secant %d node %d beta %.9g\n",
+      w, h, o.azimuth, o.elevation, o.distance, o.fovy, int(o.ortho),
+      o.nearFactor, o.farFactor, double(iso), mode, double(step), secant, node,
+      double(beta));
 }
 
 }  // namespace
@@ -244,9 +272,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   isc_volume_value_range(vol, &lo, &hi);
   double isoD;
   switch (in.range(0, 3)) {
-    case 0: isoD = std::round(in.unit(lo, hi)); break;  // a stored value, often
-    case 1: isoD = in.flag() ? lo : hi; break;
-    default: isoD = in.unit(lo, hi); break;
+    case 0:
+      isoD = std::round(in.unit(lo, hi));
+      break;  // a stored value, often
+    case 1:
+      isoD = in.flag() ? lo : hi;
+      break;
+    default:
+      isoD = in.unit(lo, hi);
+      break;
   }
   // Rescaled ranges of float volumes may exceed float: clamp to finite.
   const double fmax = std::numeric_limits<float>::max();
@@ -261,16 +295,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       isStoredValue(fv, iso))
     iso = std::nextafter(iso, HUGE_VALF);
   float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
-  if (step < 0.25f && w * h > 144) step = 0.25f;  // tiny steps on small viewports only
+  if (step < 0.25f && w * h > 144)
+    step = 0.25f;  // tiny steps on small viewports only
   const int secant = int(in.range(1, 16));
   const int node = int(in.range(2, 16));
   const float beta = in.flag() ? 0.0f : float(in.unit(0.5, 8));
 
-  if (std::getenv("ISC_FUZZ_VERBOSE")) describe(fv, w, h, orbit, iso, mode, step, secant, node, beta);
+  if (std::getenv("ISC_FUZZ_VERBOSE"))
+    describe(fv, w, h, orbit, iso, mode, step, secant, node, beta);
   isc_renderer *r = isc_renderer_create(w, h);
   ISC_FUZZ_CHECK(r, "renderer");
   isc_isosurface surf = {iso, {0.9f, 0.8f, 0.7f, 1.0f}};
-  ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(r, &surf, 1) == ISC_OK, "isosurface");
+  ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(r, &surf, 1) == ISC_OK,
+                 "isosurface");
   ISC_FUZZ_CHECK(isc_renderer_set_camera(r, &cam) == ISC_OK, "camera");
 
   // 1. minmax == brute.
@@ -282,15 +319,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   // KNOWN ISSUE (fuzz/crashes/README.md, "exact-flat-axis"): with an axis
   // of one voxel the box is flat and every ray meets it in a single point;
   // exact mode then answers differently with and without skipping.
-  const bool flat = fv.desc.dims[0] < 2 || fv.desc.dims[1] < 2 || fv.desc.dims[2] < 2;
-  const bool knownFlat = flat && mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES");
+  const bool flat =
+      fv.desc.dims[0] < 2 || fv.desc.dims[1] < 2 || fv.desc.dims[2] < 2;
+  const bool knownFlat = flat && mode == ISC_INTERSECT_EXACT &&
+                         !std::getenv("ISC_FUZZ_KNOWN_ISSUES");
   if (!knownFlat && differingPixels(minmax, brute, &first) != 0) {
     reportDiff("minmax vs brute", minmax, brute, first, w);
     fail("minmax and brute differ");
   }
 
   // 3. exact vs the reference.
-  if (mode == ISC_INTERSECT_EXACT) exactAgainstReference(fv, cam, iso, minmax, w, h);
+  if (mode == ISC_INTERSECT_EXACT)
+    exactAgainstReference(fv, cam, iso, minmax, w, h);
 
   // 2. accelerated methods on a turntable, when this build has them.
   const double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
@@ -305,7 +345,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     ISC_FUZZ_CHECK(st == ISC_OK, "set method");
     setCommon(acc, method, mode, step, secant, node, beta);
     setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
-    ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(acc, &surf, 1) == ISC_OK, "isosurface");
+    ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(acc, &surf, 1) == ISC_OK,
+                   "isosurface");
     Orbit o = orbit;
     for (int frame = 0; frame < 4; ++frame) {
       isc_camera c;
@@ -316,7 +357,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       const int n = differingPixels(a, b, &first);
       if (n > kAccelMismatchPixels) {
         char what[96];
-        std::snprintf(what, sizeof what, "method %d vs minmax, turntable frame %d (%d pixels)",
+        std::snprintf(what, sizeof what,
+                      "method %d vs minmax, turntable frame %d (%d pixels)",
                       method, frame, n);
         reportDiff(what, a, b, first, w);
         fail("an accelerated method differs from minmax:", what);

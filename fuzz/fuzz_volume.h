@@ -28,10 +28,13 @@ constexpr size_t kMaxFuzzBuffer = size_t(1) << 20;
 
 inline size_t voxelBytes(int type) {
   switch (type) {
-    case ISC_VOXEL_UINT8: return 1;
+    case ISC_VOXEL_UINT8:
+      return 1;
     case ISC_VOXEL_INT16:
-    case ISC_VOXEL_UINT16: return 2;
-    case ISC_VOXEL_FLOAT32: return 4;
+    case ISC_VOXEL_UINT16:
+      return 2;
+    case ISC_VOXEL_FLOAT32:
+      return 4;
   }
   return 1;
 }
@@ -70,7 +73,9 @@ inline void storeVoxel(uint8_t *p, int type, double v) {
       std::memcpy(p, &x, 4);
       break;
     }
-    default: *p = uint8_t(std::min(255.0, std::max(0.0, v))); break;  // unknown type: 1 byte
+    default:
+      *p = uint8_t(std::min(255.0, std::max(0.0, v)));
+      break;  // unknown type: 1 byte
   }
 }
 
@@ -87,7 +92,8 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
   const uint8_t mode = in.u8();
   const bool bad = hostile && (mode & 0x80);  // this one may be invalid
   int type = int(in.range(ISC_VOXEL_UINT8, ISC_VOXEL_FLOAT32));
-  if (bad && in.range(0, 7) == 0) type = int(in.range(0, 7));  // maybe unknown (C++ range)
+  if (bad && in.range(0, 7) == 0)
+    type = int(in.range(0, 7));  // maybe unknown (C++ range)
   d.type = static_cast<isc_voxel_type>(type);
   const size_t es = voxelBytes(type);
 
@@ -104,8 +110,8 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
   for (int a = 0; a < 3; ++a) d.dims[a] = dims[a];
   bool hugeDims = false;  // then the buffer stays small (and declared)
   if (bad && in.range(0, 5) == 0) {  // out of range or huge dims
-    const uint64_t pick[] = {0, ISC_MAX_DIM, ISC_MAX_DIM + 1, UINT64_MAX, uint64_t(1) << 40,
-                             in.u64()};
+    const uint64_t pick[] = {0,          ISC_MAX_DIM,       ISC_MAX_DIM + 1,
+                             UINT64_MAX, uint64_t(1) << 40, in.u64()};
     d.dims[in.range(0, 2)] = pick[in.range(0, 5)];
     hugeDims = true;
   }
@@ -130,7 +136,8 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
       s *= int64_t(dims[order[n]]);
     }
   } else if (strideMode == 3) {  // raw: overlapping, negative, overflowing
-    for (int a = 0; a < 3; ++a) strides[a] = int64_t(in.u64() >> in.range(0, 63));
+    for (int a = 0; a < 3; ++a)
+      strides[a] = int64_t(in.u64() >> in.range(0, 63));
     if (in.flag()) strides[in.range(0, 2)] = 0;
   } else if (strideMode == 4) {  // overlapping on purpose
     strides[0] = int64_t(es);
@@ -148,11 +155,12 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
       extentOk = false;
       break;
     }
-    const int64_t s = strides[0] || strides[1] || strides[2]
-                          ? strides[a]
-                          : (a == 0 ? int64_t(es)
-                                    : (a == 1 ? int64_t(es * dims[0])
-                                              : int64_t(es * dims[0] * dims[1])));
+    const int64_t s =
+        strides[0] || strides[1] || strides[2]
+            ? strides[a]
+            : (a == 0 ? int64_t(es)
+                      : (a == 1 ? int64_t(es * dims[0])
+                                : int64_t(es * dims[0] * dims[1])));
     if (s < 0) {
       extentOk = false;
       break;
@@ -164,52 +172,71 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
       break;
     }
   }
-  const size_t size = extentOk && extent <= kMaxFuzzBuffer ? size_t(extent) : 64;
+  const size_t size =
+      extentOk && extent <= kMaxFuzzBuffer ? size_t(extent) : 64;
   v.buffer.assign(size, 0);
   d.data = v.buffer.data();
   d.data_bytes = size;
-  if (extentOk && extent <= kMaxFuzzBuffer && in.flag()) d.data_bytes = 0;  // unknown size
+  if (extentOk && extent <= kMaxFuzzBuffer && in.flag())
+    d.data_bytes = 0;  // unknown size
 
   // Voxel values.
   const int fill = int(in.range(0, 3));
-  const double cx = in.unit(-2, double(dims[0]) + 1), cy = in.unit(-2, double(dims[1]) + 1),
+  const double cx = in.unit(-2, double(dims[0]) + 1),
+               cy = in.unit(-2, double(dims[1]) + 1),
                cz = in.unit(-2, double(dims[2]) + 1);
   const double radius = in.unit(0.5, 12);
   const double noise = in.unit(0, 0.5);
   double lo, hi;
   switch (type) {
-    case ISC_VOXEL_UINT8: lo = 0, hi = 255; break;
-    case ISC_VOXEL_INT16: lo = -1024, hi = 3000; break;
-    case ISC_VOXEL_UINT16: lo = 0, hi = 4095; break;
-    default: lo = -1, hi = 1; break;
+    case ISC_VOXEL_UINT8:
+      lo = 0, hi = 255;
+      break;
+    case ISC_VOXEL_INT16:
+      lo = -1024, hi = 3000;
+      break;
+    case ISC_VOXEL_UINT16:
+      lo = 0, hi = 4095;
+      break;
+    default:
+      lo = -1, hi = 1;
+      break;
   }
   v.lo = lo;
   v.hi = hi;
   size_t rawLen = 0;
   const uint8_t *raw = nullptr;
   uint8_t rawBuf[256];
-  if (fill == 0 || fill == 3) rawLen = in.bytes(rawBuf, sizeof rawBuf), raw = rawBuf;
-  if (extentOk && extent <= kMaxFuzzBuffer && d.dims[0] <= 16 && d.dims[1] <= 16 &&
-      d.dims[2] <= 16) {
+  if (fill == 0 || fill == 3)
+    rawLen = in.bytes(rawBuf, sizeof rawBuf), raw = rawBuf;
+  if (extentOk && extent <= kMaxFuzzBuffer && d.dims[0] <= 16 &&
+      d.dims[1] <= 16 && d.dims[2] <= 16) {
     const int64_t sx = strides[0] ? strides[0] : int64_t(es);
     const int64_t sy = strides[0] ? strides[1] : int64_t(es * dims[0]);
-    const int64_t sz = strides[0] ? strides[2] : int64_t(es * dims[0] * dims[1]);
+    const int64_t sz =
+        strides[0] ? strides[2] : int64_t(es * dims[0] * dims[1]);
     size_t r = 0;
     for (uint64_t k = 0; k < d.dims[2]; ++k)
       for (uint64_t j = 0; j < d.dims[1]; ++j)
         for (uint64_t i = 0; i < d.dims[0]; ++i) {
-          const int64_t off = int64_t(i) * sx + int64_t(j) * sy + int64_t(k) * sz;
+          const int64_t off =
+              int64_t(i) * sx + int64_t(j) * sy + int64_t(k) * sz;
           if (off < 0 || uint64_t(off) + es > v.buffer.size()) continue;
           uint8_t *p = v.buffer.data() + off;
           if (fill == 0 && rawLen) {  // raw bytes, cycled
             for (size_t b = 0; b < es; ++b, ++r) p[b] = raw[r % rawLen];
             continue;
           }
-          const double dx = double(i) - cx, dy = double(j) - cy, dz = double(k) - cz;
-          double f = 1.0 - std::sqrt(dx * dx + dy * dy + dz * dz) / radius;  // ball
-          if (fill == 2) f = std::floor(f * 4.0) / 4.0;                    // plateaus
-          if (rawLen && fill == 3) f += noise * (raw[r++ % rawLen] / 127.5 - 1.0);
-          storeVoxel(p, type, lo + (hi - lo) * std::min(1.0, std::max(0.0, 0.5 + 0.5 * f)));
+          const double dx = double(i) - cx, dy = double(j) - cy,
+                       dz = double(k) - cz;
+          double f =
+              1.0 - std::sqrt(dx * dx + dy * dy + dz * dz) / radius;  // ball
+          if (fill == 2) f = std::floor(f * 4.0) / 4.0;  // plateaus
+          if (rawLen && fill == 3)
+            f += noise * (raw[r++ % rawLen] / 127.5 - 1.0);
+          storeVoxel(
+              p, type,
+              lo + (hi - lo) * std::min(1.0, std::max(0.0, 0.5 + 0.5 * f)));
         }
   }
 
@@ -218,7 +245,8 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
     d.flags |= ISC_VOLUME_MATRIX;
     for (int c = 0; c < 3; ++c)
       for (int r = 0; r < 3; ++r)
-        d.index_to_world[c * 4 + r] = (c == r ? in.unit(0.25, 3) : in.unit(-1, 1));
+        d.index_to_world[c * 4 + r] =
+            (c == r ? in.unit(0.25, 3) : in.unit(-1, 1));
     for (int r = 0; r < 3; ++r) d.index_to_world[12 + r] = in.unit(-20, 20);
     if (in.flag()) d.index_to_world[0] = -d.index_to_world[0];  // mirrored
     if (bad && in.flag()) d.index_to_world[in.range(0, 15)] = in.number(-4, 4);
@@ -283,17 +311,21 @@ inline bool orbitCamera(const isc_volume_desc &d, const Orbit &o, double aspect,
   }
   radius = std::max(0.5, 0.5 * std::sqrt(radius));
   const double az = o.azimuth * M_PI / 180, el = o.elevation * M_PI / 180;
-  const double dir[3] = {std::sin(az) * std::cos(el), -std::cos(az) * std::cos(el), std::sin(el)};
+  const double dir[3] = {std::sin(az) * std::cos(el),
+                         -std::cos(az) * std::cos(el), std::sin(el)};
   const double dist = o.distance * radius;
-  const double eye[3] = {c[0] + dir[0] * dist, c[1] + dir[1] * dist, c[2] + dir[2] * dist};
+  const double eye[3] = {c[0] + dir[0] * dist, c[1] + dir[1] * dist,
+                         c[2] + dir[2] * dist};
   double up[3] = {0, 0, 1};
   if (std::fabs(dir[2]) > 0.999) up[2] = 0, up[1] = 1;
   const double zn = std::max(1e-3 * dist, o.nearFactor * (dist - radius));
   const double zf = dist + o.farFactor * radius;
   if (o.ortho)
-    return isc_camera_ortho(cam, eye, c, up, 1.1 * radius, aspect, zn, zf) == ISC_OK;
-  const double fov = std::min(170.0, std::max(o.fovy, 2.2 * std::asin(std::min(0.99, radius / dist)) *
-                                                          180 / M_PI));
+    return isc_camera_ortho(cam, eye, c, up, 1.1 * radius, aspect, zn, zf) ==
+           ISC_OK;
+  const double fov = std::min(
+      170.0, std::max(o.fovy, 2.2 * std::asin(std::min(0.99, radius / dist)) *
+                                  180 / M_PI));
   return isc_camera_look_at(cam, eye, c, up, fov, aspect, zn, zf) == ISC_OK;
 }
 
@@ -308,7 +340,8 @@ inline Orbit makeOrbit(Data &in) {
     o.azimuth = in.unit(-180, 180);
     o.elevation = in.unit(-89, 89);
   }
-  o.distance = in.range(0, 7) == 0 ? in.unit(0.05, 1.0) : in.unit(1.2, 6);  // inside, or out
+  o.distance = in.range(0, 7) == 0 ? in.unit(0.05, 1.0)
+                                   : in.unit(1.2, 6);  // inside, or out
   o.fovy = in.unit(5, 120);
   o.ortho = (k & 0x10) != 0;
   o.nearFactor = in.unit(0, 1);

@@ -50,11 +50,13 @@ int main(int argc, char **argv) {
       std::fprintf(stderr, "replay: cannot read %s\n", f.c_str());
       return 2;
     }
-    std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<uint8_t> data((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
     std::fprintf(stderr, "replay: %s (%zu bytes)\n", f.c_str(), data.size());
     // A copy of exactly the input's size, so ASan sees reads past its end.
     std::vector<uint8_t> exact(data.begin(), data.end());
-    LLVMFuzzerTestOneInput(exact.empty() ? nullptr : exact.data(), exact.size());
+    LLVMFuzzerTestOneInput(exact.empty() ? nullptr : exact.data(),
+                           exact.size());
   }
   std::printf("replay: %zu inputs ran without a failed check\n", files.size());
   return 0;

@@ -19,42 +19,57 @@ using namespace isct;
 namespace {
 
 TEST(Limits, DefaultsAndBadArguments) {
-  AnalyticVolume v = sphereField(12, 12, 12, Vec3(1, 1, 1), Vec3(5.5, 5.5, 5.5), 4.0);
+  AnalyticVolume v =
+      sphereField(12, 12, 12, Vec3(1, 1, 1), Vec3(5.5, 5.5, 5.5), 4.0);
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol);
   uint64_t value = 0;
-  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value), ISC_OK);
+  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value),
+            ISC_OK);
   EXPECT_EQ(value, ISC_DEFAULT_MAX_MEMORY);
-  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, 12345), ISC_OK);
-  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value), ISC_OK);
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, 12345),
+            ISC_OK);
+  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value),
+            ISC_OK);
   EXPECT_EQ(value, 12345u);
   // Unknown limits: INVALID_ARGUMENT, a message, nothing changed.
   for (int bad : {0, 2, 77, 511}) {
-    EXPECT_EQ(isc_volume_set_limit(vol.get(), static_cast<isc_limit>(bad), 1), ISC_ERROR_INVALID_ARGUMENT);
-    EXPECT_NE(std::string(isc_volume_error_message(vol.get())).find("limit"), std::string::npos);
+    EXPECT_EQ(isc_volume_set_limit(vol.get(), static_cast<isc_limit>(bad), 1),
+              ISC_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(isc_volume_error_message(vol.get())).find("limit"),
+              std::string::npos);
     value = 99;
-    EXPECT_EQ(isc_volume_get_limit(vol.get(), static_cast<isc_limit>(bad), &value), ISC_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(
+        isc_volume_get_limit(vol.get(), static_cast<isc_limit>(bad), &value),
+        ISC_ERROR_INVALID_ARGUMENT);
     EXPECT_EQ(value, 99u);
   }
-  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value), ISC_OK);
+  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value),
+            ISC_OK);
   EXPECT_EQ(value, 12345u);
   // 0 restores the default.
   ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, 0), ISC_OK);
-  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value), ISC_OK);
+  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value),
+            ISC_OK);
   EXPECT_EQ(value, ISC_DEFAULT_MAX_MEMORY);
   // NULL pointers.
-  EXPECT_EQ(isc_volume_set_limit(nullptr, ISC_LIMIT_MAX_MEMORY, 1), ISC_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(isc_volume_get_limit(nullptr, ISC_LIMIT_MAX_MEMORY, &value), ISC_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, nullptr), ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_volume_set_limit(nullptr, ISC_LIMIT_MAX_MEMORY, 1),
+            ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_volume_get_limit(nullptr, ISC_LIMIT_MAX_MEMORY, &value),
+            ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, nullptr),
+            ISC_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(std::string(isc_volume_error_message(vol.get())), "");
 }
 
 TEST(Limits, MapPastTheMemoryLimitIsLimitNotOutOfMemory) {
-  AnalyticVolume v = sphereField(40, 36, 30, Vec3(1, 1, 1), Vec3(19.5, 17.2, 14.6), 12.0);
+  AnalyticVolume v =
+      sphereField(40, 36, 30, Vec3(1, 1, 1), Vec3(19.5, 17.2, 14.6), 12.0);
   VolumePtr vol = makeVolume(v);  // no PREBUILD: the map is built by a render
   ASSERT_TRUE(vol);
   const uint64_t before = isc_volume_memory_bytes(vol.get());
-  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, before + 100), ISC_OK);
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, before + 100),
+            ISC_OK);
   Vec3 lo, hi;
   v.worldBounds(&lo, &hi);
   const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0);
@@ -62,7 +77,8 @@ TEST(Limits, MapPastTheMemoryLimitIsLimitNotOutOfMemory) {
   ASSERT_TRUE(r);
   ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
   ASSERT_EQ(setSurface(r.get(), 0.0), ISC_OK);
-  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX),
+            ISC_OK);
 
   std::vector<uint8_t> rgba(32 * 32 * 4, 0x5a);
   std::vector<float> depth(32 * 32, -7.0f);
@@ -72,26 +88,35 @@ TEST(Limits, MapPastTheMemoryLimitIsLimitNotOutOfMemory) {
   fb.rgba_pitch = 32 * 4;
   fb.depth = depth.data();
   fb.depth_pitch = 32 * 4;
-  EXPECT_EQ(isc_renderer_render(r.get(), vol.get(), &fb, nullptr), ISC_ERROR_LIMIT);
+  EXPECT_EQ(isc_renderer_render(r.get(), vol.get(), &fb, nullptr),
+            ISC_ERROR_LIMIT);
   const std::string msg = isc_renderer_error_message(r.get());
   EXPECT_NE(msg.find("ISC_LIMIT_MAX_MEMORY"), std::string::npos) << msg;
-  for (uint8_t b : rgba) ASSERT_EQ(b, 0x5a) << "a failed render wrote the image";
-  for (float d : depth) ASSERT_EQ(d, -7.0f) << "a failed render wrote the depth";
-  EXPECT_EQ(isc_volume_memory_bytes(vol.get()), before) << "nothing may be kept";
+  for (uint8_t b : rgba)
+    ASSERT_EQ(b, 0x5a) << "a failed render wrote the image";
+  for (float d : depth)
+    ASSERT_EQ(d, -7.0f) << "a failed render wrote the depth";
+  EXPECT_EQ(isc_volume_memory_bytes(vol.get()), before)
+      << "nothing may be kept";
 
   // Brute force needs no map: it renders under the same limit.
-  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_BRUTE), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_BRUTE),
+            ISC_OK);
   Frame brute = renderFrame(r.get(), vol.get(), 32, 32);
   ASSERT_EQ(brute.status, ISC_OK) << brute.message;
   EXPECT_GT(brute.stats.rays_hit, 50u);
 
   // A limit that fits the map: minmax renders, the same image, within it.
-  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, before + (1u << 20)), ISC_OK);
-  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX), ISC_OK);
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY,
+                                 before + (1u << 20)),
+            ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX),
+            ISC_OK);
   Frame mm = renderFrame(r.get(), vol.get(), 32, 32);
   ASSERT_EQ(mm.status, ISC_OK) << mm.message;
   EXPECT_EQ(mm.rgba, brute.rgba);
-  EXPECT_EQ(std::memcmp(mm.depth.data(), brute.depth.data(), mm.depth.size() * 4), 0);
+  EXPECT_EQ(
+      std::memcmp(mm.depth.data(), brute.depth.data(), mm.depth.size() * 4), 0);
   const uint64_t after = isc_volume_memory_bytes(vol.get());
   EXPECT_GT(after, before);
   EXPECT_LE(after, before + (1u << 20));
@@ -105,15 +130,18 @@ TEST(Limits, MapPastTheMemoryLimitIsLimitNotOutOfMemory) {
 }
 
 TEST(Limits, PrebuildAtCreateUsesTheDefaultLimit) {
-  AnalyticVolume v = sphereField(20, 20, 20, Vec3(1, 1, 1), Vec3(9.5, 9.5, 9.5), 6.0);
+  AnalyticVolume v =
+      sphereField(20, 20, 20, Vec3(1, 1, 1), Vec3(9.5, 9.5, 9.5), 6.0);
   VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
   ASSERT_TRUE(vol) << isc_last_error_message();
   VolumePtr plain = makeVolume(v);
   ASSERT_TRUE(plain);
-  EXPECT_GT(isc_volume_memory_bytes(vol.get()), isc_volume_memory_bytes(plain.get()))
+  EXPECT_GT(isc_volume_memory_bytes(vol.get()),
+            isc_volume_memory_bytes(plain.get()))
       << "PREBUILD builds the map at create";
   uint64_t value = 0;
-  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value), ISC_OK);
+  ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value),
+            ISC_OK);
   EXPECT_EQ(value, ISC_DEFAULT_MAX_MEMORY);
 }
 

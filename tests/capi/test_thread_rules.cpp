@@ -36,12 +36,14 @@ struct Job {
 
 bool sameBits(const Frame &a, const Frame &b) {
   return a.status == b.status && a.rgba == b.rgba &&
-         std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
+         std::memcmp(a.depth.data(), b.depth.data(),
+                     a.depth.size() * sizeof(float)) == 0;
 }
 
 Frame renderJob(isc_renderer *r, const isc_volume *vol, const Job &j) {
   Frame f;
-  if (isc_renderer_set_camera(r, &j.cam) != ISC_OK || setSurface(r, j.iso) != ISC_OK ||
+  if (isc_renderer_set_camera(r, &j.cam) != ISC_OK ||
+      setSurface(r, j.iso) != ISC_OK ||
       isc_renderer_set_int(r, ISC_PARAM_METHOD, j.method) != ISC_OK ||
       isc_renderer_set_int(r, ISC_PARAM_INTERSECT, j.mode) != ISC_OK ||
       isc_renderer_set_int(r, ISC_PARAM_MINMAX_NODE, j.node) != ISC_OK ||
@@ -60,7 +62,8 @@ std::vector<Job> makeJobs(const AnalyticVolume &v) {
   const int nodes[] = {8, 4, 6, 8};  // several maps, built lazily, concurrently
   for (int i = 0; i < 16; ++i) {
     Job j;
-    j.cam = orbitCamera(lo, hi, 23.0 * i, -30 + 7.0 * i, (i % 3) ? 30 : 0, double(kW) / kH);
+    j.cam = orbitCamera(lo, hi, 23.0 * i, -30 + 7.0 * i, (i % 3) ? 30 : 0,
+                        double(kW) / kH);
     j.method = (i % 4 == 3) ? ISC_METHOD_BRUTE : ISC_METHOD_MINMAX;
     j.mode = i % 4;
     j.node = nodes[i % 4];
@@ -85,7 +88,8 @@ TEST(ThreadRules, RenderersSharingOneVolumeOnDifferentThreads) {
       ASSERT_TRUE(r);
       expected.push_back(renderJob(r.get(), alone.get(), j));
       ASSERT_EQ(expected.back().status, ISC_OK) << expected.back().message;
-      EXPECT_GT(expected.back().stats.rays_hit, 20u) << "the surface should be in view";
+      EXPECT_GT(expected.back().stats.rays_hit, 20u)
+          << "the surface should be in view";
     }
   }
   // The shared volume: no map built yet, so the first frames of several
@@ -105,10 +109,13 @@ TEST(ThreadRules, RenderersSharingOneVolumeOnDifferentThreads) {
       while (!go.load()) std::this_thread::yield();
       for (int round = 0; round < 2; ++round)
         for (size_t k = 0; k < jobs.size(); ++k) {
-          const size_t i = (k + size_t(t) * 5) % jobs.size();  // different orders
+          const size_t i =
+              (k + size_t(t) * 5) % jobs.size();  // different orders
           const Frame f = renderJob(r.get(), vol.get(), jobs[i]);
-          if (f.status != ISC_OK) ++failures;
-          else if (!sameBits(f, expected[i])) ++mismatches;
+          if (f.status != ISC_OK)
+            ++failures;
+          else if (!sameBits(f, expected[i]))
+            ++mismatches;
           // Read-only volume queries and handle-free calls, concurrently.
           double lo, hi;
           if (isc_volume_value_range(vol.get(), &lo, &hi) != ISC_OK) ++failures;
@@ -116,14 +123,17 @@ TEST(ThreadRules, RenderersSharingOneVolumeOnDifferentThreads) {
           if (std::strlen(isc_status_string(ISC_ERROR_LIMIT)) == 0) ++failures;
           double mn, mx, def;
           int isFloat;
-          if (isc_param_bounds(ISC_PARAM_STEP, &mn, &mx, &def, &isFloat) != ISC_OK) ++failures;
+          if (isc_param_bounds(ISC_PARAM_STEP, &mn, &mx, &def, &isFloat) !=
+              ISC_OK)
+            ++failures;
         }
     });
   go = true;
   for (std::thread &th : threads) th.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_EQ(mismatches.load(), 0) << "frames rendered concurrently differ from the same frames "
-                                     "rendered alone";
+  EXPECT_EQ(mismatches.load(), 0)
+      << "frames rendered concurrently differ from the same frames "
+         "rendered alone";
 }
 
 TEST(ThreadRules, CreationErrorsArePerThread) {
@@ -137,8 +147,9 @@ TEST(ThreadRules, CreationErrorsArePerThread) {
     EXPECT_EQ(isc_last_status(), ISC_ERROR_INVALID_ARGUMENT);
     failed = true;
     while (!checked.load()) std::this_thread::yield();
-    EXPECT_EQ(isc_last_status(), ISC_ERROR_INVALID_ARGUMENT) << "the other thread's success "
-                                                                 "cleared this thread's error";
+    EXPECT_EQ(isc_last_status(), ISC_ERROR_INVALID_ARGUMENT)
+        << "the other thread's success "
+           "cleared this thread's error";
   });
   while (!failed.load()) std::this_thread::yield();
   std::thread good([&] {
@@ -157,7 +168,8 @@ TEST(ThreadRules, CreationErrorsArePerThread) {
 TEST(ThreadRules, RenderersOnDifferentThreadsDestroyedWhileOthersRender) {
   // Creating and destroying renderers (joining their workers) on some
   // threads while others render the same volume.
-  const AnalyticVolume v = sphereField(24, 24, 24, Vec3(1, 1, 1), Vec3(11.5, 11.7, 11.2), 8.0);
+  const AnalyticVolume v =
+      sphereField(24, 24, 24, Vec3(1, 1, 1), Vec3(11.5, 11.7, 11.2), 8.0);
   VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
   ASSERT_TRUE(vol);
   Vec3 lo, hi;
@@ -171,7 +183,8 @@ TEST(ThreadRules, RenderersOnDifferentThreadsDestroyedWhileOthersRender) {
         RendererPtr r(isc_renderer_create(24, 24));
         if (!r || isc_renderer_set_camera(r.get(), &cam) != ISC_OK ||
             setSurface(r.get(), 0.0) != ISC_OK ||
-            isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1 + (t + i) % 2) != ISC_OK) {
+            isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1 + (t + i) % 2) !=
+                ISC_OK) {
           ++failures;
           continue;
         }

@@ -14,7 +14,6 @@
  * intersection mode.
  */
 #include <gtest/gtest.h>
-
 #include <sys/mman.h>
 
 #include <algorithm>
@@ -33,12 +32,13 @@ using namespace isct;
 
 namespace {
 
-const int kModes[] = {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR, ISC_INTERSECT_SECANT,
-                      ISC_INTERSECT_EXACT};
+const int kModes[] = {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR,
+                      ISC_INTERSECT_SECANT, ISC_INTERSECT_EXACT};
 
 /** A volume of any voxel type over caller-owned bytes (zero-copy). */
-VolumePtr typedVolume(isc_voxel_type type, const void *data, int nx, int ny, int nz,
-                      const double spacing[3] = nullptr, const Mat4 *matrix = nullptr) {
+VolumePtr typedVolume(isc_voxel_type type, const void *data, int nx, int ny,
+                      int nz, const double spacing[3] = nullptr,
+                      const Mat4 *matrix = nullptr) {
   isc_volume_desc d;
   isc_volume_desc_init(&d);
   d.type = type;
@@ -55,7 +55,8 @@ VolumePtr typedVolume(isc_voxel_type type, const void *data, int nx, int ny, int
   return VolumePtr(isc_volume_create(&d));
 }
 
-RendererPtr makeRenderer(uint32_t w, uint32_t h, const isc_camera &cam, double iso) {
+RendererPtr makeRenderer(uint32_t w, uint32_t h, const isc_camera &cam,
+                         double iso) {
   RendererPtr r(isc_renderer_create(w, h));
   EXPECT_TRUE(r) << isc_last_error_message();
   if (!r) return r;
@@ -65,8 +66,8 @@ RendererPtr makeRenderer(uint32_t w, uint32_t h, const isc_camera &cam, double i
   return r;
 }
 
-Frame renderMode(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h, int method,
-                 int mode, int32_t depth_mode = ISC_DEPTH_EYE) {
+Frame renderMode(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h,
+                 int method, int mode, int32_t depth_mode = ISC_DEPTH_EYE) {
   EXPECT_EQ(isc_renderer_set_int(r, ISC_PARAM_METHOD, method), ISC_OK);
   EXPECT_EQ(isc_renderer_set_int(r, ISC_PARAM_INTERSECT, mode), ISC_OK);
   return renderFrame(r, vol, w, h, depth_mode);
@@ -79,7 +80,8 @@ int hitCount(const Frame &f) {
 }
 
 /** The render succeeded, no NaN, window z in [0,1], statistics add up. */
-void expectSane(const Frame &f, const std::string &what, int32_t depth_mode = ISC_DEPTH_EYE) {
+void expectSane(const Frame &f, const std::string &what,
+                int32_t depth_mode = ISC_DEPTH_EYE) {
   ASSERT_EQ(f.status, ISC_OK) << what << ": " << f.message;
   int nan = 0, outside = 0;
   uint64_t hits = 0;
@@ -95,7 +97,9 @@ void expectSane(const Frame &f, const std::string &what, int32_t depth_mode = IS
   }
   EXPECT_EQ(nan, 0) << what << ": NaN depths";
   EXPECT_EQ(outside, 0) << what << ": depths outside their range";
-  EXPECT_EQ(f.stats.rays_cast + f.stats.rays_ruled_out, uint64_t(f.width) * f.height) << what;
+  EXPECT_EQ(f.stats.rays_cast + f.stats.rays_ruled_out,
+            uint64_t(f.width) * f.height)
+      << what;
   if (depth_mode == ISC_DEPTH_EYE) {
     EXPECT_EQ(f.stats.rays_hit, hits) << what;
   }
@@ -103,13 +107,14 @@ void expectSane(const Frame &f, const std::string &what, int32_t depth_mode = IS
 
 bool sameBits(const Frame &a, const Frame &b) {
   return a.rgba == b.rgba && a.depth.size() == b.depth.size() &&
-         std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
+         std::memcmp(a.depth.data(), b.depth.data(),
+                     a.depth.size() * sizeof(float)) == 0;
 }
 
 /** Every mode with both methods: sane, and minmax == brute bit for bit.
  *  Returns the exact-mode minmax frame. */
-Frame checkMethods(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h,
-                   const std::string &what) {
+Frame checkMethods(isc_renderer *r, const isc_volume *vol, uint32_t w,
+                   uint32_t h, const std::string &what) {
   Frame exact;
   for (int mode : kModes) {
     const std::string m = what + ", " + intersectName(mode);
@@ -124,15 +129,19 @@ Frame checkMethods(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t 
 }
 
 /** ISC_INTERSECT_EXACT against the reference tracer: no violations. */
-CompareResult expectExactMatchesReference(const RefVolume &ref, const isc_camera &cam,
-                                          double iso, const Frame &exact,
-                                          const std::string &what, CompareOptions opt = {}) {
+CompareResult expectExactMatchesReference(const RefVolume &ref,
+                                          const isc_camera &cam, double iso,
+                                          const Frame &exact,
+                                          const std::string &what,
+                                          CompareOptions opt = {}) {
   ReferenceTracer tracer(ref);
-  CompareResult res = compareWithReference(tracer, refCamera(cam, int(exact.width), int(exact.height)),
-                                           iso, exact, opt);
+  CompareResult res = compareWithReference(
+      tracer, refCamera(cam, int(exact.width), int(exact.height)), iso, exact,
+      opt);
   std::printf("[extremes] %s: %s\n", what.c_str(), res.summary().c_str());
   EXPECT_EQ(res.violations(), 0) << what << ": " << res.summary();
-  for (const std::string &line : res.reports) ADD_FAILURE() << what << ": " << line;
+  for (const std::string &line : res.reports)
+    ADD_FAILURE() << what << ": " << line;
   return res;
 }
 
@@ -156,16 +165,19 @@ TEST(Extremes, IsovalueAtTheDataMinimumShowsNothing) {
   double lo, hi;
   ASSERT_EQ(isc_volume_value_range(vol.get(), &lo, &hi), ISC_OK);
   ASSERT_EQ(lo, 7.0);
-  const isc_camera cam = orbitCamera(Vec3(0, 0, 0), Vec3(11, 10, 9), 30, 20, 30, 1.0);
+  const isc_camera cam =
+      orbitCamera(Vec3(0, 0, 0), Vec3(11, 10, 9), 30, 20, 30, 1.0);
   RendererPtr r = makeRenderer(32, 32, cam, lo);
   ASSERT_TRUE(r);
   for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX})
     for (int mode : kModes) {
       Frame f = renderMode(r.get(), vol.get(), 32, 32, method, mode);
-      const std::string what = std::string("iso = min, ") + methodName(method) + ", " + intersectName(mode);
+      const std::string what = std::string("iso = min, ") + methodName(method) +
+                               ", " + intersectName(mode);
       expectSane(f, what);
       EXPECT_EQ(hitCount(f), 0) << what;
-      EXPECT_GT(f.stats.rays_cast, 300u) << what << ": the volume should be in view";
+      EXPECT_GT(f.stats.rays_cast, 300u)
+          << what << ": the volume should be in view";
     }
 }
 
@@ -184,8 +196,10 @@ TEST(Extremes, IsovalueAtTheDataMaximum) {
     RendererPtr r = makeRenderer(24, 24, cam, mx);
     ASSERT_TRUE(r);
     Frame exact = checkMethods(r.get(), vol.get(), 24, 24, "iso = max");
-    expectExactMatchesReference(v.toRef(), cam, mx, exact, "iso = max, az " + std::to_string(az));
-    EXPECT_LE(hitCount(exact), 4) << "a single peak voxel covers at most a few pixels";
+    expectExactMatchesReference(v.toRef(), cam, mx, exact,
+                                "iso = max, az " + std::to_string(az));
+    EXPECT_LE(hitCount(exact), 4)
+        << "a single peak voxel covers at most a few pixels";
   }
 }
 
@@ -197,25 +211,30 @@ TEST(Extremes, IsovalueEqualToStoredIntegerValues) {
     std::vector<int16_t> s16(v.data.size());
     std::vector<uint8_t> s8(v.data.size());
     for (size_t i = 0; i < v.data.size(); ++i) {
-      v.data[i] = std::round(v.data[i] * 20.0f + 100.0f);  // integers in [~0, 210]
+      v.data[i] =
+          std::round(v.data[i] * 20.0f + 100.0f);  // integers in [~0, 210]
       s16[i] = int16_t(v.data[i]);
       s8[i] = uint8_t(std::max(0.0f, v.data[i]));
       v.data[i] = type == ISC_VOXEL_UINT8 ? float(s8[i]) : float(s16[i]);
     }
-    VolumePtr vol = type == ISC_VOXEL_INT16 ? typedVolume(type, s16.data(), 16, 15, 14)
-                                            : typedVolume(type, s8.data(), 16, 15, 14);
+    VolumePtr vol = type == ISC_VOXEL_INT16
+                        ? typedVolume(type, s16.data(), 16, 15, 14)
+                        : typedVolume(type, s8.data(), 16, 15, 14);
     ASSERT_TRUE(vol) << isc_last_error_message();
     Vec3 lo, hi;
     v.worldBounds(&lo, &hi);
     for (double iso : {100.0, 140.0, 60.0}) {  // all occur in the data
-      ASSERT_NE(std::find(v.data.begin(), v.data.end(), float(iso)), v.data.end());
+      ASSERT_NE(std::find(v.data.begin(), v.data.end(), float(iso)),
+                v.data.end());
       const isc_camera cam = orbitCamera(lo, hi, 25, 15, 30, 1.0);
       RendererPtr r = makeRenderer(32, 32, cam, iso);
       ASSERT_TRUE(r);
-      const std::string what = std::string(type == ISC_VOXEL_INT16 ? "int16" : "uint8") +
-                               " iso = stored " + std::to_string(int(iso));
+      const std::string what =
+          std::string(type == ISC_VOXEL_INT16 ? "int16" : "uint8") +
+          " iso = stored " + std::to_string(int(iso));
       Frame exact = checkMethods(r.get(), vol.get(), 32, 32, what);
-      CompareResult res = expectExactMatchesReference(v.toRef(), cam, iso, exact, what);
+      CompareResult res =
+          expectExactMatchesReference(v.toRef(), cam, iso, exact, what);
       EXPECT_GT(res.ref_hits, 20) << what;
     }
   }
@@ -229,20 +248,22 @@ TEST(Extremes, PlateauExactlyAtTheIsovalue) {
   std::vector<uint8_t> vox(size_t(n) * n * n);
   for (int k = 0; k < n; ++k)
     for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) vox[size_t(i + n * (j + n * k))] = k < 4 ? 0 : (k <= 7 ? 100 : 200);
+      for (int i = 0; i < n; ++i)
+        vox[size_t(i + n * (j + n * k))] = k < 4 ? 0 : (k <= 7 ? 100 : 200);
   VolumePtr vol = typedVolume(ISC_VOXEL_UINT8, vox.data(), n, n, n);
   ASSERT_TRUE(vol);
   for (int side : {-1, +1}) {
     // Orthographic, looking along +z (side -1, from below) or -z.
     const double ez = side < 0 ? -10.0 : 21.0;
-    const isc_camera cam = ortho(Vec3(5.5, 5.5, ez), Vec3(5.5, 5.5, 5.5), Vec3(0, 1, 0), 5.0, 1.0,
-                                 0.5, 40.0);
+    const isc_camera cam = ortho(Vec3(5.5, 5.5, ez), Vec3(5.5, 5.5, 5.5),
+                                 Vec3(0, 1, 0), 5.0, 1.0, 0.5, 40.0);
     RendererPtr r = makeRenderer(16, 16, cam, 100.0);
     ASSERT_TRUE(r);
     const double planeDepth = std::fabs(ez - 4.0);
     for (int mode : kModes) {
-      const std::string what = std::string("plateau, from ") + (side < 0 ? "below" : "above") +
-                               ", " + intersectName(mode);
+      const std::string what = std::string("plateau, from ") +
+                               (side < 0 ? "below" : "above") + ", " +
+                               intersectName(mode);
       Frame f = renderMode(r.get(), vol.get(), 16, 16, ISC_METHOD_MINMAX, mode);
       expectSane(f, what);
       EXPECT_EQ(hitCount(f), 16 * 16) << what << ": every ray meets the plane";
@@ -260,14 +281,17 @@ TEST(Extremes, PlateauExactlyAtTheIsovalue) {
           at7 += std::fabs(d - (planeDepth - 3.0)) <= tol ? 1 : 0;
         }
         EXPECT_EQ(at4 + at7, 16 * 16) << what;
-        std::printf("[extremes] %s: %d rays at z = 4 (documented), %d at z = 7\n", what.c_str(),
-                    at4, at7);
+        std::printf(
+            "[extremes] %s: %d rays at z = 4 (documented), %d at z = 7\n",
+            what.c_str(), at4, at7);
         continue;
       }
       double worst = 0;
       for (float d : f.depth)
-        if (std::isfinite(d)) worst = std::max(worst, std::fabs(d - planeDepth));
-      EXPECT_LE(worst, tol) << what << ": depth of the plane z = 4 is " << planeDepth;
+        if (std::isfinite(d))
+          worst = std::max(worst, std::fabs(d - planeDepth));
+      EXPECT_LE(worst, tol)
+          << what << ": depth of the plane z = 4 is " << planeDepth;
     }
   }
 }
@@ -281,7 +305,8 @@ TEST(Extremes, NanAndInfVoxelsGiveNoNanAndMinmaxEqualsBrute) {
   // skipped, fuzz/corpus/traverse_diff/regress-nan-voxel-minmax-skip).
   AnalyticVolume v = ball(14, 14, 14, Vec3(6.5, 6.5, 6.5), 5.0);
   std::mt19937 rng(9);
-  const float specials[] = {std::numeric_limits<float>::quiet_NaN(), HUGE_VALF, -HUGE_VALF};
+  const float specials[] = {std::numeric_limits<float>::quiet_NaN(), HUGE_VALF,
+                            -HUGE_VALF};
   for (int n = 0; n < 60; ++n) v.data[rng() % v.data.size()] = specials[n % 3];
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol) << isc_last_error_message();
@@ -297,8 +322,8 @@ TEST(Extremes, NanAndInfVoxelsGiveNoNanAndMinmaxEqualsBrute) {
     ASSERT_TRUE(r);
     Frame exact = checkMethods(r.get(), vol.get(), 32, 32, "NaN/Inf voxels");
     EXPECT_GT(hitCount(exact), 50);
-    Frame wz = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_LINEAR,
-                          ISC_DEPTH_WINDOW_Z);
+    Frame wz = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX,
+                          ISC_INTERSECT_LINEAR, ISC_DEPTH_WINDOW_Z);
     expectSane(wz, "NaN/Inf voxels, window z", ISC_DEPTH_WINDOW_Z);
   }
   // One NaN voxel in a volume that is inside everywhere: brute sees a NaN
@@ -307,15 +332,18 @@ TEST(Extremes, NanAndInfVoxelsGiveNoNanAndMinmaxEqualsBrute) {
   inside[4 + 8 * (4 + 8 * 4)] = std::numeric_limits<float>::quiet_NaN();
   VolumePtr vin = typedVolume(ISC_VOXEL_FLOAT32, inside.data(), 8, 8, 8);
   ASSERT_TRUE(vin);
-  const isc_camera cam = lookAt(Vec3(3.5, 1.2, 3.5), Vec3(3.5, 6, 3.5), Vec3(0, 0, 1), 40, 1, 0.01, 100);
+  const isc_camera cam = lookAt(Vec3(3.5, 1.2, 3.5), Vec3(3.5, 6, 3.5),
+                                Vec3(0, 0, 1), 40, 1, 0.01, 100);
   RendererPtr r = makeRenderer(16, 16, cam, 0.5);
   ASSERT_TRUE(r);
-  for (int mode : {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR, ISC_INTERSECT_SECANT}) {
+  for (int mode :
+       {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR, ISC_INTERSECT_SECANT}) {
     Frame a = renderMode(r.get(), vin.get(), 16, 16, ISC_METHOD_MINMAX, mode);
     Frame b = renderMode(r.get(), vin.get(), 16, 16, ISC_METHOD_BRUTE, mode);
     expectSane(a, "one NaN voxel");
     EXPECT_GT(hitCount(b), 0) << "brute sees the NaN cells as outside";
-    EXPECT_TRUE(sameBits(a, b)) << intersectName(mode) << ": minmax skipped the NaN node";
+    EXPECT_TRUE(sameBits(a, b))
+        << intersectName(mode) << ": minmax skipped the NaN node";
   }
 }
 
@@ -325,7 +353,8 @@ TEST(Extremes, DenormalVoxels) {
   AnalyticVolume v = ball(14, 14, 14, Vec3(6.3, 6.6, 6.4), 5.0);
   for (float &x : v.data) x *= 1e-39f;
   int denormals = 0;
-  for (float x : v.data) denormals += std::fpclassify(x) == FP_SUBNORMAL ? 1 : 0;
+  for (float x : v.data)
+    denormals += std::fpclassify(x) == FP_SUBNORMAL ? 1 : 0;
   ASSERT_GT(denormals, int(v.data.size()) / 2);
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol);
@@ -335,7 +364,8 @@ TEST(Extremes, DenormalVoxels) {
   RendererPtr r = makeRenderer(32, 32, cam, 0.0);
   ASSERT_TRUE(r);
   Frame exact = checkMethods(r.get(), vol.get(), 32, 32, "denormals");
-  CompareResult res = expectExactMatchesReference(v.toRef(), cam, 0.0, exact, "denormals");
+  CompareResult res =
+      expectExactMatchesReference(v.toRef(), cam, 0.0, exact, "denormals");
   EXPECT_GT(res.ref_hits, 100);
 }
 
@@ -347,10 +377,12 @@ TEST(Extremes, DimsOneAndTwoAlongAnAxis) {
   // 1 voxel make the box flat (zero volume): rays may or may not touch it,
   // but everything stays sane and minmax == brute. With 2 or more voxels
   // on every axis exact matches the reference.
-  const int shapes[][3] = {{1, 8, 8}, {2, 8, 8}, {8, 1, 8}, {8, 8, 2}, {1, 1, 8},
-                           {1, 1, 1}, {2, 2, 2}, {2, 1, 2}, {8, 2, 1}};
+  const int shapes[][3] = {{1, 8, 8}, {2, 8, 8}, {8, 1, 8},
+                           {8, 8, 2}, {1, 1, 8}, {1, 1, 1},
+                           {2, 2, 2}, {2, 1, 2}, {8, 2, 1}};
   for (const auto &s : shapes) {
-    const std::string what = std::to_string(s[0]) + "x" + std::to_string(s[1]) + "x" + std::to_string(s[2]);
+    const std::string what = std::to_string(s[0]) + "x" + std::to_string(s[1]) +
+                             "x" + std::to_string(s[2]);
     AnalyticVolume v = linearField(s[0], s[1], s[2], Vec3(-1, 2, -3), 0.0, 0.0);
     v.iso = 0.5 * (-1 * (s[0] - 1) + 2 * (s[1] - 1) - 3 * (s[2] - 1)) + 0.25;
     VolumePtr vol = makeVolume(v);
@@ -364,7 +396,8 @@ TEST(Extremes, DimsOneAndTwoAlongAnAxis) {
       ASSERT_TRUE(r);
       Frame exact = checkMethods(r.get(), vol.get(), 20, 20, what);
       if (s[0] >= 2 && s[1] >= 2 && s[2] >= 2) {
-        CompareResult res = expectExactMatchesReference(v.toRef(), cam, v.iso, exact, what);
+        CompareResult res =
+            expectExactMatchesReference(v.toRef(), cam, v.iso, exact, what);
         EXPECT_GT(res.ref_hits, 10) << what << ": the plane should be in view";
       }
     }
@@ -382,7 +415,8 @@ TEST(Extremes, MoreThan2To31VoxelsAreAddressedCorrectly) {
   const size_t bytes = size_t(nx * ny * nz * 2);
   void *mem = mmap(nullptr, bytes, PROT_READ | PROT_WRITE,
                    MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
-  if (mem == MAP_FAILED) GTEST_SKIP() << "cannot reserve 8 GiB of address space";
+  if (mem == MAP_FAILED)
+    GTEST_SKIP() << "cannot reserve 8 GiB of address space";
   uint16_t *vox = static_cast<uint16_t *>(mem);
   const uint64_t x0 = nx - 60, y0 = ny - 60;
   for (uint64_t j = y0; j < y0 + 40; ++j)
@@ -395,7 +429,8 @@ TEST(Extremes, MoreThan2To31VoxelsAreAddressedCorrectly) {
   EXPECT_EQ(hi, 1000.0);
   // 32 x 32 pixels over a 64 x 64 voxel window around the square.
   const double cx = double(x0) + 20, cy = double(y0) + 20;
-  const isc_camera cam = ortho(Vec3(cx, cy, -10), Vec3(cx, cy, 0.5), Vec3(0, 1, 0), 32.0, 1.0, 1.0, 20.0);
+  const isc_camera cam = ortho(Vec3(cx, cy, -10), Vec3(cx, cy, 0.5),
+                               Vec3(0, 1, 0), 32.0, 1.0, 1.0, 20.0);
   RendererPtr r = makeRenderer(32, 32, cam, 500.0);
   ASSERT_TRUE(r);
   // Brute force only: the min-max map of 2^32 voxels would take a while.
@@ -408,7 +443,8 @@ TEST(Extremes, MoreThan2To31VoxelsAreAddressedCorrectly) {
       for (uint32_t x = 0; x < 32; ++x) {
         // Pixel centre in world (= index) coordinates; rows are top-down.
         // Looking +z with +y up, screen right is world -x.
-        const double px = cx + 32 - (x + 0.5) * 2, py = cy + 32 - (row + 0.5) * 2;
+        const double px = cx + 32 - (x + 0.5) * 2,
+                     py = cy + 32 - (row + 0.5) * 2;
         const bool inside = px > double(x0) + 0.5 && px < double(x0) + 38.5 &&
                             py > double(y0) + 0.5 && py < double(y0) + 38.5;
         const bool outside = px < double(x0) - 1.5 || px > double(x0) + 40.5 ||
@@ -431,9 +467,10 @@ TEST(Extremes, MoreThan2To31VoxelsAreAddressedCorrectly) {
 
 // --- geometry ---------------------------------------------------------------
 
-void checkSphereScene(const AnalyticVolume &v, const std::vector<isc_camera> &cams, uint32_t w,
-                      uint32_t h, const std::string &what, CompareOptions opt = {},
-                      int minRefHits = 50) {
+void checkSphereScene(const AnalyticVolume &v,
+                      const std::vector<isc_camera> &cams, uint32_t w,
+                      uint32_t h, const std::string &what,
+                      CompareOptions opt = {}, int minRefHits = 50) {
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol) << what << ": " << isc_last_error_message();
   int ci = 0;
@@ -442,21 +479,25 @@ void checkSphereScene(const AnalyticVolume &v, const std::vector<isc_camera> &ca
     RendererPtr r = makeRenderer(w, h, cam, v.iso);
     ASSERT_TRUE(r);
     Frame exact = checkMethods(r.get(), vol.get(), w, h, wc);
-    CompareResult res = expectExactMatchesReference(v.toRef(), cam, v.iso, exact, wc, opt);
-    EXPECT_GE(res.ref_hits, minRefHits) << wc << ": the surface should be in view";
+    CompareResult res =
+        expectExactMatchesReference(v.toRef(), cam, v.iso, exact, wc, opt);
+    EXPECT_GE(res.ref_hits, minRefHits)
+        << wc << ": the surface should be in view";
   }
 }
 
 std::vector<isc_camera> orbitCams(const AnalyticVolume &v) {
   Vec3 lo, hi;
   v.worldBounds(&lo, &hi);
-  return {orbitCamera(lo, hi, 30, 20, 30, 1.0), orbitCamera(lo, hi, 200, -40, 0, 1.0)};
+  return {orbitCamera(lo, hi, 30, 20, 30, 1.0),
+          orbitCamera(lo, hi, 200, -40, 0, 1.0)};
 }
 
 TEST(Extremes, TinyAndHugeSpacing) {
   for (double s : {1e-6, 1e6}) {
     const Vec3 sp(s, 1.3 * s, 0.8 * s);
-    AnalyticVolume v = sphereField(16, 14, 18, sp, Vec3(7.2 * sp.x, 6.4 * sp.y, 8.7 * sp.z), 5.5 * s);
+    AnalyticVolume v = sphereField(
+        16, 14, 18, sp, Vec3(7.2 * sp.x, 6.4 * sp.y, 8.7 * sp.z), 5.5 * s);
     checkSphereScene(v, orbitCams(v), 32, 32, "spacing " + std::to_string(s));
   }
 }
@@ -470,15 +511,17 @@ TEST(Extremes, ShearedAndMirroredMatrices) {
   mirror(0, 0) = -1.2;  // negative determinant
   mirror(2, 2) = 0.9;
   mirror(0, 3) = 20.0;
-  for (const auto &m : {std::make_pair(shear, "sheared"), std::make_pair(mirror, "mirrored")}) {
+  for (const auto &m :
+       {std::make_pair(shear, "sheared"), std::make_pair(mirror, "mirrored")}) {
     // A ball in index space around (7.4, 6.6, 7.9), sampled through M.
     Mat4 inv;
     ASSERT_TRUE(invert(m.first, &inv));
     const Mat4 world = m.first;
-    AnalyticVolume v = sampleWorld(m.second, 16, 15, 17, world, true, [&](Vec3 p) {
-      const Vec3 q = transformPoint(inv, p);
-      return 5.5 - length(q - Vec3(7.4, 6.6, 7.9));
-    });
+    AnalyticVolume v =
+        sampleWorld(m.second, 16, 15, 17, world, true, [&](Vec3 p) {
+          const Vec3 q = transformPoint(inv, p);
+          return 5.5 - length(q - Vec3(7.4, 6.6, 7.9));
+        });
     v.iso = 0.0;
     checkSphereScene(v, orbitCams(v), 32, 32, m.second);
   }
@@ -491,8 +534,8 @@ TEST(Extremes, AxisAlignedRaysThroughCellEdgesAndCorners) {
   AnalyticVolume v = ball(11, 11, 11, Vec3(5.2, 4.9, 5.1), 4.3);
   const Vec3 c(5, 5, 5);
   std::vector<isc_camera> cams;
-  const Vec3 dirs[] = {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0),
-                       Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)};
+  const Vec3 dirs[] = {Vec3(1, 0, 0),  Vec3(-1, 0, 0), Vec3(0, 1, 0),
+                       Vec3(0, -1, 0), Vec3(0, 0, 1),  Vec3(0, 0, -1)};
   for (const Vec3 &d : dirs) {
     const Vec3 up = std::fabs(d.z) > 0 ? Vec3(0, 1, 0) : Vec3(0, 0, 1);
     // 11 pixels across 11 voxels: pixel k's centre at coordinate k.
@@ -502,14 +545,18 @@ TEST(Extremes, AxisAlignedRaysThroughCellEdgesAndCorners) {
 }
 
 TEST(Extremes, CameraInsideOnTheBoundaryAndFarAway) {
-  AnalyticVolume v = shellField(20, 20, 20, Vec3(1, 1, 1), Vec3(9.6, 9.4, 9.5), 6.0, 2.0);
+  AnalyticVolume v =
+      shellField(20, 20, 20, Vec3(1, 1, 1), Vec3(9.6, 9.4, 9.5), 6.0, 2.0);
   std::vector<isc_camera> cams = {
       // Inside the volume (in the empty middle of the shell), looking out.
-      lookAt(Vec3(9.5, 9.5, 9.5), Vec3(15, 11, 10), Vec3(0, 0, 1), 70, 1.0, 0.01, 100),
+      lookAt(Vec3(9.5, 9.5, 9.5), Vec3(15, 11, 10), Vec3(0, 0, 1), 70, 1.0,
+             0.01, 100),
       // On the boundary face x = 0, looking in.
-      lookAt(Vec3(0, 9.5, 9.5), Vec3(10, 9.5, 9.5), Vec3(0, 0, 1), 60, 1.0, 1e-3, 100),
+      lookAt(Vec3(0, 9.5, 9.5), Vec3(10, 9.5, 9.5), Vec3(0, 0, 1), 60, 1.0,
+             1e-3, 100),
       // On a corner.
-      lookAt(Vec3(0, 0, 0), Vec3(9.5, 9.5, 9.5), Vec3(0, 0, 1), 50, 1.0, 1e-3, 100),
+      lookAt(Vec3(0, 0, 0), Vec3(9.5, 9.5, 9.5), Vec3(0, 0, 1), 50, 1.0, 1e-3,
+             100),
   };
   checkSphereScene(v, cams, 32, 32, "camera inside/boundary");
   // 1e6 volume diagonals away, with a field of view that just frames it:
@@ -518,7 +565,8 @@ TEST(Extremes, CameraInsideOnTheBoundaryAndFarAway) {
   const double diag = std::sqrt(3.0) * 19.0, dist = 1e6 * diag;
   const Vec3 c(9.5, 9.5, 9.5), dir = normalize(Vec3(0.3, -1, 0.4));
   const double fov = 2.0 * std::atan(0.6 * diag / dist) * 180.0 / M_PI;
-  std::vector<isc_camera> far = {lookAt(c + dist * dir, c, Vec3(0, 0, 1), fov, 1.0, dist - diag, dist + diag)};
+  std::vector<isc_camera> far = {lookAt(c + dist * dir, c, Vec3(0, 0, 1), fov,
+                                        1.0, dist - diag, dist + diag)};
   CompareOptions opt;
   opt.depth_tol = 1e-3 + dist * 6e-8;
   checkSphereScene(v, far, 32, 32, "camera 1e6 diagonals away", opt);
@@ -539,9 +587,10 @@ TEST(Extremes, NearFarRatioOneInAMillion) {
   VolumePtr vol = makeVolume(v);
   RendererPtr r = makeRenderer(32, 32, cam, v.iso);
   ASSERT_TRUE(r);
-  Frame eyeF = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
-  Frame wz = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT,
-                        ISC_DEPTH_WINDOW_Z);
+  Frame eyeF = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX,
+                          ISC_INTERSECT_EXACT);
+  Frame wz = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX,
+                        ISC_INTERSECT_EXACT, ISC_DEPTH_WINDOW_Z);
   expectSane(wz, "near/far 1e-6, window z", ISC_DEPTH_WINDOW_Z);
   int lost = 0, disorder = 0;
   for (size_t i = 0; i < eyeF.depth.size(); ++i) {
@@ -551,7 +600,8 @@ TEST(Extremes, NearFarRatioOneInAMillion) {
     }
     lost += wz.depth[i] >= 1.0f ? 1 : 0;
     for (size_t j = 0; j < i; ++j)
-      if (std::isfinite(eyeF.depth[j]) && eyeF.depth[j] < eyeF.depth[i] && wz.depth[j] > wz.depth[i])
+      if (std::isfinite(eyeF.depth[j]) && eyeF.depth[j] < eyeF.depth[i] &&
+          wz.depth[j] > wz.depth[i])
         ++disorder;
   }
   EXPECT_EQ(lost, 0) << "hits whose window z rounded to 1.0";
@@ -581,7 +631,8 @@ TEST(Extremes, OneByOneAnd4096By4096Viewports) {
   // matches the reference.
   RendererPtr r = makeRenderer(4096, 4096, cam, v.iso);
   ASSERT_TRUE(r);
-  Frame f = renderMode(r.get(), vol.get(), 4096, 4096, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
+  Frame f = renderMode(r.get(), vol.get(), 4096, 4096, ISC_METHOD_MINMAX,
+                       ISC_INTERSECT_EXACT);
   expectSane(f, "4096x4096");
   const RefCamera rc = refCamera(cam, 4096, 4096);
   int checked = 0, bad = 0, hits = 0;
@@ -617,28 +668,35 @@ TEST(Extremes, SixteenAndCoincidentIsosurfaces) {
   const isc_camera cam = orbitCams(v)[0];
   RendererPtr r = makeRenderer(24, 24, cam, v.iso);
   ASSERT_TRUE(r);
-  const Frame one = renderMode(r.get(), vol.get(), 24, 24, ISC_METHOD_MINMAX, ISC_INTERSECT_LINEAR);
+  const Frame one = renderMode(r.get(), vol.get(), 24, 24, ISC_METHOD_MINMAX,
+                               ISC_INTERSECT_LINEAR);
   expectSane(one, "one surface");
   isc_isosurface s[17];
-  for (int i = 0; i < 17; ++i) s[i] = {float(-4.0 + 0.5 * i), {0.9f, 0.8f, 0.7f, 0.5f}};
-  EXPECT_EQ(isc_renderer_set_isosurfaces(r.get(), s, 17), ISC_ERROR_INVALID_ARGUMENT);
+  for (int i = 0; i < 17; ++i)
+    s[i] = {float(-4.0 + 0.5 * i), {0.9f, 0.8f, 0.7f, 0.5f}};
+  EXPECT_EQ(isc_renderer_set_isosurfaces(r.get(), s, 17),
+            ISC_ERROR_INVALID_ARGUMENT);
   isc_status st = isc_renderer_set_isosurfaces(r.get(), s, 16);
-  ASSERT_TRUE(st == ISC_OK || st == ISC_ERROR_UNSUPPORTED) << isc_status_string(st);
+  ASSERT_TRUE(st == ISC_OK || st == ISC_ERROR_UNSUPPORTED)
+      << isc_status_string(st);
   Frame sixteen = renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE);
   expectSane(sixteen, "16 surfaces");
   if (st == ISC_ERROR_UNSUPPORTED) {
     EXPECT_NE(std::string(isc_renderer_error_message(r.get())), "");
-    EXPECT_TRUE(sameBits(sixteen, one)) << "a refused set_isosurfaces changed the renderer";
+    EXPECT_TRUE(sameBits(sixteen, one))
+        << "a refused set_isosurfaces changed the renderer";
   }
   const isc_isosurface twin[2] = {{float(v.iso), {0.9f, 0.85f, 0.8f, 1.0f}},
                                   {float(v.iso), {0.9f, 0.85f, 0.8f, 1.0f}}};
   st = isc_renderer_set_isosurfaces(r.get(), twin, 2);
-  ASSERT_TRUE(st == ISC_OK || st == ISC_ERROR_UNSUPPORTED) << isc_status_string(st);
+  ASSERT_TRUE(st == ISC_OK || st == ISC_ERROR_UNSUPPORTED)
+      << isc_status_string(st);
   Frame two = renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE);
   expectSane(two, "coincident surfaces");
   if (st == ISC_OK) {
     ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
-    EXPECT_TRUE(sameBits(two, renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE)));
+    EXPECT_TRUE(
+        sameBits(two, renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE)));
   }
 }
 
@@ -655,14 +713,17 @@ TEST(Extremes, ZeroGradientFallsBackToFacingTheViewer) {
     for (int i = 0; i < n; ++i) vox[size_t(i + n * (j + n * 3))] = 100;
   VolumePtr vol = typedVolume(ISC_VOXEL_UINT8, vox.data(), n, n, n);
   ASSERT_TRUE(vol);
-  const isc_camera cam = ortho(Vec3(3.5, 3.5, -10), Vec3(3.5, 3.5, 3), Vec3(0, 1, 0), 3.0, 1.0, 1.0, 30.0);
+  const isc_camera cam = ortho(Vec3(3.5, 3.5, -10), Vec3(3.5, 3.5, 3),
+                               Vec3(0, 1, 0), 3.0, 1.0, 1.0, 30.0);
   RendererPtr r = makeRenderer(8, 8, cam, 100.0);
   ASSERT_TRUE(r);
   const float bg[4] = {0, 0, 0, 0};
   ASSERT_EQ(isc_renderer_set_background(r.get(), bg), ISC_OK);
   for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX}) {
-    Frame f = renderMode(r.get(), vol.get(), 8, 8, method, ISC_INTERSECT_SAMPLE);
-    const std::string what = std::string("zero gradient, ") + methodName(method);
+    Frame f =
+        renderMode(r.get(), vol.get(), 8, 8, method, ISC_INTERSECT_SAMPLE);
+    const std::string what =
+        std::string("zero gradient, ") + methodName(method);
     expectSane(f, what);
     ASSERT_EQ(hitCount(f), 64) << what << ": every ray samples z = 3";
     for (size_t p = 0; p < 64; ++p) {
