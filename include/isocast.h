@@ -358,8 +358,9 @@ typedef struct isc_camera {
  * \param aspect width / height, > 0.
  * \param z_near, z_far clip distances, 0 < z_near < z_far.
  * \return ISC_ERROR_INVALID_ARGUMENT for NULL pointers, non-finite values,
- *   eye == center, up parallel to the view direction, or bad fovy, aspect,
- *   near or far; *camera is then left unchanged. Thread-safe. Since v0.1.
+ *   eye == center, up parallel to the view direction, bad fovy, aspect,
+ *   near or far, or values so large or small that the matrices would not
+ *   be finite; *camera is then left unchanged. Thread-safe. Since v0.1.
  */
 ISC_API isc_status isc_camera_look_at(isc_camera *camera, const double eye[3],
                                       const double center[3],

@@ -40,6 +40,14 @@ glm::dmat4 lookAt(const double e[3], const double c[3], const double u[3]) {
 }
 
 void store(isc_camera& cam, const glm::dmat4& view, const glm::dmat4& proj) {
+  // Finite inputs can still overflow (eye at 1e300, near*far past 1e308,
+  // a half height of 1e-320): refuse rather than hand back inf or NaN.
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(view[c][r]) || !std::isfinite(proj[c][r]))
+        fail(ISC_ERROR_INVALID_ARGUMENT,
+             "the camera's matrices overflow (eye, center, near/far or size "
+             "too large or too small)");
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r) {
       cam.view[c * 4 + r] = view[c][r];
@@ -80,9 +88,11 @@ void lookAtOrtho(isc_camera& camera, const double eye[3],
   if (!(aspect > 0.0) || !std::isfinite(aspect))
     fail(ISC_ERROR_INVALID_ARGUMENT, "aspect = %g must be finite and > 0",
          aspect);
-  if (!std::isfinite(zNear) || !std::isfinite(zFar) || !(zNear < zFar))
+  if (!std::isfinite(zNear) || !std::isfinite(zFar) || !(zNear < zFar) ||
+      !std::isfinite(zFar - zNear))
     fail(ISC_ERROR_INVALID_ARGUMENT,
-         "near/far = %g/%g: need near < far, finite", zNear, zFar);
+         "near/far = %g/%g: need near < far, finite (and far - near finite)",
+         zNear, zFar);
   const glm::dmat4 view = lookAt(eye, center, up);
   const double hw = halfHeight * aspect;
   glm::dmat4 p(1.0);

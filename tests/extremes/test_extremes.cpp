@@ -736,4 +736,24 @@ TEST(Extremes, ZeroGradientFallsBackToFacingTheViewer) {
   }
 }
 
+TEST(Extremes, CameraHelpersRefuseInputsThatOverflow) {
+  // Finite arguments whose matrices would not be (found by
+  // fuzz_capi_sequence: regress-camera-helper-overflow): INVALID_ARGUMENT,
+  // *camera unchanged, never inf or NaN matrices.
+  const double o[3] = {0, 0, 0}, up[3] = {0, 0, 1}, far[3] = {1e300, 1e300, 0};
+  const double eye[3] = {0, -10, 0}, tiny[3] = {1e-310, 0, 0};
+  isc_camera cam, before;
+  std::memset(&cam, 0x3c, sizeof cam);
+  before = cam;
+  EXPECT_EQ(isc_camera_look_at(&cam, far, o, up, 30, 1, 1, 10), ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_camera_look_at(&cam, eye, o, up, 30, 1, 1e200, 1e300), ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_camera_ortho(&cam, eye, o, up, 1e-320, 1, 1, 10), ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_camera_ortho(&cam, eye, o, up, 1, 1, -1.7e308, 1.7e308), ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(isc_camera_look_at(&cam, tiny, o, up, 30, 1, 1, 10), ISC_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(std::memcmp(&cam, &before, sizeof cam), 0) << "a refused call wrote *camera";
+  // Large but representable stays accepted.
+  ASSERT_EQ(isc_camera_look_at(&cam, eye, o, up, 30, 1, 1e-6, 1e6), ISC_OK);
+  for (int i = 0; i < 16; ++i) EXPECT_TRUE(std::isfinite(cam.view[i]) && std::isfinite(cam.projection[i]));
+}
+
 }  // namespace
