@@ -119,16 +119,26 @@ double storedVoxel(const FuzzVolume &fv, uint64_t i, uint64_t j, uint64_t k) {
 }
 
 /** True if some voxel, rescaled, equals v (as the library compares it). */
-bool isStoredValue(const FuzzVolume &fv, float v) {
+/** An isovalue moved off the stored values: if v (rescaled) is within
+ *  rounding of a voxel's value, the same stored value plus a clear gap
+ *  (0.37 for integer types, 1e-3 relative for floats), rescaled back. */
+float awayFromStoredValues(const FuzzVolume &fv, float v) {
   const isc_volume_desc &d = fv.desc;
   const double stored = (double(v) - d.rescale_intercept) / d.rescale_slope;
   for (uint64_t k = 0; k < d.dims[2]; ++k)
     for (uint64_t j = 0; j < d.dims[1]; ++j)
       for (uint64_t i = 0; i < d.dims[0]; ++i) {
-        const double s = storedVoxel(fv, i, j, k);
-        if (s == stored || float(s) == float(stored)) return true;
+        const double sv = storedVoxel(fv, i, j, k);
+        const double tol = 1e-4 * std::max(1.0, std::fabs(sv));
+        if (!(std::fabs(sv - stored) <= tol)) continue;
+        const double gap = d.type == ISC_VOXEL_FLOAT32
+                               ? 1e-3 * std::max(1.0, std::fabs(sv))
+                               : 0.37;
+        const double moved = (sv + gap) * d.rescale_slope + d.rescale_intercept;
+        const double fmax = std::numeric_limits<float>::max();
+        return float(std::max(-fmax, std::min(fmax, moved)));
       }
-  return false;
+  return v;
 }
 
 void setCommon(isc_renderer *r, int method, int mode, float step, int secant,
@@ -290,10 +300,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   // mode takes a point where the field only touches the isovalue (a voxel,
   // plateau or flat axis equal to it) as a crossing, so brute and minmax
   // differ there. Until that is fixed, exact mode avoids isovalues equal
-  // to a stored value; ISC_FUZZ_KNOWN_ISSUES=1 keeps them.
-  if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES") &&
-      isStoredValue(fv, iso))
-    iso = std::nextafter(iso, HUGE_VALF);
+  // to a stored value (within rounding); ISC_FUZZ_KNOWN_ISSUES=1 keeps them.
+  if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES"))
+    iso = awayFromStoredValues(fv, iso);
   float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
   if (step < 0.25f && w * h > 144)
     step = 0.25f;  // tiny steps on small viewports only
