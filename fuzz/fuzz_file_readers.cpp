@@ -22,6 +22,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -44,19 +45,31 @@ void checkMessage(const iscli::Error &e) {
   ISC_FUZZ_CHECK(m.find('\n') == std::string::npos, m.c_str());
 }
 
-/** A per-process scratch directory for the file readers. */
-const std::string &scratchDir() {
-  static std::string dir = [] {
-    const char *tmp = std::getenv("TMPDIR");
-    std::string templ =
-        std::string(tmp && *tmp ? tmp : "/tmp") + "/isc_fuzz_XXXXXX";
-    std::vector<char> buf(templ.begin(), templ.end());
-    buf.push_back('\0');
-    if (!mkdtemp(buf.data())) fail("mkdtemp failed");
-    return std::string(buf.data());
-  }();
-  return dir;
+// The scratch directory's path; a plain array so that it outlives every
+// static destructor (removeScratch runs at exit).
+char gScratch[4096];
+
+/** Removes the scratch files and directory at exit. */
+void removeScratch() {
+  for (const char *name :
+       {"v.raw", "v.raw.gz", "i.png", "d.pfm", "rt.pfm", "rt.png"})
+    std::remove((std::string(gScratch) + "/" + name).c_str());
+  rmdir(gScratch);
 }
+
+/** A per-process scratch directory for the file readers. */
+const char *scratchDirPath() {
+  if (!gScratch[0]) {
+    const char *tmp = std::getenv("TMPDIR");
+    std::snprintf(gScratch, sizeof gScratch, "%s/isc_fuzz_XXXXXX",
+                  tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(gScratch)) fail("mkdtemp failed");
+    std::atexit(removeScratch);
+  }
+  return gScratch;
+}
+
+std::string scratchDir() { return scratchDirPath(); }
 
 std::string writeScratch(const char *name, const uint8_t *data, size_t size) {
   const std::string path = scratchDir() + "/" + name;
