@@ -55,13 +55,25 @@
  * failures leave theirs in per-thread state read by isc_last_status() and
  * isc_last_error_message(). No C++ exception ever leaves the library.
  *
- * Thread safety: a volume is immutable after creation and may be used by
- * any number of renderers on any number of threads at once. A renderer may
- * be driven by one thread at a time (calls on different renderers may run
- * concurrently). Each renderer owns its worker threads; they are created when
- * the thread count is set (or at the first render) and never per frame.
- * Functions without a handle (version, status strings, camera helpers, the
- * _init functions) may be called from any thread at any time.
+ * Thread safety (tested by tests/capi/test_thread_rules.cpp, also under
+ * ThreadSanitizer: make tsan-test):
+ *  - A volume is immutable after creation and may be used by any number of
+ *    renderers on any number of threads at once: renders, value_range,
+ *    memory_bytes and set/get_limit may all run concurrently on it. Maps
+ *    built lazily for it are built once, whichever render asks first.
+ *  - A renderer may be driven by one thread at a time; calls on different
+ *    renderers may run concurrently.
+ *  - isc_volume_destroy() and isc_renderer_destroy() must not run while
+ *    another call uses the same handle (for a volume: while any renderer
+ *    renders it).
+ *  - A handle's error message belongs to that handle: read it on the
+ *    thread driving the handle. isc_last_status() and
+ *    isc_last_error_message() are per thread.
+ *  - Each renderer owns its worker threads; they are created when the
+ *    thread count is set (or at the first render) and never per frame.
+ *  - Functions without a handle (version, status strings, feature and
+ *    parameter queries, camera helpers, the _init functions) may be called
+ *    from any thread at any time.
  */
 #ifndef ISOCAST_H
 #define ISOCAST_H
@@ -177,6 +189,9 @@ ISC_API const char *isc_last_error_message(void);
 #define ISC_MAX_ISOSURFACES 16u
 /** Default cap on the voxels of one volume (isc_volume_desc.max_voxels). */
 #define ISC_DEFAULT_MAX_VOXELS (1ull << 34)
+/** Default cap on the bytes the library may hold for one volume
+ *  (ISC_LIMIT_MAX_MEMORY): 64 GiB. Since v0.2. */
+#define ISC_DEFAULT_MAX_MEMORY (1ull << 36)
 
 /* ======================================================================== */
 /*  Volume                                                                  */
@@ -287,6 +302,37 @@ ISC_API isc_status isc_volume_value_range(const isc_volume *volume,
                                           double *min_value,
                                           double *max_value);
 
+/** \brief Limits of one volume (isc_volume_set_limit()). Explicit values,
+ *         never renumbered. Since v0.2. */
+typedef enum isc_limit {
+  /** Bytes the library may hold for the volume, as isc_volume_memory_bytes()
+   *  counts them, including what building a structure needs at its peak
+   *  (estimated from above): a min-max map (or, later, a bricked copy) that
+   *  would pass it is not built, and the render that needs it fails with
+   *  ISC_ERROR_LIMIT instead of ISC_ERROR_OUT_OF_MEMORY. Structures built
+   *  before the limit was lowered are kept. Default ISC_DEFAULT_MAX_MEMORY.
+   *  The copy made by ISC_VOLUME_COPY is bounded by max_voxels instead
+   *  (it is made at create, before any limit can be set). */
+  ISC_LIMIT_MAX_MEMORY = 1
+} isc_limit;
+
+/**
+ * \brief Sets a limit of the volume. value 0 restores the default. May be
+ *        called while renderers use the volume (later builds see it).
+ * \return ISC_ERROR_INVALID_ARGUMENT for a NULL volume or an unknown limit
+ *   (the volume keeps its limits). Thread-safe. Since v0.2.
+ */
+ISC_API isc_status isc_volume_set_limit(isc_volume *volume, isc_limit limit,
+                                        uint64_t value);
+
+/**
+ * \brief Reads a limit of the volume into *value.
+ * \return ISC_ERROR_INVALID_ARGUMENT for a NULL pointer or an unknown limit
+ *   (*value is then unchanged). Thread-safe. Since v0.2.
+ */
+ISC_API isc_status isc_volume_get_limit(const isc_volume *volume,
+                                        isc_limit limit, uint64_t *value);
+
 /**
  * \brief The message of the volume's last error ("" if none). Owned by the
  *        volume; valid until its next failing call. NULL volume gives "".
@@ -312,8 +358,9 @@ typedef struct isc_camera {
  * \param aspect width / height, > 0.
  * \param z_near, z_far clip distances, 0 < z_near < z_far.
  * \return ISC_ERROR_INVALID_ARGUMENT for NULL pointers, non-finite values,
- *   eye == center, up parallel to the view direction, or bad fovy, aspect,
- *   near or far; *camera is then left unchanged. Thread-safe. Since v0.1.
+ *   eye == center, up parallel to the view direction, bad fovy, aspect,
+ *   near or far, or values so large or small that the matrices would not
+ *   be finite; *camera is then left unchanged. Thread-safe. Since v0.1.
  */
 ISC_API isc_status isc_camera_look_at(isc_camera *camera, const double eye[3],
                                       const double center[3],
@@ -642,6 +689,8 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   fb or stats struct_size, pitch too small, misaligned depth buffer,
  *   unknown depth mode or flags),
  *   ISC_ERROR_INVALID_OPERATION (no isosurface set),
+ *   ISC_ERROR_LIMIT (the min-max map this frame needs would pass the
+ *   volume's ISC_LIMIT_MAX_MEMORY; since v0.2),
  *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map, the bricked copy or
  *   PARC's macrocells on first use),
  *   ISC_ERROR_UNSUPPORTED (ISC_POLY_GL and OSMesa cannot make a context).

@@ -5,6 +5,8 @@
 /// isovalue. Nearest and farthest of those faces bound each ray's search.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -24,6 +26,19 @@ class ParcCells {
   /// it allocates only when it grows). A block is active when its range
   /// meets [isoLo, isoHi]. Returns the quad count.
   size_t faces(float isoLo, float isoHi, std::vector<float>& out) const;
+
+  /// Whether the macrocell holding index-space point (x, y, z) (clamped
+  /// to the volume) is active for [isoLo, isoHi].
+  bool activeAt(double x, double y, double z, float isoLo, float isoHi) const noexcept {
+    const double p[3] = {x, y, z};
+    int b[3];
+    for (int a = 0; a < 3; ++a) {
+      const double c = std::floor(p[a] / mK);
+      b[a] = int(std::max(0.0, std::min(double(mN[a] - 1), c)));
+    }
+    const size_t i = (size_t(b[2]) * mN[1] + b[1]) * mN[0] + b[0];
+    return mLo[i] <= isoHi && mHi[i] >= isoLo;
+  }
 
   uint64_t volumeId() const noexcept { return mVolumeId; }
   int k() const noexcept { return mK; }

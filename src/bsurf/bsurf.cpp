@@ -181,6 +181,7 @@ bool SurfaceStart::seen(const glm::dvec3& p) const noexcept {
   const float px = (c.x * inv + 1.0f) * 0.5f * float(width);
   const float py = (c.y * inv + 1.0f) * 0.5f * float(height);
   const float pz = 0.5f * c.z * inv + 0.5f;
+  if (!(pz >= 0.0f)) return false;  // before the saved frame's near plane
   // The four pixel centres around (px, py); truncation is floor here.
   if (!(px >= 0.5f && py >= 0.5f && px < float(width) - 0.5f &&
         py < float(height) - 0.5f))

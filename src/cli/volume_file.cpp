@@ -15,7 +15,7 @@
 namespace iscli {
 namespace {
 
-std::string quoted(const std::string &path) { return "'" + path + "'"; }
+std::string quoted(const std::string &path) { return "'" + printable(path) + "'"; }
 
 std::string bytes_text(uint64_t n) { return std::to_string(n) + " bytes"; }
 
@@ -45,7 +45,7 @@ VoxelType parse_voxel_type(const std::string &name) {
   if (name == "int16" || name == "i16") return VoxelType::Int16;
   if (name == "uint16" || name == "u16") return VoxelType::UInt16;
   if (name == "float32" || name == "f32" || name == "float") return VoxelType::Float32;
-  throw Error("unknown voxel type '" + name + "' (expected uint8, int16, uint16 or float32)");
+  throw Error("unknown voxel type '" + printable(name) + "' (expected uint8, int16, uint16 or float32)");
 }
 
 const char *voxel_type_name(VoxelType type) {
@@ -133,12 +133,19 @@ std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expe
   std::unique_ptr<gzFile_s, GzCloser> gz(gzopen(path.c_str(), "rb"));
   if (!gz) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
   gzbuffer(gz.get(), 1u << 18);
+  // zlib would copy a file without a gzip header through unchanged; a name
+  // ending in .gz promises gzip data, so anything else is an error.
+  if (gzdirect(gz.get()) && expected > 0)
+    throw Error("cannot read " + quoted(path) + ": not gzip data (the name ends in .gz)");
+  // The buffer grows with the data that actually arrives, so a tiny file
+  // with huge declared dims fails without first allocating them all.
+  check_allocatable(expected);
   std::vector<uint8_t> buf;
-  resize_buffer(buf, expected, path);
   uint64_t got = 0;
-  const uint64_t kChunk = uint64_t(1) << 30;  // gzread takes an unsigned int
+  const uint64_t kChunk = uint64_t(1) << 26;  // gzread takes an unsigned int
   while (got < expected) {
     unsigned want = unsigned(std::min(kChunk, expected - got));
+    resize_buffer(buf, got + want, path);
     int n = gzread(gz.get(), buf.data() + got, want);
     if (n < 0) {
       int errnum = 0;

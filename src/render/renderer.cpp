@@ -51,6 +51,8 @@ struct Renderer::PolyFrame {
   const SurfaceStart* parc = nullptr;   // parc: nearest faces (and far)
   const float* parcFar[PolyPass::kMaxParts] = {};
   double parcPad = 0.0;  // voxels added on both sides of [near, far]
+  const ParcCells* parcCells = nullptr;
+  float parcIsoLo = 0.0f, parcIsoHi = 0.0f;
   float* saveZ = nullptr;  // isbs: this frame's depth, for the next
   uint8_t* saveKind = nullptr;
   glm::dmat4 fitted{1.0};
@@ -181,6 +183,15 @@ void writeRuledOut(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x,
   }
 }
 
+/// Whether ray's segment starts or ends inside an active PARC macrocell.
+inline bool activeAtEnds(const Renderer::PolyFrame& p, const Ray& ray) noexcept {
+  for (double t : {ray.tEnter, ray.tExit})
+    if (p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                              ray.o[2] + t * ray.d[2], p.parcIsoLo, p.parcIsoHi))
+      return true;
+  return false;
+}
+
 /// Narrows ray to what the polygon pass allows; false if it rules it out.
 template <class T, class Smp>
 bool narrowRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
@@ -188,12 +199,25 @@ bool narrowRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
   if (p.start) return p.start->apply(x, y, ray);
   if (!p.parc) return true;
   const size_t i = size_t(y) * size_t(f.width) + size_t(x);
-  const float zNear = p.parc->nearest(i);
-  if (!(zNear < 1.0f)) return false;  // no active macrocell along the ray
+  float zNear = p.parc->nearest(i);
   float zFar = p.parcFar[0][i];
   for (int k = 1; k < p.parc->partCount; ++k) zFar = std::max(zFar, p.parcFar[k][i]);
-  const double t0 = p.parc->tAt(x, y, zNear, ray) - p.parcPad;
-  const double t1 = p.parc->tAt(x, y, zFar, ray) + p.parcPad;
+  if (!(zNear < 1.0f)) {  // no face along the ray: ruled out, unless it
+    zNear = 0.0f;          // starts or ends inside an active macrocell
+    zFar = 1.0f;
+    if (!activeAtEnds(p, ray)) return false;
+  }
+  double t0 = p.parc->tAt(x, y, zNear, ray) - p.parcPad;
+  double t1 = p.parc->tAt(x, y, zFar, ray) + p.parcPad;
+  // A ray whose segment starts (or ends) inside an active macrocell - the
+  // eye or the near or far plane inside the volume - has no face there:
+  // search from the start (to the end).
+  auto activeAt = [&](double t) {
+    return p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                                 ray.o[2] + t * ray.d[2], p.parcIsoLo, p.parcIsoHi);
+  };
+  if (activeAt(ray.tEnter)) t0 = ray.tEnter;
+  if (activeAt(ray.tExit)) t1 = ray.tExit;
   if (std::isfinite(t0)) ray.tStart = std::max(ray.tEnter, std::min(t0, ray.tExit));
   if (std::isfinite(t1)) ray.tStop = std::min(ray.tExit, std::max(t1, ray.tStart));
   return true;
@@ -735,6 +759,9 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     }
     poly.parc = &start;
     poly.parcPad = params.step;
+    poly.parcCells = &mParc;
+    poly.parcIsoLo = params.isoLo;
+    poly.parcIsoHi = params.isoHi;
   }
   if (poly.start || poly.parc) {
     // Index-space point at window (x, y, z) of the fitted projection.

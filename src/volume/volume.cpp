@@ -237,6 +237,15 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
   std::lock_guard<std::mutex> lock(mMapMutex);
   for (const auto& m : mMaps)
     if (m->key() == key) return *m;
+  // ISC_LIMIT_MAX_MEMORY: refuse before allocating anything.
+  const uint64_t need = MinMaxMap::buildBytes(*this, key);
+  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
+  if (need > cap || held > cap - need)
+    fail(ISC_ERROR_LIMIT,
+         "the min-max map (node %d) needs up to %llu bytes; with the %llu the "
+         "volume holds that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
+         key.node, (unsigned long long)need, (unsigned long long)held,
+         (unsigned long long)cap);
   const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
   mMaps.reserve(mMaps.size() + 1);  // so push_back below cannot throw
   std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, threads);
@@ -249,6 +258,17 @@ const BrickedVolume& Volume::bricked(const BrickSpec& spec) const {
   std::lock_guard<std::mutex> lock(mBrickMutex);
   for (const auto& b : mBricked)
     if (b->spec() == spec) return *b;
+  // ISC_LIMIT_MAX_MEMORY, as for the map: the copy holds every voxel, padded
+  // up to whole bricks.
+  uint64_t need = voxelSize(mType);
+  for (int a = 0; a < 3; ++a)
+    need *= (uint64_t(mDims[a]) + uint64_t(spec.size) - 1) / uint64_t(spec.size) * uint64_t(spec.size);
+  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
+  if (need > cap || held > cap - need)
+    fail(ISC_ERROR_LIMIT,
+         "the bricked copy needs %llu bytes; with the %llu the volume holds "
+         "that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
+         (unsigned long long)need, (unsigned long long)held, (unsigned long long)cap);
   const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
   mBricked.reserve(mBricked.size() + 1);  // so push_back below cannot throw
   std::unique_ptr<BrickedVolume> b = BrickedVolume::build(*this, spec, threads);
@@ -259,6 +279,18 @@ const BrickedVolume& Volume::bricked(const BrickSpec& spec) const {
 
 const BrickedVolume& Volume::bricked() const {
   return bricked(defaultBrickSpec());
+}
+
+void Volume::setLimit(int limit, uint64_t value) {
+  if (limit != ISC_LIMIT_MAX_MEMORY)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown limit %d", limit);
+  mMaxMemory.store(value ? value : ISC_DEFAULT_MAX_MEMORY);
+}
+
+uint64_t Volume::limit(int limit) const {
+  if (limit != ISC_LIMIT_MAX_MEMORY)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "unknown limit %d", limit);
+  return mMaxMemory.load();
 }
 
 uint64_t Volume::memoryBytes() const noexcept {

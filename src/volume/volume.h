@@ -99,6 +99,9 @@ class Volume {
   /// Unique per volume created in this process (never reused), so that a
   /// renderer can tell a new volume from one at a recycled address.
   uint64_t id() const noexcept { return mId; }
+  /// ISC_LIMIT_* as an int (validated here; throws isc::Error).
+  void setLimit(int limit, uint64_t value);
+  uint64_t limit(int limit) const;
 
  private:
   Volume() = default;
@@ -123,6 +126,7 @@ class Volume {
   mutable std::mutex mBrickMutex;
   mutable std::vector<std::unique_ptr<BrickedVolume>> mBricked;
   mutable std::atomic<uint64_t> mBrickBytes{0};
+  std::atomic<uint64_t> mMaxMemory{ISC_DEFAULT_MAX_MEMORY};
 };
 
 size_t voxelSize(isc_voxel_type type) noexcept;
