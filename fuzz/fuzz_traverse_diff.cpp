@@ -323,11 +323,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   const double fmax = std::numeric_limits<float>::max();
   float iso = float(std::max(-fmax, std::min(fmax, isoD)));
   const int mode = int(in.range(0, 3));
-  // KNOWN ISSUE (fuzz/crashes/README.md, "exact-touch-at-isovalue"): exact
-  // mode takes a point where the field only touches the isovalue (a voxel,
-  // plateau or flat axis equal to it) as a crossing, so brute and minmax
-  // differ there. Until that is fixed, exact mode avoids isovalues equal
-  // to a stored value (within rounding); ISC_FUZZ_KNOWN_ISSUES=1 keeps them.
+  // KNOWN ISSUE (fuzz/crashes/README.md, "exact-touch-at-isovalue-
+  // rescaled"): the library compares in float the isovalue the reference
+  // tracer compares in double; an isovalue within float rounding of a
+  // stored value (a plateau) is then inside for one and not the other.
+  // Exact mode avoids such isovalues against the reference;
+  // ISC_FUZZ_KNOWN_ISSUES=1 keeps them.
   if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES"))
     iso = awayFromStoredValues(fv, iso);
   float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
@@ -352,14 +353,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   setCommon(r, ISC_METHOD_BRUTE, mode, step, secant, node, beta);
   const Image brute = render(r, vol, w, h);
   int first;
-  // KNOWN ISSUE (fuzz/crashes/README.md, "exact-flat-axis"): with an axis
-  // of one voxel the box is flat and every ray meets it in a single point;
-  // exact mode then answers differently with and without skipping.
-  const bool flat =
-      fv.desc.dims[0] < 2 || fv.desc.dims[1] < 2 || fv.desc.dims[2] < 2;
-  const bool knownFlat = flat && mode == ISC_INTERSECT_EXACT &&
-                         !std::getenv("ISC_FUZZ_KNOWN_ISSUES");
-  if (!knownFlat && differingPixels(minmax, brute, &first) != 0) {
+  if (differingPixels(minmax, brute, &first) != 0) {
     reportDiff("minmax vs brute", minmax, brute, first, w);
     fail("minmax and brute differ");
   }

@@ -202,10 +202,19 @@ bool narrowRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
   float zNear = p.parc->nearest(i);
   float zFar = p.parcFar[0][i];
   for (int k = 1; k < p.parc->partCount; ++k) zFar = std::max(zFar, p.parcFar[k][i]);
-  if (!(zNear < 1.0f)) {  // no face along the ray: ruled out, unless it
-    zNear = 0.0f;          // starts or ends inside an active macrocell
-    zFar = 1.0f;
-    if (!activeAtEnds(p, ray)) return false;
+  if (!(zNear < 1.0f)) {
+    // No face along the ray: ruled out, unless it starts or ends inside an
+    // active macrocell, or a neighbouring pixel is covered (a face's edge
+    // may pass within rounding of this pixel's centre): then the whole ray.
+    bool near = activeAtEnds(p, ray);
+    for (int dy = -1; dy <= 1 && !near; ++dy)
+      for (int dx = -1; dx <= 1 && !near; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= f.width || yy >= f.height) continue;
+        near = p.parc->nearest(size_t(yy) * size_t(f.width) + size_t(xx)) < 1.0f;
+      }
+    if (!near) return false;
+    return true;  // [tEnter, tExit] as set up
   }
   double t0 = p.parc->tAt(x, y, zNear, ray) - p.parcPad;
   double t1 = p.parc->tAt(x, y, zFar, ray) + p.parcPad;

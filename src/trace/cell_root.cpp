@@ -71,7 +71,8 @@ double refineRoot(const double k[4], double lo, double hi, double glo,
 }  // namespace
 
 bool cellFirstRoot(const double c[8], double iso, const double u0[3],
-                   const double du[3], double T, double& t) noexcept {
+                   const double du[3], double T, bool inside,
+                   double& t) noexcept {
   double k[4];
   cellCubic(c, u0, du, k);
   k[0] -= iso;
@@ -107,24 +108,41 @@ bool cellFirstRoot(const double c[8], double iso, const double u0[3],
     if (r[i] > 0.0 && r[i] < T) split[n++] = r[i];
   split[n++] = T;
 
+  // The state is "inside" where g >= 0; the answer is the first t where it
+  // differs from `inside`. The cubic is monotone between split points, so
+  // the state changes at most once in each piece: where g passes zero.
+  // A NaN (a cell with NaN corners) locates nothing: such cells are
+  // passed over, in every method alike.
+  auto flips = [&](double g) { return g == g && (g >= 0.0) != inside; };
   double ga = eval(k, split[0]);
-  if (ga == 0.0) {
+  if (flips(ga)) {
     t = split[0];
     return true;
   }
   for (int i = 1; i < n; ++i) {
     const double gb = eval(k, split[i]);
-    if (gb == 0.0) {
-      t = split[i];
-      return true;
-    }
-    if ((ga < 0.0) != (gb < 0.0)) {
-      t = refineRoot(k, split[i - 1], split[i], ga, gb);
+    if (flips(gb)) {
+      // Entering (g reaches 0 from below): the zero itself; leaving (g
+      // drops below 0): the zero it leaves from, or the piece's start if g
+      // was exactly 0 there.
+      if (ga == 0.0)
+        t = split[i - 1];
+      else if (gb == 0.0)
+        t = split[i];
+      else
+        t = refineRoot(k, split[i - 1], split[i], ga, gb);
       return true;
     }
     ga = gb;
   }
   return false;
+}
+
+bool cellFirstRoot(const double c[8], double iso, const double u0[3],
+                   const double du[3], double T, double& t) noexcept {
+  double k[4];
+  cellCubic(c, u0, du, k);
+  return cellFirstRoot(c, iso, u0, du, T, k[0] - iso >= 0.0, t);
 }
 
 }  // namespace isc

@@ -448,12 +448,40 @@ void traceSampledBatch(const Smp& S, const Ray* rays, int n,
 }
 
 /// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
-/// holding p(tFrom); each cell is examined over its whole span inside the
-/// box, so the answer never depends on where a walk started.
+/// holding p(tFrom); each cell is examined from tFrom (the first) or its
+/// entry to its exit from the box, so a walk that min-max resumes inside a
+/// cell still sees the whole of the cells after it.
+/// The trilinear field at t along r, in double (exact mode's own
+/// arithmetic), clamped to the box.
+template <class G>
+double fieldAt(const G& g, const int cellMax[3], const Ray& r,
+               double t) noexcept {
+  int64_t off[2][3];
+  double f[3];
+  for (int a = 0; a < 3; ++a) {
+    const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
+    const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
+    const double x = std::min(std::max(r.o[a] + t * r.d[a], 0.0), double(n - 1));
+    const int cell = int(std::min(std::floor(x), double(cellMax[a])));
+    f[a] = x - cell;
+    off[0][a] = cell * st;
+    off[1][a] = std::min(cell + 1, n - 1) * st;
+  }
+  double v[8];
+  for (int n = 0; n < 8; ++n)
+    v[n] = g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] + off[(n >> 2) & 1][2]);
+  for (int n = 0; n < 4; ++n) v[n] = v[2 * n] + f[0] * (v[2 * n + 1] - v[2 * n]);
+  for (int n = 0; n < 2; ++n) v[n] = v[2 * n] + f[1] * (v[2 * n + 1] - v[2 * n]);
+  return v[0] + f[2] * (v[1] - v[0]);
+}
+
+/// `inside` is the ray's state where its search started (field >= iso);
+/// a crossing is where that state changes, so touching the isovalue
+/// (a plateau at it, a double root) is not one.
 template <class G>
 bool walkCells(const G& g, const int cellMax[3], const Ray& r,
-               double iso, double tFrom, double tTo, TraceCounters& c,
-               double& tHit, double& tDone) noexcept {
+               double iso, bool inside, double tFrom, double tTo,
+               TraceCounters& c, double& tHit, double& tDone) noexcept {
   int cell[3];
   for (int a = 0; a < 3; ++a) {
     const double x = std::floor(r.o[a] + tFrom * r.d[a]);
@@ -475,7 +503,10 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
         exitAxis = a;
       }
     }
-    const double lo = std::max(t0, r.tEnter), hi = std::min(t1, r.tExit);
+    // From where this walk starts: with crossings defined by the ray's
+    // state, the part of the first cell before tFrom (skipped by min-max
+    // as empty, or by the bounding surface) must not count.
+    const double lo = std::max(t0, std::max(r.tEnter, tFrom)), hi = std::min(t1, r.tExit);
     if (hi >= lo) {
       ++c.cells;
       int64_t off[2][3];
@@ -487,17 +518,23 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
       }
       double corner[8];
       double mn = HUGE_VAL, mx = -HUGE_VAL;
+      bool anyNan = false;
       for (int n = 0; n < 8; ++n) {
         corner[n] = g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] +
                                off[(n >> 2) & 1][2]);
         mn = std::min(mn, corner[n]);
         mx = std::max(mx, corner[n]);
+        anyNan |= corner[n] != corner[n];
       }
-      if (mn <= iso && mx >= iso) {
+      // Cells with NaN or infinite corners have no usable cubic: exact
+      // mode passes over them (every method alike); elsewhere the state
+      // can change only where the corners reach past the isovalue.
+      const bool usable = std::isfinite(mn) && std::isfinite(mx) && !anyNan;
+      if (usable && (inside ? mn < iso : mx >= iso)) {
         double u0[3];
         for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
         double tau;
-        if (cellFirstRoot(corner, iso, u0, r.d, hi - lo, tau)) {
+        if (cellFirstRoot(corner, iso, u0, r.d, hi - lo, inside, tau)) {
           tHit = lo + tau;
           return true;
         }
@@ -521,9 +558,11 @@ bool traceExact(const Smp& S, const Ray& r, const LevelStack<T>* levels,
                 double& tHit) noexcept {
   const double iso = p.iso;
   double tDone = r.tStart;
+  const double v0 = fieldAt(S.g, S.cellMax, r, r.tStart);
+  const bool inside = v0 >= iso;  // NaN is outside, as in the sampled modes
   if (!levels || levels->count == 0)
-    return walkCells(S.g, S.cellMax, r, iso, r.tStart, r.tStop, c, tHit,
-                     tDone);
+    return walkCells(S.g, S.cellMax, r, iso, inside, r.tStart, r.tStop, c,
+                     tHit, tDone);
   const int top = levels->count;
   const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
   const float of[3] = {float(r.o[0]), float(r.o[1]), float(r.o[2])};
@@ -551,7 +590,7 @@ bool traceExact(const Smp& S, const Ray& r, const LevelStack<T>* levels,
       continue;
     }
     // Start a hair early: rounding must not drop a sliver of the segment.
-    if (walkCells(S.g, S.cellMax, r, iso, std::max(r.tStart, a - 1e-4),
+    if (walkCells(S.g, S.cellMax, r, iso, inside, std::max(r.tStart, a - 1e-4),
                   std::min(a + levels->level[0].s, r.tStop), c, tHit, tDone))
       return true;
     a = std::max(tDone, a + levels->level[0].s);

@@ -95,8 +95,10 @@ TEST(CellRoot, SaddleWithTwoCrossingsFindsTheFirst) {
   const double c[8] = {1, -1, -1, 1, 1, -1, -1, 1};  // f = (1-2x)(1-2y)
   const double u0[3] = {0.0, 0.1, 0.5}, du[3] = {1.0, 0.8, 0.0};
   double t;
-  ASSERT_TRUE(cellFirstRoot(c, 0.0, u0, du, 1.0, t));
-  // Roots at x = 0.5 (t = 0.5) and y = 0.5 (t = 0.5) coincide here; shift y.
+  // Roots at x = 0.5 (t = 0.5) and y = 0.5 (t = 0.5) coincide here: f =
+  // 0.8 (1 - 2t)^2 only touches 0 and stays inside, so nothing is crossed.
+  EXPECT_FALSE(cellFirstRoot(c, 0.0, u0, du, 1.0, t));
+  // Shift y.
   const double u1[3] = {0.0, 0.2, 0.5}, d1[3] = {1.0, 0.2, 0.0};
   ASSERT_TRUE(cellFirstRoot(c, 0.0, u1, d1, 1.0, t));
   EXPECT_NEAR(t, 0.5, 1e-9);  // x reaches 0.5 first; y never does
@@ -108,6 +110,32 @@ TEST(CellRoot, SaddleWithTwoCrossingsFindsTheFirst) {
   ASSERT_TRUE(denseFirstRoot(c, 0.05, u2, d2, 1.0, want));
   EXPECT_NEAR(t, want, 1e-7);
   EXPECT_LT(t, 0.5);
+}
+
+// A crossing is a change of the ray's state (field >= iso is inside):
+// touching the isovalue from either side, or a plateau at it, is not one.
+TEST(CellRoot, TouchingTheIsovalueIsNotACrossing) {
+  double t;
+  // Corners 1 at z = 0 and -1 at z = 1: f = 1 - 2z crosses at z = 0.5.
+  const double lin[8] = {1, 1, 1, 1, -1, -1, -1, -1};
+  const double u0[3] = {0.5, 0.5, 0.0}, du[3] = {0.0, 0.0, 1.0};
+  ASSERT_TRUE(cellFirstRoot(lin, 0.0, u0, du, 1.0, /*inside=*/true, t));
+  EXPECT_NEAR(t, 0.5, 1e-12);
+  EXPECT_FALSE(cellFirstRoot(lin, 0.0, u0, du, 0.4, /*inside=*/true, t));
+  // A plateau at the isovalue: every corner equals it. Inside rays (>=)
+  // never leave; outside rays enter at once.
+  const double flat[8] = {2, 2, 2, 2, 2, 2, 2, 2};
+  EXPECT_FALSE(cellFirstRoot(flat, 2.0, u0, du, 1.0, /*inside=*/true, t));
+  ASSERT_TRUE(cellFirstRoot(flat, 2.0, u0, du, 1.0, /*inside=*/false, t));
+  EXPECT_EQ(t, 0.0);
+  // Reaching the isovalue from above at the cell's far end and going no
+  // further: f = 1 - z on [0, 1] ends at 0, still inside.
+  const double down[8] = {1, 1, 1, 1, 0, 0, 0, 0};
+  EXPECT_FALSE(cellFirstRoot(down, 0.0, u0, du, 1.0, /*inside=*/true, t));
+  // From below it enters the solid at the end: f = z - 1 reaches 0 at 1.
+  const double up[8] = {-1, -1, -1, -1, 0, 0, 0, 0};
+  ASSERT_TRUE(cellFirstRoot(up, 0.0, u0, du, 1.0, /*inside=*/false, t));
+  EXPECT_EQ(t, 1.0);
 }
 
 TEST(CellRoot, NoRootWhenTheFieldStaysAway) {
