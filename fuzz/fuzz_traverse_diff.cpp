@@ -362,9 +362,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (mode == ISC_INTERSECT_EXACT)
     exactAgainstReference(fv, cam, iso, minmax, w, h);
 
-  // 2. accelerated methods on a turntable, when this build has them.
+  // 2. accelerated methods on a turntable, when this build has them. Not
+  // on float volumes whose voxel differences overflow a float (range of
+  // 1e38 or more, infinities): there a sample's lerp a + f (b - a) can be
+  // infinite outside [min, max] of its corners, so range-based bounds
+  // (PARC's macrocells) and the sampled field disagree; which pixels then
+  // differ depends on the compiler's evaluation (seen: Debug vs Release).
   const double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
+  const bool overflowingRange = !(std::fabs(hi - lo) < 1e38);
   for (int method : {ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+    if (overflowingRange) break;
     isc_renderer *acc = isc_renderer_create(w, h);
     ISC_FUZZ_CHECK(acc, "renderer");
     const isc_status st = isc_renderer_set_int(acc, ISC_PARAM_METHOD, method);
