@@ -22,6 +22,8 @@ targets=("$@")
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+# OSMesa's own per-context leaks only (documented in the file).
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$here/../tests/lsan.supp}"
 
 mkdir -p "$build/fuzz-logs" "$build/fuzz-crashes"
 summary="$build/fuzz-summary.txt"
