@@ -183,13 +183,10 @@ void writeRuledOut(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x,
   }
 }
 
-/// Whether ray's segment starts or ends inside an active PARC macrocell.
-inline bool activeAtEnds(const Renderer::PolyFrame& p, const Ray& ray) noexcept {
-  for (double t : {ray.tEnter, ray.tExit})
-    if (p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
-                              ray.o[2] + t * ray.d[2], p.parcIsoLo, p.parcIsoHi))
-      return true;
-  return false;
+/// Whether the point at t along ray lies in an active PARC macrocell.
+inline bool activeAt(const Renderer::PolyFrame& p, const Ray& ray, double t) noexcept {
+  return p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                               ray.o[2] + t * ray.d[2], p.parcIsoLo, p.parcIsoHi);
 }
 
 /// Narrows ray to what the polygon pass allows; false if it rules it out.
@@ -206,27 +203,22 @@ bool narrowRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
     // No face along the ray: ruled out, unless it starts or ends inside an
     // active macrocell, or a neighbouring pixel is covered (a face's edge
     // may pass within rounding of this pixel's centre): then the whole ray.
-    bool near = activeAtEnds(p, ray);
+    bool near = activeAt(p, ray, ray.tEnter) || activeAt(p, ray, ray.tExit);
     for (int dy = -1; dy <= 1 && !near; ++dy)
       for (int dx = -1; dx <= 1 && !near; ++dx) {
         const int xx = x + dx, yy = y + dy;
         if (xx < 0 || yy < 0 || xx >= f.width || yy >= f.height) continue;
         near = p.parc->nearest(size_t(yy) * size_t(f.width) + size_t(xx)) < 1.0f;
       }
-    if (!near) return false;
-    return true;  // [tEnter, tExit] as set up
+    return near;  // if so, [tEnter, tExit] as set up
   }
   double t0 = p.parc->tAt(x, y, zNear, ray) - p.parcPad;
   double t1 = p.parc->tAt(x, y, zFar, ray) + p.parcPad;
   // A ray whose segment starts (or ends) inside an active macrocell - the
   // eye or the near or far plane inside the volume - has no face there:
   // search from the start (to the end).
-  auto activeAt = [&](double t) {
-    return p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
-                                 ray.o[2] + t * ray.d[2], p.parcIsoLo, p.parcIsoHi);
-  };
-  if (activeAt(ray.tEnter)) t0 = ray.tEnter;
-  if (activeAt(ray.tExit)) t1 = ray.tExit;
+  if (activeAt(p, ray, ray.tEnter)) t0 = ray.tEnter;
+  if (activeAt(p, ray, ray.tExit)) t1 = ray.tExit;
   if (std::isfinite(t0)) ray.tStart = std::max(ray.tEnter, std::min(t0, ray.tExit));
   if (std::isfinite(t1)) ray.tStop = std::min(ray.tExit, std::max(t1, ray.tStart));
   return true;
