@@ -362,7 +362,17 @@ void opRender(Data &in, State &s, bool plain = false) {
                    "rays_cast + rays_ruled_out != pixels");
     ISC_FUZZ_CHECK(stats.rays_hit <= stats.rays_cast, "rays_hit > rays_cast");
     if (withDepth && fb.depth_mode == ISC_DEPTH_EYE)
+    {
+      if (finite != stats.rays_hit && std::getenv("ISC_FUZZ_VERBOSE")) {
+        int32_t method = -1, backend = -1;
+        isc_renderer_get_int(s.r, ISC_PARAM_METHOD, &method);
+        isc_renderer_get_int(s.r, ISC_PARAM_POLY_BACKEND, &backend);
+        std::fprintf(stderr, "method %d backend %d: %llu finite depths, rays_hit %llu, cast %llu\n",
+                     method, backend, (unsigned long long)finite,
+                     (unsigned long long)stats.rays_hit, (unsigned long long)stats.rays_cast);
+      }
       ISC_FUZZ_CHECK(finite == stats.rays_hit, "rays_hit != finite depths");
+    }
     ISC_FUZZ_CHECK(stats.ms_total >= 0 && std::isfinite(stats.ms_total),
                    "ms_total");
   }

@@ -148,9 +148,18 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
   uint8_t px[4];
   float d = f.noDepth;
   if (hit) {
-    ++st.raysHit;
     shadeHit(f, *ray, t, px, d);
+    // Extreme cameras (eye depths past float's range): a NaN depth is no
+    // hit at all, an infinite one the largest float, so that a hit always
+    // has a finite depth.
+    if (!(d == d)) {
+      hit = false;
+      d = f.noDepth;
+    } else if (std::isinf(d)) {
+      d = std::copysign(std::numeric_limits<float>::max(), d);
+    }
   }
+  if (hit) ++st.raysHit;
   if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
   if (depth) depth[x] = d;
   if (f.poly->saveZ) {
@@ -751,7 +760,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   } else {
     mSaved[0].valid = mSaved[1].valid = false;
   }
-  if (mMethod == ISC_METHOD_PARC) {
+  // A flat volume (an axis of one voxel) has no macrocell faces to bound
+  // rays seen edge-on: PARC then samples whole rays, as brute force.
+  const bool flat = vol.dim(0) < 2 || vol.dim(1) < 2 || vol.dim(2) < 2;
+  if (mMethod == ISC_METHOD_PARC && !flat) {
     drawParc(vol, params.isoLo, params.isoHi, fitted, s);
     start.partCount = mPoly.parts();
     for (int p = 0; p < start.partCount; ++p) {

@@ -448,9 +448,8 @@ void traceSampledBatch(const Smp& S, const Ray* rays, int n,
 }
 
 /// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
-/// holding p(tFrom); each cell is examined from tFrom (the first) or its
-/// entry to its exit from the box, so a walk that min-max resumes inside a
-/// cell still sees the whole of the cells after it.
+/// holding p(tFrom); each cell is examined over its whole span inside the
+/// box, so the answer (bit for bit) never depends on where a walk started.
 /// The trilinear field at t along r, in double (exact mode's own
 /// arithmetic), clamped to the box.
 template <class G>
@@ -503,10 +502,7 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
         exitAxis = a;
       }
     }
-    // From where this walk starts: with crossings defined by the ray's
-    // state, the part of the first cell before tFrom (skipped by min-max
-    // as empty, or by the bounding surface) must not count.
-    const double lo = std::max(t0, std::max(r.tEnter, tFrom)), hi = std::min(t1, r.tExit);
+    const double lo = std::max(t0, r.tEnter), hi = std::min(t1, r.tExit);
     if (hi >= lo) {
       ++c.cells;
       int64_t off[2][3];
@@ -558,7 +554,10 @@ bool traceExact(const Smp& S, const Ray& r, const LevelStack<T>* levels,
                 double& tHit) noexcept {
   const double iso = p.iso;
   double tDone = r.tStart;
-  const double v0 = fieldAt(S.g, S.cellMax, r, r.tStart);
+  // The ray's state at its entry, for every method alike (a search that
+  // starts later, behind a bounding surface, is in the same state there
+  // unless it skipped a crossing).
+  const double v0 = fieldAt(S.g, S.cellMax, r, r.tEnter);
   const bool inside = v0 >= iso;  // NaN is outside, as in the sampled modes
   if (!levels || levels->count == 0)
     return walkCells(S.g, S.cellMax, r, iso, inside, r.tStart, r.tStop, c,
