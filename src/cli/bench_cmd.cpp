@@ -267,6 +267,13 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+void print_volume_line(const VolumeSpec &v) {
+  std::printf("volume: %s (%llux%llux%llu %s, spacing %g %g %g)\n", v.path.c_str(),
+              (unsigned long long)v.dims[0], (unsigned long long)v.dims[1],
+              (unsigned long long)v.dims[2], voxel_type_name(v.type), v.spacing[0],
+              v.spacing[1], v.spacing[2]);
+}
+
 namespace {
 
 struct Row {
@@ -401,10 +408,7 @@ int run_bench(Args &args, const char *) {
     use_default_volume(o);
     std::printf("volume: %s (default: 512x512x400 uint8, spacing 1 1 1)\n", o.volume.path.c_str());
   } else {
-    std::printf("volume: %s (%llux%llux%llu %s, spacing %g %g %g)\n", o.volume.path.c_str(),
-                (unsigned long long)o.volume.dims[0], (unsigned long long)o.volume.dims[1],
-                (unsigned long long)o.volume.dims[2], voxel_type_name(o.volume.type),
-                o.volume.spacing[0], o.volume.spacing[1], o.volume.spacing[2]);
+    print_volume_line(o.volume);
   }
   std::unique_ptr<AtomicFile> json_file;
   if (!o.json.empty()) json_file = std::make_unique<AtomicFile>(o.json);

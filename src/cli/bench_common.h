@@ -59,6 +59,8 @@ std::string find_default_volume(std::vector<std::string> &tried);
 void use_default_volume(BenchOptions &o);
 
 double median(std::vector<double> v);
+// Prints "volume: PATH (XxYxZ TYPE, spacing SX SY SZ)".
+void print_volume_line(const VolumeSpec &v);
 std::string count_text(double v);
 
 // "machine", "library_version" and "volume" fields of the bench JSON.

@@ -536,10 +536,7 @@ int run_table1(BenchOptions &o) {
   if (configs.empty())
     throw Error("--table1: nothing to measure (no method, or only the gl backend without OSMesa)");
 
-  std::printf("volume: %s (%llux%llux%llu %s, spacing %g %g %g)\n", o.volume.path.c_str(),
-              (unsigned long long)o.volume.dims[0], (unsigned long long)o.volume.dims[1],
-              (unsigned long long)o.volume.dims[2], voxel_type_name(o.volume.type),
-              o.volume.spacing[0], o.volume.spacing[1], o.volume.spacing[2]);
+  print_volume_line(o.volume);
   std::unique_ptr<AtomicFile> json_file;
   if (!o.json.empty()) json_file = std::make_unique<AtomicFile>(o.json);
 

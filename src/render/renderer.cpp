@@ -263,7 +263,6 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
     Ray ray;
     if (start && x >= sx0 && x < sx1 &&
         start->quickRuledOut(size_t(y) * size_t(f.width) + size_t(x))) {
-      ++st.raysRuledOut;
       writeRuledOut(f, rgba, depth, x, y);
       continue;
     }
@@ -272,7 +271,6 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       continue;
     }
     if (!narrowRay(f, x, y, ray)) {
-      ++st.raysRuledOut;
       writeRuledOut(f, rgba, depth, x, y);
       continue;
     }

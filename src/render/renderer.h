@@ -26,7 +26,6 @@ struct ThreadStats {
   TraceCounters trace;
   uint64_t raysCast = 0;
   uint64_t raysHit = 0;
-  uint64_t raysRuledOut = 0;  // met the box, but the polygons ruled it out
   char pad[64];  // keep threads' counters on separate cache lines
 };
 
@@ -65,7 +64,6 @@ class Renderer {
   uint32_t width() const noexcept { return mWidth; }
   uint32_t height() const noexcept { return mHeight; }
 
-  struct Frame;  // per-frame shared state, defined in renderer.cpp
   struct PolyFrame;  // what the polygon pass hands to the ray setup
 
  private:
