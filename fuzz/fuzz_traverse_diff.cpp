@@ -19,8 +19,10 @@
  *     surface trusts the previous frame's samples: a feature they stepped
  *     over (thinner than a step or a pixel) may be skipped, so an isbs
  *     pixel may show a later surface or none where minmax shows one, but
- *     never an earlier one or one minmax does not see (docs/bsurf.md), and
- *     at most kBsurfLatePixels (or 5%) of a frame's pixels may differ.
+ *     never an earlier one or one minmax does not see (docs/bsurf.md), and,
+ *     where the frame resolves the voxels (a pixel spans at most a voxel
+ *     at the box and the step is at most a voxel), at most
+ *     kBsurfLatePixels (or 5%) of a frame's pixels may differ.
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -28,6 +30,7 @@
  *     surface within kGrazeEps, and rays that enter the box inside the
  *     solid (the same rules as tests/analytic/analytic_util.h).
  */
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -116,6 +119,43 @@ void reportDiff(const char *what, const Image &a, const Image &b, int i,
                a.rgba[4 * i], a.rgba[4 * i + 1], a.rgba[4 * i + 2],
                a.rgba[4 * i + 3], b.rgba[4 * i], b.rgba[4 * i + 1],
                b.rgba[4 * i + 2], b.rgba[4 * i + 3]);
+}
+
+/** The index-to-world matrix of a fuzzed volume. */
+isct::Mat4 indexToWorld(const isc_volume_desc &d) {
+  if (d.flags & ISC_VOLUME_MATRIX) return isct::Mat4::fromArray(d.index_to_world);
+  isct::Mat4 m = isct::Mat4::identity();
+  for (int a = 0; a < 3; ++a) {
+    m(a, a) = d.spacing[a];
+    m(a, 3) = d.origin[a];
+  }
+  return m;
+}
+
+/** The largest distance, in voxels, between the rays of neighbouring
+ *  pixels where they meet a corner of the box (infinite when that cannot
+ *  be measured: a corner behind the eye, a singular transform). */
+double pixelFootprintVoxels(const isc_volume_desc &d, const isc_camera &cam,
+                            uint32_t w, uint32_t h) {
+  const isct::Mat4 m = isct::Mat4::fromArray(cam.projection) *
+                       isct::Mat4::fromArray(cam.view) * indexToWorld(d);
+  isct::Mat4 inv;
+  if (!isct::invert(m, &inv)) return HUGE_VAL;
+  double worst = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const double p[4] = {(c & 1) ? double(d.dims[0] - 1) : 0.0,
+                         (c & 2) ? double(d.dims[1] - 1) : 0.0,
+                         (c & 4) ? double(d.dims[2] - 1) : 0.0, 1.0};
+    double q[4];
+    isct::mul4(m, p, q);
+    if (!(q[3] > 0.0)) return HUGE_VAL;
+    const isct::Vec3 ndc(q[0] / q[3], q[1] / q[3], q[2] / q[3]);
+    const isct::Vec3 at = isct::transformPoint(inv, ndc);
+    const isct::Vec3 nx = isct::transformPoint(inv, ndc + isct::Vec3(2.0 / w, 0, 0));
+    const isct::Vec3 ny = isct::transformPoint(inv, ndc + isct::Vec3(0, 2.0 / h, 0));
+    worst = std::max({worst, isct::length(nx - at), isct::length(ny - at)});
+  }
+  return std::isfinite(worst) ? worst : HUGE_VAL;
 }
 
 /** Stored voxel (i,j,k) of the fuzzed buffer as a double. */
@@ -407,7 +447,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
           reportDiff(what, a, b, violation, w);
           fail("the bounding surface shows a surface nearer than minmax:", what);
         }
-        if (late > std::max(kBsurfLatePixels, int(w * h / 20))) {
+        // Only a frame that resolves the voxels bounds the late pixels: a
+        // feature between the previous frame's rays or samples is unseen.
+        const bool resolved =
+            step <= 1.0f && pixelFootprintVoxels(fv.desc, c, w, h) <= 1.0;
+        if (resolved && late > std::max(kBsurfLatePixels, int(w * h / 20))) {
           char what[96];
           std::snprintf(what, sizeof what,
                         "method %d vs minmax, turntable frame %d (%d pixels)",

@@ -73,11 +73,15 @@ unsigned frontFaces(const glm::dmat4& m, const int dims[3]) {
   return bits;
 }
 
-bool boxInsideView(const glm::dmat4& m, const int dims[3]) {
+bool boxInsideView(const glm::dmat4& m, const int dims[3], int width,
+                   int height) {
+  // Pixel centres span NDC [-1 + 1/W, 1 - 1/W] (and likewise in y).
+  const double sx = 1.0 - 1.0 / width, sy = 1.0 - 1.0 / height;
   for (int c = 0; c < 8; ++c) {
     const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
                                         (c & 4) ? dims[2] - 1 : 0, 1.0);
-    if (!(p.w > 0.0) || !(std::fabs(p.x) < p.w) || !(std::fabs(p.y) < p.w)) return false;
+    if (!(p.w > 0.0) || !(std::fabs(p.x) < sx * p.w) || !(std::fabs(p.y) < sy * p.w))
+      return false;
   }
   return true;
 }

@@ -117,8 +117,12 @@ struct BlockGrid {
 /// (bit 2a for the face at 0 on axis a, 2a+1 for the one at n_a - 1).
 unsigned frontFaces(const glm::dmat4& indexToClip, const int dims[3]);
 
-/// Whether the whole box projects inside the viewport, in front of the eye.
-bool boxInsideView(const glm::dmat4& indexToClip, const int dims[3]);
+/// Whether the whole box projects, in front of the eye, inside the
+/// rectangle of the pixel centres of a width x height viewport: only there
+/// did the saved frame's rays sample it (a box reaching into the half
+/// pixel outside the centres was partly never sampled).
+bool boxInsideView(const glm::dmat4& indexToClip, const int dims[3], int width,
+                   int height);
 
 /// Draws the box faces in `faces` (bits as frontFaces) into cover, cleared
 /// to 2 here: covered pixels get their window z (<= 1).

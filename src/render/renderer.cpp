@@ -741,7 +741,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
       // saw from behind need the per-ray test before being ruled out.
-      if (boxInsideView(prev.indexToClip, vol.dims())) {
+      if (boxInsideView(prev.indexToClip, vol.dims(), int(mWidth), int(mHeight))) {
         const unsigned exposed = frontFaces(fitted, vol.dims()) &
                                  ~frontFaces(prev.indexToClip, vol.dims());
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),

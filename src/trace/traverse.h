@@ -485,6 +485,30 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
   for (int a = 0; a < 3; ++a) {
     const double x = std::floor(r.o[a] + tFrom * r.d[a]);
     cell[a] = int(std::min(std::max(x, 0.0), double(cellMax[a])));
+    if (r.d[a] == 0.0) continue;
+    // The cell a walk from the entry would be in at tFrom, by the walk's
+    // own slab arithmetic: on a ray within rounding of a cell face the
+    // rounded position may say the neighbour, and a walk started later
+    // (behind skipped space) would then examine other cells than one
+    // started at the entry.
+    const double inv = 1.0 / r.d[a];
+    const int fwd = r.d[a] > 0.0 ? 1 : -1;
+    auto enters = [&](int c) {  // where the ray enters slab c
+      return std::min((double(c) - r.o[a]) * inv, (double(c + 1) - r.o[a]) * inv);
+    };
+    auto leaves = [&](int c) {
+      return std::max((double(c) - r.o[a]) * inv, (double(c + 1) - r.o[a]) * inv);
+    };
+    for (int i = 0; i < 2 && tFrom < enters(cell[a]); ++i) {
+      const int c = cell[a] - fwd;
+      if (c < 0 || c > cellMax[a]) break;
+      cell[a] = c;
+    }
+    for (int i = 0; i < 2 && tFrom >= leaves(cell[a]); ++i) {
+      const int c = cell[a] + fwd;
+      if (c < 0 || c > cellMax[a]) break;
+      cell[a] = c;
+    }
   }
   const int maxSteps = cellMax[0] + cellMax[1] + cellMax[2] + 4;
   for (int stepCount = 0; stepCount <= maxSteps; ++stepCount) {
