@@ -99,9 +99,9 @@ fuzz-build: deps
 fuzz: fuzz-build
 	fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_TIME)
 
-# Each target for 60 seconds (part of .ci/run).
+# Each target for 60 seconds from a fixed seed (part of .ci/run).
 fuzz-smoke: fuzz-build
-	fuzz/run_fuzzers.sh $(FUZZ_BUILD) 60
+	FUZZ_SEED=1 fuzz/run_fuzzers.sh $(FUZZ_BUILD) 60
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) $(TSAN_BUILD) out

@@ -4,6 +4,9 @@
 #
 #   fuzz/run_fuzzers.sh BUILD_DIR SECONDS_PER_TARGET [TARGET...]
 #
+# FUZZ_SEED=N fixes libFuzzer's seed (the CI smoke run does, so that a
+# failure there replays the same mutation sequence); unset, each run
+# explores afresh.
 # Each target starts from its committed seeds (fuzz/corpus/<target>/,
 # copied, never written) plus what earlier runs in BUILD_DIR found
 # (BUILD_DIR/fuzz-corpus/<target>/). Crashing inputs go to
@@ -40,6 +43,7 @@ for t in "${targets[@]}"; do
   cp -n "$here/corpus/$t"/* "$work"/ 2>/dev/null || true
   extra=()
   [ -f "$here/dict/$t.dict" ] && extra+=("-dict=$here/dict/$t.dict")
+  [ -n "${FUZZ_SEED:-}" ] && extra+=("-seed=$FUZZ_SEED")
   case "$t" in
     file_readers) extra+=(-max_len=65536) ;;
     *) extra+=(-max_len=2048) ;;
