@@ -1,6 +1,7 @@
 /// \file isocast.cpp
 /// \brief The extern "C" entry points: validate handles, call the core,
 /// map every exception to an isc_status. The header holds the contract.
+#include <cstddef>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -207,6 +208,26 @@ isc_status isc_renderer_set_background(isc_renderer* r, const float rgba[4]) {
   return guard(&r->error, [&] { r->core->setBackground(rgba); });
 }
 
+isc_status isc_renderer_set_clip_planes(isc_renderer* r, const double* planes,
+                                        uint32_t count) {
+  if (!r) return nullArg(nullptr, "renderer");
+  if (!planes && count > 0) return nullArg(&r->error, "planes");
+  return guard(&r->error, [&] { r->core->setClipPlanes(planes, count); });
+}
+
+void isc_clip_box_init(isc_clip_box* box) {
+  if (!box) return;
+  std::memset(box, 0, sizeof *box);
+  box->struct_size = sizeof *box;
+  box->mode = ISC_CLIP_BOX_OFF;
+  for (int i = 0; i < 4; ++i) box->box_to_world[5 * i] = 1.0;
+}
+
+isc_status isc_renderer_set_clip_box(isc_renderer* r, const isc_clip_box* box) {
+  if (!r) return nullArg(nullptr, "renderer");
+  return guard(&r->error, [&] { r->core->setClipBox(box); });
+}
+
 isc_status isc_renderer_set_int(isc_renderer* r, isc_param p, int32_t v) {
   if (!r) return nullArg(nullptr, "renderer");
   return guard(&r->error, [&] { r->core->setInt(int(isc::enumBits(p)), v); });
@@ -267,7 +288,31 @@ isc_status isc_renderer_render(isc_renderer* r, const isc_volume* v,
   if (!r) return nullArg(nullptr, "renderer");
   if (!v) return nullArg(&r->error, "volume");
   if (!fb) return nullArg(&r->error, "fb");
-  return guard(&r->error, [&] { r->core->render(*v->core, *fb, stats); });
+  // A caller built against v0.2 passes the struct without the host depth.
+  constexpr uint32_t kV02Size = offsetof(isc_frame_buffers, host_depth);
+  isc_frame_buffers full;
+  isc_frame_buffers_init(&full);
+  if (fb->struct_size == kV02Size) {
+    std::memcpy(&full, fb, kV02Size);
+    full.struct_size = sizeof full;
+  } else {
+    full = *fb;  // any other size than sizeof is refused by render()
+  }
+  return guard(&r->error, [&] { r->core->render(*v->core, full, stats); });
+}
+
+void isc_pick_result_init(isc_pick_result* result) {
+  if (!result) return;
+  std::memset(result, 0, sizeof *result);
+  result->struct_size = sizeof *result;
+}
+
+isc_status isc_renderer_pick(isc_renderer* r, const isc_volume* v, uint32_t x,
+                             uint32_t y, isc_pick_result* result) {
+  if (!r) return nullArg(nullptr, "renderer");
+  if (!v) return nullArg(&r->error, "volume");
+  if (!result) return nullArg(&r->error, "result");
+  return guard(&r->error, [&] { r->core->pick(*v->core, x, y, *result); });
 }
 
 }  // extern "C"

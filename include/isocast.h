@@ -98,14 +98,14 @@ extern "C" {
 /** Major version: changes only with an ABI break. */
 #define ISC_VERSION_MAJOR 0
 /** Minor version: new API, ABI compatible. */
-#define ISC_VERSION_MINOR 2
+#define ISC_VERSION_MINOR 3
 /** Patch version: fixes only. */
 #define ISC_VERSION_PATCH 0
 /** MAJOR*10000 + MINOR*100 + PATCH of this header. */
 #define ISC_VERSION_NUMBER \
   (ISC_VERSION_MAJOR * 10000 + ISC_VERSION_MINOR * 100 + ISC_VERSION_PATCH)
 /** The version of this header as "MAJOR.MINOR.PATCH". */
-#define ISC_VERSION_STRING "0.2.0"
+#define ISC_VERSION_STRING "0.3.0"
 
 /**
  * \brief The version number of the linked library (same encoding as
@@ -187,6 +187,8 @@ ISC_API const char *isc_last_error_message(void);
 #define ISC_MAX_VIEWPORT 16384u
 /** Largest number of isosurfaces per renderer. */
 #define ISC_MAX_ISOSURFACES 16u
+/** Largest number of clip planes per renderer. Since v0.3. */
+#define ISC_MAX_CLIP_PLANES 6u
 /** Default cap on the voxels of one volume (isc_volume_desc.max_voxels). */
 #define ISC_DEFAULT_MAX_VOXELS (1ull << 34)
 /** Default cap on the bytes the library may hold for one volume
@@ -469,6 +471,10 @@ typedef enum isc_param {
   ISC_PARAM_THREADS = 106,
   /** int isc_brick_mode; default ISC_BRICK_AUTO. Bounds [0, 2]. */
   ISC_PARAM_BRICK = 107,
+  /** float, accumulated opacity at which a ray stops compositing further
+   *  surfaces; default 0.95, bounds [0, 1] (0: the first visible surface
+   *  only). Since v0.3. */
+  ISC_PARAM_OPACITY_THRESHOLD = 108,
 
   /* --- bounding surface and PARC, 300s --- */
   /** int isc_poly_backend; default ISC_POLY_CPU (on llvmpipe the faster one,
@@ -496,7 +502,19 @@ typedef enum isc_param {
   /** float, specular coefficient; default 0.25, bounds [0, 1]. */
   ISC_PARAM_SPECULAR = 202,
   /** float, Blinn-Phong exponent; default 32, bounds [1, 1024]. */
-  ISC_PARAM_SHININESS = 203
+  ISC_PARAM_SHININESS = 203,
+
+  /* --- clipping, 400s (since v0.3) --- */
+  /** int, 1 (default) shows caps where a clip cuts the solid, 0 leaves the
+   *  cut open. Bounds [0, 1]. */
+  ISC_PARAM_CAP = 400,
+  /** float, the caps' grey map: window centre, in rescaled units (the
+   *  isovalues' units); default 0, bounds [-1e30, 1e30]. */
+  ISC_PARAM_CAP_LEVEL = 401,
+  /** float, the window's width; values below centre - width/2 are black,
+   *  above centre + width/2 white. 0 (default) maps the volume's whole
+   *  value range instead. Bounds [0, 1e30]. */
+  ISC_PARAM_CAP_WIDTH = 402
 } isc_param;
 
 /**
@@ -535,11 +553,22 @@ typedef struct isc_isosurface {
 
 /**
  * \brief Sets the isosurfaces (copied). count in [0, ISC_MAX_ISOSURFACES];
- *        values and colours finite, colours in [0,1]. This version renders
- *        count == 1; more give ISC_ERROR_UNSUPPORTED (multi-surface
- *        rendering comes in a later version with no new entry point).
- *        surfaces may be NULL when count is 0.
- * \return ISC_ERROR_INVALID_ARGUMENT, ISC_ERROR_UNSUPPORTED. Since v0.1.
+ *        values and colours finite, colours in [0,1]; surfaces may be NULL
+ *        when count is 0.
+ *
+ * The renderer sorts them by value (a stable sort: the given order need
+ * not be sorted); of surfaces with equal values only the first given is
+ * rendered. A ray's level is the interval between consecutive values its
+ * field lies in; every change of level along the ray is a crossing of the
+ * surfaces between, shaded with their colours and composited front to back
+ * (alpha is opacity) until the ray leaves the volume or its opacity reaches
+ * ISC_PARAM_OPACITY_THRESHOLD. Two crossings within one step or cell are
+ * two crossings: ISC_INTERSECT_EXACT finds both; the sampled modes find
+ * those whose samples straddle each value. Surfaces of opacity 0 are
+ * crossed but neither shaded nor written to depth: the depth output is
+ * that of the first crossing with non-zero opacity.
+ * \return ISC_ERROR_INVALID_ARGUMENT (the renderer keeps its surfaces).
+ *   Since v0.1; several surfaces since v0.3.
  */
 ISC_API isc_status isc_renderer_set_isosurfaces(isc_renderer *renderer,
                                                 const isc_isosurface *surfaces,
@@ -551,6 +580,67 @@ ISC_API isc_status isc_renderer_set_isosurfaces(isc_renderer *renderer,
  */
 ISC_API isc_status isc_renderer_set_background(isc_renderer *renderer,
                                                const float rgba[4]);
+
+/**
+ * \brief Sets the clip planes (copied): up to ISC_MAX_CLIP_PLANES world-space
+ *        half-spaces, planes[4i..4i+3] = (a, b, c, d) keeping the points p
+ *        where a p.x + b p.y + c p.z + d >= 0 (glClipPlane's rule). Each
+ *        must be finite with (a, b, c) non-zero. count 0 (planes may then
+ *        be NULL) removes them. Surfaces are cut; where a ray enters the
+ *        solid (its field at or past the first isovalue) at a clip plane, a
+ *        cap shows the field through the ISC_PARAM_CAP_LEVEL/WIDTH grey
+ *        map, with the opacity of the surface whose solid it enters.
+ *        Changing the clip state makes the next ISC_METHOD_ISBS* frame a
+ *        full frame.
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, planes NULL with
+ *   count > 0, count too large, a non-finite or zero-normal plane; the
+ *   renderer keeps its planes). Since v0.3.
+ */
+ISC_API isc_status isc_renderer_set_clip_planes(isc_renderer *renderer,
+                                                const double *planes,
+                                                uint32_t count);
+
+/** \brief isc_clip_box.mode. */
+typedef enum isc_clip_box_mode {
+  /** No clip box (default). */
+  ISC_CLIP_BOX_OFF = 0,
+  /** Keep what lies inside the box. */
+  ISC_CLIP_BOX_INSIDE = 1,
+  /** Keep what lies outside the box (cut a window into the volume). */
+  ISC_CLIP_BOX_OUTSIDE = 2
+} isc_clip_box_mode;
+
+/**
+ * \brief A clip box: [lo, hi] in box coordinates, placed in the world by
+ *        box_to_world (an affine, invertible, column-major 4x4; identity
+ *        for a box aligned with the world axes, a rotation for an oriented
+ *        one). Fill with isc_clip_box_init() first.
+ */
+typedef struct isc_clip_box {
+  /** sizeof(isc_clip_box), set by isc_clip_box_init(). */
+  uint32_t struct_size;
+  /** isc_clip_box_mode; default ISC_CLIP_BOX_OFF. */
+  int32_t mode;
+  /** Corners in box coordinates, lo[i] <= hi[i], finite. */
+  double lo[3], hi[3];
+  /** Box to world; default identity. */
+  double box_to_world[16];
+} isc_clip_box;
+
+/** \brief Fills *box with defaults (off, empty, identity). NULL: no-op.
+ *         Since v0.3. */
+ISC_API void isc_clip_box_init(isc_clip_box *box);
+
+/**
+ * \brief Sets the clip box (copied); NULL or mode ISC_CLIP_BOX_OFF removes
+ *        it. It cuts and caps as the clip planes do, and applies with them
+ *        (what is kept must be kept by every plane and by the box).
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, bad struct_size or
+ *   mode, lo > hi or non-finite, a box_to_world that is not finite, affine
+ *   and invertible; the renderer keeps its box). Since v0.3.
+ */
+ISC_API isc_status isc_renderer_set_clip_box(isc_renderer *renderer,
+                                             const isc_clip_box *box);
 
 /**
  * \brief Sets an integer parameter.
@@ -635,9 +725,22 @@ typedef struct isc_frame_buffers {
   /** ISC_FRAME_* bits; default 0 (top-down). Unknown bits are
    *  INVALID_ARGUMENT. */
   uint32_t flags;
+  /* --- since v0.3 (a caller built against v0.2 passes the shorter
+   *     struct_size and has none) --- */
+  /** The host's depth buffer, width*height floats or NULL (default): each
+   *  ray ends at the host's opaque geometry there, and the depth output is
+   *  the nearer of the two. Read only; rows host_depth_pitch bytes apart,
+   *  in the order the flags give the outputs. Values in host_depth_mode's
+   *  convention under this frame's camera; a NaN is no geometry. */
+  const float *host_depth;
+  /** Bytes between rows, >= 4*width (when host_depth is set). */
+  size_t host_depth_pitch;
+  /** isc_depth_mode of host_depth; default ISC_DEPTH_WINDOW_Z. */
+  int32_t host_depth_mode;
 } isc_frame_buffers;
 
-/** \brief Fills *fb with defaults (no outputs). NULL: no-op. Since v0.1. */
+/** \brief Fills *fb with defaults (no outputs, no host depth). NULL: no-op.
+ *         Since v0.1. */
 ISC_API void isc_frame_buffers_init(isc_frame_buffers *fb);
 
 /**
@@ -706,6 +809,59 @@ ISC_API isc_status isc_renderer_render(isc_renderer *renderer,
                                        const isc_volume *volume,
                                        const isc_frame_buffers *fb,
                                        isc_frame_stats *stats);
+
+/**
+ * \brief What lies under one pixel (isc_renderer_pick). Fill with
+ *        isc_pick_result_init() first (or set struct_size); the library
+ *        writes only the first struct_size bytes.
+ */
+typedef struct isc_pick_result {
+  uint32_t struct_size;
+  /** 1 if a visible surface or cap lies under the pixel, else 0 (and the
+   *  other fields are zero). */
+  int32_t hit;
+  /** Index of the surface in the array last given to
+   *  isc_renderer_set_isosurfaces; for a cap, the surface whose solid the
+   *  cap cuts. */
+  int32_t surface;
+  /** 1 if the hit is a cap (a clip plane or box face), else 0. */
+  int32_t cap;
+  /** World position of the hit. */
+  double position[3];
+  /** World unit normal, facing the eye (the gradient's direction, or the
+   *  clip face's for a cap). */
+  double normal[3];
+  /** The field there, in rescaled units. */
+  double value;
+  /** World distance from the ray's origin (the eye for a perspective
+   *  camera, the near plane for an orthographic one). */
+  double t;
+  /** Linear eye depth (-z_eye, world units), as ISC_DEPTH_EYE writes it. */
+  double depth;
+} isc_pick_result;
+
+/** \brief Fills *result with zeros and sets struct_size. NULL: no-op.
+ *         Since v0.3. */
+ISC_API void isc_pick_result_init(isc_pick_result *result);
+
+/**
+ * \brief The first visible surface under pixel (x, y) (x from the left,
+ *        y from the top) with the renderer's current state: the surface
+ *        (or cap) whose colour and depth a render shows first there, with
+ *        clipping, and with the host depth of the renderer's last
+ *        successful render when it had one. Traces one ray as
+ *        ISC_METHOD_MINMAX does (every method shows the same surfaces but
+ *        the ISBS ones, which may on rare pixels show one later).
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, volume or result, a
+ *   struct_size below 8, x or y outside the viewport),
+ *   ISC_ERROR_INVALID_OPERATION (no isosurface set), the render's
+ *   ISC_ERROR_LIMIT and ISC_ERROR_OUT_OF_MEMORY (building the min-max
+ *   map). *result is written only on success. Same thread rules as
+ *   isc_renderer_render. Since v0.3.
+ */
+ISC_API isc_status isc_renderer_pick(isc_renderer *renderer,
+                                     const isc_volume *volume, uint32_t x,
+                                     uint32_t y, isc_pick_result *result);
 
 #ifdef __cplusplus
 }

@@ -13,6 +13,7 @@ const ParamInfo kParams[] = {
     {ISC_PARAM_MINMAX_BETA, "minmax_beta", true, 0, 64, 0},
     {ISC_PARAM_THREADS, "threads", false, 0, 256, 0},
     {ISC_PARAM_BRICK, "brick", false, 0, 2, ISC_BRICK_AUTO},
+    {ISC_PARAM_OPACITY_THRESHOLD, "opacity_threshold", true, 0, 1, 0.95},
     {ISC_PARAM_POLY_BACKEND, "poly_backend", false, 0, 1, ISC_POLY_CPU},
     {ISC_PARAM_BSURF_BLOCK, "bsurf_block", false, 1, 16, 2},
     {ISC_PARAM_BSURF_MARGIN, "bsurf_margin", true, 0, 1024, 4},
@@ -22,6 +23,9 @@ const ParamInfo kParams[] = {
     {ISC_PARAM_DIFFUSE, "diffuse", true, 0, 1, 0.75},
     {ISC_PARAM_SPECULAR, "specular", true, 0, 1, 0.25},
     {ISC_PARAM_SHININESS, "shininess", true, 1, 1024, 32},
+    {ISC_PARAM_CAP, "cap", false, 0, 1, 1},
+    {ISC_PARAM_CAP_LEVEL, "cap_level", true, -1e30, 1e30, 0},
+    {ISC_PARAM_CAP_WIDTH, "cap_width", true, 0, 1e30, 0},
 };
 }  // namespace
 

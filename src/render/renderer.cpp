@@ -425,10 +425,82 @@ void Renderer::setIsosurfaces(const isc_isosurface* s, uint32_t count) {
         fail(ISC_ERROR_INVALID_ARGUMENT,
              "isosurface %u: rgba[%d] is outside [0, 1]", i, c);
   }
-  if (count > 1)
-    fail(ISC_ERROR_UNSUPPORTED,
-         "%u isosurfaces: this version renders one isosurface", count);
   mSurfaces.assign(s, s + count);
+  // Sorted by value (stable), equal values after the first dropped.
+  mLevels.clear();
+  for (uint32_t i = 0; i < count; ++i) mLevels.push_back({s[i], int(i)});
+  std::stable_sort(mLevels.begin(), mLevels.end(),
+                   [](const SortedSurface& a, const SortedSurface& b) {
+                     return a.surface.value < b.surface.value;
+                   });
+  mLevels.erase(std::unique(mLevels.begin(), mLevels.end(),
+                            [](const SortedSurface& a, const SortedSurface& b) {
+                              return a.surface.value == b.surface.value;
+                            }),
+                mLevels.end());
+  ++mClipVersion;  // new surfaces: no saved frame applies (FrameKey)
+}
+
+void Renderer::setClipPlanes(const double* planes, uint32_t count) {
+  if (count > ISC_MAX_CLIP_PLANES)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "%u clip planes exceed the maximum of %u",
+         count, ISC_MAX_CLIP_PLANES);
+  std::vector<glm::dvec4> next;
+  for (uint32_t i = 0; i < count; ++i) {
+    const glm::dvec4 q(planes[4 * i], planes[4 * i + 1], planes[4 * i + 2],
+                       planes[4 * i + 3]);
+    for (int c = 0; c < 4; ++c)
+      if (!std::isfinite(q[c]))
+        fail(ISC_ERROR_INVALID_ARGUMENT, "clip plane %u: component %d is not finite",
+             i, c);
+    const double n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
+    if (!(n > 0.0) || !std::isfinite(n))
+      fail(ISC_ERROR_INVALID_ARGUMENT, "clip plane %u: (a, b, c) is zero", i);
+    next.push_back(q / n);  // unit normal: distances in world units
+  }
+  mClipPlanes.swap(next);
+  ++mClipVersion;
+}
+
+void Renderer::setClipBox(const isc_clip_box* box) {
+  if (!box || box->mode == ISC_CLIP_BOX_OFF) {
+    if (box && box->struct_size != sizeof(isc_clip_box))
+      fail(ISC_ERROR_INVALID_ARGUMENT,
+           "box.struct_size = %u, expected %zu (call isc_clip_box_init)",
+           box->struct_size, sizeof(isc_clip_box));
+    mClipBoxMode = ISC_CLIP_BOX_OFF;
+    ++mClipVersion;
+    return;
+  }
+  if (box->struct_size != sizeof(isc_clip_box))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "box.struct_size = %u, expected %zu (call isc_clip_box_init)",
+         box->struct_size, sizeof(isc_clip_box));
+  if (box->mode != ISC_CLIP_BOX_INSIDE && box->mode != ISC_CLIP_BOX_OUTSIDE)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "box.mode = %d is not an isc_clip_box_mode",
+         int(box->mode));
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(box->lo[a]) || !std::isfinite(box->hi[a]) ||
+        !(box->lo[a] <= box->hi[a]))
+      fail(ISC_ERROR_INVALID_ARGUMENT,
+           "box axis %d: [%g, %g] is not a finite range with lo <= hi", a,
+           box->lo[a], box->hi[a]);
+  const double* m = box->box_to_world;
+  if (!finite16(m) || m[3] != 0.0 || m[7] != 0.0 || m[11] != 0.0 || m[15] != 1.0)
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "box.box_to_world must be finite and affine (last row 0 0 0 1)");
+  const glm::dmat4 b = toMat(m);
+  const double det = glm::determinant(glm::dmat3(b));
+  if (!(std::fabs(det) > 0.0) || !std::isfinite(det))
+    fail(ISC_ERROR_INVALID_ARGUMENT, "box.box_to_world is singular");
+  const glm::dmat4 inv = glm::inverse(b);
+  if (!finite16(&inv[0][0]))
+    fail(ISC_ERROR_INVALID_ARGUMENT, "box.box_to_world is singular");
+  mClipBoxMode = isc_clip_box_mode(box->mode);
+  mClipBoxWorldToBox = inv;
+  mClipBoxLo = glm::dvec3(box->lo[0], box->lo[1], box->lo[2]);
+  mClipBoxHi = glm::dvec3(box->hi[0], box->hi[1], box->hi[2]);
+  ++mClipVersion;
 }
 
 void Renderer::setBackground(const float rgba[4]) {
@@ -469,6 +541,10 @@ void Renderer::setInt(int param, int32_t value) {
       break;
     case ISC_PARAM_BSURF_BLOCK: mBsurfBlock = value; break;
     case ISC_PARAM_PARC_CELL: mParcCell = value; break;
+    case ISC_PARAM_CAP:
+      mCap = value != 0;
+      ++mClipVersion;
+      break;
     case ISC_PARAM_THREADS: {
       const int old = mThreads;
       mThreads = value;
@@ -486,7 +562,8 @@ void Renderer::setInt(int param, int32_t value) {
 
 void Renderer::setFloat(int param, float value) {
   const ParamInfo& info = checkParam(param, true);
-  if (!std::isfinite(value) || value < info.min || value > info.max)
+  // Compared in float: the bounds as a float caller can pass them.
+  if (!std::isfinite(value) || value < float(info.min) || value > float(info.max))
     fail(ISC_ERROR_INVALID_ARGUMENT, "%s = %g is outside [%g, %g]", info.name,
          double(value), info.min, info.max);
   switch (param) {
@@ -498,6 +575,12 @@ void Renderer::setFloat(int param, float value) {
     case ISC_PARAM_DIFFUSE: mMaterial.diffuse = value; break;
     case ISC_PARAM_SPECULAR: mMaterial.specular = value; break;
     case ISC_PARAM_SHININESS: mMaterial.shininess = value; break;
+    case ISC_PARAM_OPACITY_THRESHOLD:
+      mOpacityThreshold = value;
+      ++mClipVersion;
+      break;
+    case ISC_PARAM_CAP_LEVEL: mCapLevel = value; break;
+    case ISC_PARAM_CAP_WIDTH: mCapWidth = value; break;
     default: break;
   }
 }
@@ -514,6 +597,7 @@ int32_t Renderer::getInt(int param) const {
     case ISC_PARAM_POLY_BACKEND: return mPolyBackend;
     case ISC_PARAM_BSURF_BLOCK: return mBsurfBlock;
     case ISC_PARAM_PARC_CELL: return mParcCell;
+    case ISC_PARAM_CAP: return mCap ? 1 : 0;
     default: return 0;
   }
 }
@@ -529,6 +613,9 @@ float Renderer::getFloat(int param) const {
     case ISC_PARAM_DIFFUSE: return mMaterial.diffuse;
     case ISC_PARAM_SPECULAR: return mMaterial.specular;
     case ISC_PARAM_SHININESS: return mMaterial.shininess;
+    case ISC_PARAM_OPACITY_THRESHOLD: return mOpacityThreshold;
+    case ISC_PARAM_CAP_LEVEL: return mCapLevel;
+    case ISC_PARAM_CAP_WIDTH: return mCapWidth;
     default: return 0.0f;
   }
 }
@@ -826,6 +913,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     s.struct_size = stats->struct_size;
     std::memcpy(stats, &s, std::min<size_t>(stats->struct_size, sizeof s));
   }
+}
+
+void Renderer::pick(const Volume&, uint32_t, uint32_t, isc_pick_result&) {
+  fail(ISC_ERROR_UNSUPPORTED, "isc_renderer_pick: not built yet");
 }
 
 }  // namespace isc

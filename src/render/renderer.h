@@ -51,6 +51,9 @@ class Renderer {
   void setCamera(const isc_camera& camera);
   void setIsosurfaces(const isc_isosurface* surfaces, uint32_t count);
   void setBackground(const float rgba[4]);
+  /// Validated and normalized; throws before changing anything.
+  void setClipPlanes(const double* planes, uint32_t count);
+  void setClipBox(const isc_clip_box* box);
   /// param is the caller's isc_param as an int (validated here).
   void setInt(int param, int32_t value);
   void setFloat(int param, float value);
@@ -60,6 +63,10 @@ class Renderer {
   /// Renders into fb (validated first; throws isc::Error before writing).
   void render(const Volume& volume, const isc_frame_buffers& fb,
               isc_frame_stats* stats);
+
+  /// The first visible surface under pixel (x, y), rows top-down.
+  void pick(const Volume& volume, uint32_t x, uint32_t y,
+            isc_pick_result& result);
 
   uint32_t width() const noexcept { return mWidth; }
   uint32_t height() const noexcept { return mHeight; }
@@ -82,7 +89,23 @@ class Renderer {
   uint32_t mWidth, mHeight;
   glm::dmat4 mView{1.0}, mProjection{1.0};
   glm::dmat4 mClipToWorld{1.0};
-  std::vector<isc_isosurface> mSurfaces;
+  std::vector<isc_isosurface> mSurfaces;  // as the caller gave them
+  struct SortedSurface {
+    isc_isosurface surface;
+    int callerIndex;
+  };
+  std::vector<SortedSurface> mLevels;  // sorted by value, no equal values
+  float mOpacityThreshold = 0.95f;
+  // Clipping: unit-normal world planes, kept where n.p + d >= 0, and a box.
+  std::vector<glm::dvec4> mClipPlanes;
+  isc_clip_box_mode mClipBoxMode = ISC_CLIP_BOX_OFF;
+  glm::dmat4 mClipBoxWorldToBox{1.0};
+  glm::dvec3 mClipBoxLo{0.0}, mClipBoxHi{0.0};
+  bool mCap = true;
+  float mCapLevel = 0.0f, mCapWidth = 0.0f;
+  // Bumped by every change a saved frame's depth depends on beyond
+  // FrameKey's fields (surfaces, clipping, opacity threshold).
+  uint64_t mClipVersion = 0;
   glm::vec4 mBackground{0.0f};
   Material mMaterial;
   isc_method mMethod = ISC_METHOD_MINMAX;

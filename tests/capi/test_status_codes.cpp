@@ -59,7 +59,11 @@ static_assert(offsetof(isc_camera, projection) == 128, "");
 static_assert(sizeof(isc_isosurface) == 20, "");
 static_assert(offsetof(isc_isosurface, value) == 0, "");
 static_assert(offsetof(isc_isosurface, rgba) == 4, "");
-static_assert(sizeof(isc_frame_buffers) == 48, "");
+// v0.2's struct ended at 48 bytes (callers built then pass that size).
+static_assert(offsetof(isc_frame_buffers, host_depth) == 48, "");
+static_assert(offsetof(isc_frame_buffers, host_depth_pitch) == 56, "");
+static_assert(offsetof(isc_frame_buffers, host_depth_mode) == 64, "");
+static_assert(sizeof(isc_frame_buffers) == 72, "");
 static_assert(offsetof(isc_frame_buffers, struct_size) == 0, "");
 static_assert(offsetof(isc_frame_buffers, rgba) == 8, "");
 static_assert(offsetof(isc_frame_buffers, rgba_pitch) == 16, "");
@@ -766,14 +770,14 @@ TEST_F(RendererStatus, SetIsosurfaces) {
   EXPECT_EQ(isc_renderer_set_isosurfaces(r_.get(), s, ISC_MAX_ISOSURFACES + 1), ISC_ERROR_INVALID_ARGUMENT);
   EXPECT_TRUE(namesProblem(msg().c_str(), {"count", "surfaces", "max"}));
   expectUnchanged("too many surfaces");
-  // More than one valid surface: reserved for a later version.
+  // Up to ISC_MAX_ISOSURFACES valid surfaces are accepted since v0.3.
   for (uint32_t n : {2u, 3u, ISC_MAX_ISOSURFACES}) {
     SCOPED_TRACE(n);
     for (uint32_t i = 0; i < n; ++i) s[i].value = -1.0f + 0.5f * i;
-    EXPECT_EQ(isc_renderer_set_isosurfaces(r_.get(), s, n), ISC_ERROR_UNSUPPORTED);
-    EXPECT_TRUE(namesProblem(msg().c_str(), {"surface", "support", "one", "count"}));
-    expectUnchanged("count > 1");
+    EXPECT_EQ(isc_renderer_set_isosurfaces(r_.get(), s, n), ISC_OK);
   }
+  ASSERT_EQ(setSurface(r_.get(), 0.0, 0.9f, 0.5f, 0.3f, 1.0f), ISC_OK);
+  expectUnchanged("setting several surfaces, then the first one again");
   struct B {
     const char *why;
     isc_isosurface s;
@@ -825,6 +829,7 @@ const ParamDoc kParams[] = {
     {ISC_PARAM_MINMAX_BETA, "MINMAX_BETA", true, 0, 64, 0},
     {ISC_PARAM_THREADS, "THREADS", false, 0, 256, 0},
     {ISC_PARAM_BRICK, "BRICK", false, 0, 2, ISC_BRICK_AUTO},
+    {ISC_PARAM_OPACITY_THRESHOLD, "OPACITY_THRESHOLD", true, 0, 1, 0.95},
     {ISC_PARAM_POLY_BACKEND, "POLY_BACKEND", false, 0, 1, ISC_POLY_CPU},
     {ISC_PARAM_BSURF_BLOCK, "BSURF_BLOCK", false, 1, 16, 2},
     {ISC_PARAM_BSURF_MARGIN, "BSURF_MARGIN", true, 0, 1024, 4},
@@ -834,8 +839,11 @@ const ParamDoc kParams[] = {
     {ISC_PARAM_DIFFUSE, "DIFFUSE", true, 0, 1, 0.75},
     {ISC_PARAM_SPECULAR, "SPECULAR", true, 0, 1, 0.25},
     {ISC_PARAM_SHININESS, "SHININESS", true, 1, 1024, 32},
+    {ISC_PARAM_CAP, "CAP", false, 0, 1, 1},
+    {ISC_PARAM_CAP_LEVEL, "CAP_LEVEL", true, -1e30, 1e30, 0},
+    {ISC_PARAM_CAP_WIDTH, "CAP_WIDTH", true, 0, 1e30, 0},
 };
-const int kUnknownParams[] = {0, -1, 99, 108, 150, 199, 204, 299, 305, 999, 0x7FFFFFFF};
+const int kUnknownParams[] = {0, -1, 99, 109, 150, 199, 204, 299, 305, 399, 403, 999, 0x7FFFFFFF};
 
 TEST(ParamBounds, EveryParameterAsDocumented) {
   for (const ParamDoc &d : kParams) {
@@ -961,7 +969,8 @@ TEST_F(RendererStatus, SetFloatRejectsAndKeepsTheOldValue) {
       EXPECT_EQ(before, after);
       continue;
     }
-    const float out[] = {float(d.min) - 0.001f, float(d.max) * 1.01f + 0.01f, kNaNf, kInff, -kInff};
+    const float out[] = {float(d.min) - 0.001f - std::fabs(float(d.min)) * 0.01f,
+                         float(d.max) * 1.01f + 0.01f, kNaNf, kInff, -kInff};
     for (float v : out) {
       SCOPED_TRACE(v);
       float before = -99, after = -98;
