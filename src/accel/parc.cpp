@@ -62,12 +62,12 @@ void ParcCells::build(const Volume& v, int k) {
   mVolumeId = v.id();
 }
 
-size_t ParcCells::faces(float isoLo, float isoHi, std::vector<float>& out) const {
+size_t ParcCells::faces(const IsoRanges& isos, std::vector<float>& out) const {
   auto active = [&](int x, int y, int z) {
     if (x < 0 || y < 0 || z < 0 || x >= mN[0] || y >= mN[1] || z >= mN[2])
       return false;
     const size_t b = (size_t(z) * mN[1] + y) * mN[0] + x;
-    return mLo[b] <= isoHi && mHi[b] >= isoLo;
+    return isos.meets(mLo[b], mHi[b]);
   };
   size_t quads = 0, used = 0;
   auto put = [&](const float (&v)[12]) {

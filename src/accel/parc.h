@@ -15,6 +15,26 @@ namespace isc {
 
 class Volume;
 
+/// The isovalue intervals a macrocell's range must meet to be active (the
+/// frame's isovalues, each widened against float rounding).
+struct IsoRanges {
+  static constexpr int kMax = 16;
+  int count = 0;
+  float lo[kMax], hi[kMax];
+
+  bool meets(float rangeLo, float rangeHi) const noexcept {
+    for (int j = 0; j < count; ++j)
+      if (rangeLo <= hi[j] && rangeHi >= lo[j]) return true;
+    return false;
+  }
+  bool operator==(const IsoRanges& o) const noexcept {
+    if (count != o.count) return false;
+    for (int j = 0; j < count; ++j)
+      if (!(lo[j] == o.lo[j] && hi[j] == o.hi[j])) return false;
+    return true;
+  }
+};
+
 class ParcCells {
  public:
   /// Computes the ranges of volume's macrocells of k cells per side
@@ -24,12 +44,12 @@ class ParcCells {
   /// The faces between active and inactive (or outside) macrocells, as
   /// quads of 4 index-space vertices (x, y, z floats) in out (resized, so
   /// it allocates only when it grows). A block is active when its range
-  /// meets [isoLo, isoHi]. Returns the quad count.
-  size_t faces(float isoLo, float isoHi, std::vector<float>& out) const;
+  /// meets one of the isovalue ranges. Returns the quad count.
+  size_t faces(const IsoRanges& isos, std::vector<float>& out) const;
 
   /// Whether the macrocell holding index-space point (x, y, z) (clamped
-  /// to the volume) is active for [isoLo, isoHi].
-  bool activeAt(double x, double y, double z, float isoLo, float isoHi) const noexcept {
+  /// to the volume) is active for the isovalue ranges.
+  bool activeAt(double x, double y, double z, const IsoRanges& isos) const noexcept {
     const double p[3] = {x, y, z};
     int b[3];
     for (int a = 0; a < 3; ++a) {
@@ -37,7 +57,7 @@ class ParcCells {
       b[a] = int(std::max(0.0, std::min(double(mN[a] - 1), c)));
     }
     const size_t i = (size_t(b[2]) * mN[1] + b[1]) * mN[0] + b[0];
-    return mLo[i] <= isoHi && mHi[i] >= isoLo;
+    return isos.meets(mLo[i], mHi[i]);
   }
 
   uint64_t volumeId() const noexcept { return mVolumeId; }

@@ -200,16 +200,16 @@ bool SurfaceStart::seen(const glm::dvec3& p) const noexcept {
   return true;
 }
 
-bool SurfaceStart::apply(int x, int y, Ray& ray) const noexcept {
+bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t) const noexcept {
+  t = -HUGE_VAL;
   const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
   const glm::dvec3 d(ray.d[0], ray.d[1], ray.d[2]);
   if (!seen(o + ray.tEnter * d)) return true;  // unseen space: from entry
   const float zs = nearest(size_t(y) * size_t(width) + size_t(x));
   if (!(zs < 1.0f)) return false;  // only seen-empty space along the ray
-  const double t = tAt(x, y, zs, ray) - margin;
-  if (!std::isfinite(t)) return true;
-  ray.tStart = std::max(ray.tEnter, t);
-  return ray.tStart < ray.tExit;
+  const double ts = tAt(x, y, zs, ray) - margin;
+  if (std::isfinite(ts)) t = ts;
+  return true;
 }
 
 }  // namespace isc

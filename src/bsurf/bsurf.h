@@ -162,9 +162,11 @@ struct SurfaceStart {
   /// box.
   bool seen(const glm::dvec3& p) const noexcept;
 
-  /// Sets ray.tStart for window pixel (x, y); false if the ray is ruled
-  /// out (its entry was seen and no surface lies along it).
-  bool apply(int x, int y, Ray& ray) const noexcept;
+  /// Where the search of window pixel (x, y) may start along its ray: t,
+  /// or -inf (from its entry at ray.tEnter, which the saved frame did not
+  /// see). False if the ray is ruled out (its entry was seen and no
+  /// surface lies along it).
+  bool startT(int x, int y, const Ray& ray, double& t) const noexcept;
 
   /// The nearest z over the parts at pixel i.
   float nearest(size_t i) const noexcept {

@@ -13,6 +13,7 @@
 
 #include "accel/minmax_map.h"
 #include "common/error.h"
+#include "render/frame.h"
 #include "render/params.h"
 #include "trace/bricked_sampler.h"
 #include "volume/bricked.h"
@@ -21,8 +22,6 @@
 namespace isc {
 
 namespace {
-
-constexpr int kTile = 16;
 
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
@@ -44,267 +43,7 @@ glm::dmat4 toMat(const double* m) {
 
 }  // namespace
 
-/// What the polygon pass hands to the ray setup, and where a bounding-
-/// surface frame saves its depth for the next one.
-struct Renderer::PolyFrame {
-  const SurfaceStart* start = nullptr;  // isbs: start rays at the surface
-  const SurfaceStart* parc = nullptr;   // parc: nearest faces (and far)
-  const float* parcFar[PolyPass::kMaxParts] = {};
-  double parcPad = 0.0;  // voxels added on both sides of [near, far]
-  const ParcCells* parcCells = nullptr;
-  float parcIsoLo = 0.0f, parcIsoHi = 0.0f;
-  float* saveZ = nullptr;  // isbs: this frame's depth, for the next
-  uint8_t* saveKind = nullptr;
-  glm::dmat4 fitted{1.0};
-};
-
 namespace {
-
-/// Everything a tile task needs, for voxel type T read through Smp
-/// (Sampler<T>, or a bricked sampler from trace/bricked_sampler.h).
-template <class T, class Smp = Sampler<T>>
-struct FrameT {
-  Smp sampler;
-  LevelStack<T> levels;
-  const LevelStack<T>* levelsOrNull;
-  TraceParams params;
-  int dims[3];
-  // Homogeneous index-space points of the near and far plane at window
-  // (x, y) are base + x*dx + y*dy (before the divide).
-  glm::dvec4 nearBase, nearDx, nearDy, farBase, farDx, farDy;
-  glm::dmat4 indexToEye, indexToClip;
-  glm::mat3 gradToWorld;
-  glm::mat3 indexDirToWorld;
-  glm::vec3 color;
-  float alpha;
-  glm::vec4 background;
-  uint8_t backgroundBytes[4];
-  float noDepth;  // +inf (eye depth) or 1 (window z)
-  Material material;
-  int width, height;
-  uint8_t* rgba;
-  size_t rgbaPitch;
-  float* depth;
-  size_t depthPitch;
-  bool depthEye;
-  bool bottomUp;
-  int tilesX, tileCount;
-  const int* spans;  // per window row y: pixels [spans[2y], spans[2y+1]) may
-                     // see the box (screenSpans)
-  std::atomic<int> nextTile{0};
-  ThreadStats* stats;
-  const Renderer::PolyFrame* poly;
-
-  explicit FrameT(const Volume& v) : sampler(v) {}
-};
-
-/// The ray of window pixel (x, y) in index space, clipped to the box and to
-/// near..far; false if it misses the box.
-template <class T, class Smp>
-bool setupRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
-  const double wx = x + 0.5, wy = y + 0.5;
-  const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
-  const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
-  const glm::dvec3 pn = glm::dvec3(hn) * (1.0 / hn.w);
-  glm::dvec3 dir = glm::dvec3(hf) * (1.0 / hf.w) - pn;
-  const double len = std::sqrt(glm::dot(dir, dir));
-  if (!(len > 0.0) || !std::isfinite(len)) return false;
-  dir *= 1.0 / len;
-  for (int a = 0; a < 3; ++a) {
-    ray.o[a] = pn[a];
-    ray.d[a] = dir[a];
-  }
-  return clipToBox(ray, f.dims, 0.0, len);
-}
-
-/// Colour and depth of the surface point at t along ray.
-template <class T, class Smp>
-void shadeHit(const FrameT<T, Smp>& f, const Ray& ray, double t, uint8_t px[4],
-              float& depthOut) noexcept {
-  const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
-  const glm::dvec3 dir(ray.d[0], ray.d[1], ray.d[2]);
-  const glm::dvec3 p = o + t * dir;
-  const glm::vec3 pf3(p);
-  const glm::vec3 g = gradientAt(f.sampler, pf3.x, pf3.y, pf3.z);
-  const glm::vec3 toEye = -glm::normalize(f.indexDirToWorld * glm::vec3(dir));
-  const glm::vec3 rgb =
-      shadeHeadlight(f.gradToWorld * g, toEye, f.color, f.material);
-  const glm::vec4 out = compositeOver(glm::vec4(rgb, f.alpha), f.background);
-  for (int c = 0; c < 4; ++c) px[c] = toByte(out[c]);
-  const glm::dvec4 ph(p, 1.0);
-  if (f.depthEye) {
-    depthOut = float(-(f.indexToEye * ph).z);
-  } else {
-    const glm::dvec4 c = f.indexToClip * ph;
-    depthOut = float(0.5 * c.z / c.w + 0.5);
-  }
-}
-
-/// Writes pixel x of a row: the hit's colour and depth, or the background
-/// and "no surface".
-template <class T, class Smp>
-void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int y,
-                const Ray* ray, bool hit, double t, ThreadStats& st) noexcept {
-  uint8_t px[4];
-  float d = f.noDepth;
-  if (hit) {
-    shadeHit(f, *ray, t, px, d);
-    // Extreme cameras (eye depths past float's range): a NaN depth is no
-    // hit at all, an infinite one the largest float, so that a hit always
-    // has a finite depth.
-    if (!(d == d)) {
-      hit = false;
-      d = f.noDepth;
-    } else if (std::isinf(d)) {
-      d = std::copysign(std::numeric_limits<float>::max(), d);
-    }
-  }
-  if (hit) ++st.raysHit;
-  if (rgba) std::memcpy(rgba + size_t(x) * 4, hit ? px : f.backgroundBytes, 4);
-  if (depth) depth[x] = d;
-  if (f.poly->saveZ) {
-    // The hit; a miss saw its whole ray empty, which the far end of the
-    // box's depth range (1) says as well as its exit and costs nothing.
-    const size_t i = size_t(y) * size_t(f.width) + size_t(x);
-    f.poly->saveKind[i] = ray ? (hit ? kHit : kMiss) : kNoBox;
-    f.poly->saveZ[i] = 1.0f;
-    if (hit) {
-      const glm::dvec4 c =
-          f.poly->fitted * glm::dvec4(ray->o[0] + t * ray->d[0],
-                                      ray->o[1] + t * ray->d[1],
-                                      ray->o[2] + t * ray->d[2], 1.0);
-      f.poly->saveZ[i] = float(0.5 * c.z / c.w + 0.5);
-    }
-  }
-}
-
-/// A pixel the polygon pass ruled out: background, and a miss for the
-/// next frame.
-template <class T, class Smp>
-void writeRuledOut(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x,
-                   int y) noexcept {
-  if (rgba) std::memcpy(rgba + size_t(x) * 4, f.backgroundBytes, 4);
-  if (depth) depth[x] = f.noDepth;
-  if (f.poly->saveZ) {
-    const size_t i = size_t(y) * size_t(f.width) + size_t(x);
-    f.poly->saveKind[i] = kMiss;
-    f.poly->saveZ[i] = 1.0f;
-  }
-}
-
-/// Whether the point at t along ray lies in an active PARC macrocell.
-inline bool activeAt(const Renderer::PolyFrame& p, const Ray& ray, double t) noexcept {
-  return p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
-                               ray.o[2] + t * ray.d[2], p.parcIsoLo, p.parcIsoHi);
-}
-
-/// Narrows ray to what the polygon pass allows; false if it rules it out.
-template <class T, class Smp>
-bool narrowRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
-  const Renderer::PolyFrame& p = *f.poly;
-  if (p.start) return p.start->apply(x, y, ray);
-  if (!p.parc) return true;
-  const size_t i = size_t(y) * size_t(f.width) + size_t(x);
-  float zNear = p.parc->nearest(i);
-  float zFar = p.parcFar[0][i];
-  for (int k = 1; k < p.parc->partCount; ++k) zFar = std::max(zFar, p.parcFar[k][i]);
-  if (!(zNear < 1.0f)) {
-    // No face along the ray: ruled out, unless it starts or ends inside an
-    // active macrocell, or a neighbouring pixel is covered (a face's edge
-    // may pass within rounding of this pixel's centre): then the whole ray.
-    bool near = activeAt(p, ray, ray.tEnter) || activeAt(p, ray, ray.tExit);
-    for (int dy = -1; dy <= 1 && !near; ++dy)
-      for (int dx = -1; dx <= 1 && !near; ++dx) {
-        const int xx = x + dx, yy = y + dy;
-        if (xx < 0 || yy < 0 || xx >= f.width || yy >= f.height) continue;
-        near = p.parc->nearest(size_t(yy) * size_t(f.width) + size_t(xx)) < 1.0f;
-      }
-    return near;  // if so, [tEnter, tExit] as set up
-  }
-  double t0 = p.parc->tAt(x, y, zNear, ray) - p.parcPad;
-  double t1 = p.parc->tAt(x, y, zFar, ray) + p.parcPad;
-  // A ray whose segment starts (or ends) inside an active macrocell - the
-  // eye or the near or far plane inside the volume - has no face there:
-  // search from the start (to the end).
-  if (activeAt(p, ray, ray.tEnter)) t0 = ray.tEnter;
-  if (activeAt(p, ray, ray.tExit)) t1 = ray.tExit;
-  if (std::isfinite(t0)) ray.tStart = std::max(ray.tEnter, std::min(t0, ray.tExit));
-  if (std::isfinite(t1)) ray.tStop = std::min(ray.tExit, std::max(t1, ray.tStart));
-  return true;
-}
-
-/// Traces one row of a tile. Sampled rays with min-max skipping go in
-/// batches (traceSampledBatch), so that several rays' dependency chains
-/// overlap; the others one by one.
-template <class T, class Smp>
-void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
-  const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
-  uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
-  float* depth = f.depth ? reinterpret_cast<float*>(
-                               reinterpret_cast<uint8_t*>(f.depth) +
-                               row * f.depthPitch)
-                         : nullptr;
-  const bool batched = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT;
-  const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
-  Ray batch[kBatch];
-  int batchX[kBatch];
-  int queued = 0;
-  auto flush = [&] {
-    bool hit[kBatch];
-    double t[kBatch];
-    traceSampledBatch(f.sampler, batch, queued, f.levels, f.params, st.trace,
-                      hit, t);
-    for (int i = 0; i < queued; ++i)
-      writePixel(f, rgba, depth, batchX[i], y, &batch[i], hit[i], t[i], st);
-    queued = 0;
-  };
-  const SurfaceStart* start = f.poly->start;
-  for (int x = x0; x < x1; ++x) {
-    Ray ray;
-    if (start && x >= sx0 && x < sx1 &&
-        start->quickRuledOut(size_t(y) * size_t(f.width) + size_t(x))) {
-      writeRuledOut(f, rgba, depth, x, y);
-      continue;
-    }
-    if (x < sx0 || x >= sx1 || !setupRay(f, x, y, ray)) {
-      writePixel(f, rgba, depth, x, y, nullptr, false, 0.0, st);
-      continue;
-    }
-    if (!narrowRay(f, x, y, ray)) {
-      writeRuledOut(f, rgba, depth, x, y);
-      continue;
-    }
-    ++st.raysCast;
-    if (batched) {
-      batch[queued] = ray;
-      batchX[queued++] = x;
-      if (queued == kBatch) flush();
-      continue;
-    }
-    double t = 0.0;
-    const bool hit =
-        f.params.mode == ISC_INTERSECT_EXACT
-            ? traceExact(f.sampler, ray, f.levelsOrNull, f.params, st.trace, t)
-            : traceSampled(f.sampler, ray, f.levelsOrNull, f.params, st.trace,
-                           t);
-    writePixel(f, rgba, depth, x, y, &ray, hit, t, st);
-  }
-  if (queued > 0) flush();
-}
-
-template <class T, class Smp>
-void tileTask(void* context, int thread) {
-  FrameT<T, Smp>& f = *static_cast<FrameT<T, Smp>*>(context);
-  ThreadStats& st = f.stats[thread];
-  for (;;) {
-    const int tile = f.nextTile.fetch_add(1, std::memory_order_relaxed);
-    if (tile >= f.tileCount) return;
-    const int x0 = (tile % f.tilesX) * kTile, y0 = (tile / f.tilesX) * kTile;
-    const int x1 = std::min(x0 + kTile, f.width);
-    const int y1 = std::min(y0 + kTile, f.height);
-    for (int y = y0; y < y1; ++y) traceRow(f, y, x0, x1, st);
-  }
-}
 
 /// Per window row, the pixels whose rays may meet the box [0, n-1]^3: the
 /// box projects to the convex hull of its 8 projected corners, so a row's
@@ -657,17 +396,16 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   return true;
 }
 
-void Renderer::drawParc(const Volume& vol, float isoLo, float isoHi,
+void Renderer::drawParc(const Volume& vol, const IsoRanges& isos,
                         const glm::dmat4& fitted, isc_frame_stats& s) {
   const auto t0 = Clock::now();
   if (mParc.volumeId() != vol.id() || mParc.k() != mParcCell) {
     mParc.build(vol, mParcCell);
-    mParcIsoHi = mParcIsoLo - 1.0f;  // faces are stale
+    mParcIsos.count = -1;  // faces are stale
   }
-  if (!(isoLo == mParcIsoLo && isoHi == mParcIsoHi)) {
-    mParcQuadCount = mParc.faces(isoLo, isoHi, mParcQuads);
-    mParcIsoLo = isoLo;
-    mParcIsoHi = isoHi;
+  if (!(isos == mParcIsos)) {
+    mParcQuadCount = mParc.faces(isos, mParcQuads);
+    mParcIsos = isos;
   }
   s.ms_surface = msSince(t0);
   mPoly.resize(int(mWidth), int(mHeight), mPool.size(), true);
@@ -679,14 +417,14 @@ void Renderer::drawParc(const Volume& vol, float isoLo, float isoHi,
 
 template <class T, class Smp>
 void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
-                           const TraceParams& params,
-                           const isc_frame_buffers& fb, const PolyFrame& poly) {
-  const isc_isosurface& surf = mSurfaces[0];
+                           const FrameInputs& in, const isc_frame_buffers& fb,
+                           const PolyFrame& poly, PixelRecord* pick, int pickX,
+                           int pickY) {
   FrameT<T, Smp> f(vol);
-  f.params = params;
+  f.params = in.params;
   f.levelsOrNull = nullptr;
   if (map) {
-    f.levels = makeLevelStack<T>(*map, params.step);
+    f.levels = makeLevelStack<T>(*map, in.params.step);
     f.levelsOrNull = &f.levels;
   }
   for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);
@@ -701,12 +439,32 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   };
   plane(-1.0, f.nearBase, f.nearDx, f.nearDy);
   plane(1.0, f.farBase, f.farDx, f.farDy);
+  f.clipToIndex = clipToIndex;
+  f.projection = mProjection;
+  f.invProjection = glm::inverse(mProjection);
   f.indexToEye = mView * vol.indexToWorld();
   f.indexToClip = mProjection * f.indexToEye;
   f.gradToWorld = glm::mat3(vol.gradientToWorld());
   f.indexDirToWorld = glm::mat3(glm::dmat3(vol.indexToWorld()));
-  f.color = glm::vec3(surf.rgba[0], surf.rgba[1], surf.rgba[2]);
-  f.alpha = surf.rgba[3];
+  for (int j = 0; j < in.params.count; ++j) {
+    const float* c = mLevels[size_t(in.sorted[j])].surface.rgba;
+    f.color[j] = glm::vec3(c[0], c[1], c[2]);
+    f.alpha[j] = c[3];
+  }
+  f.opacityThreshold = mOpacityThreshold;
+  // Clip planes as index-space planes (a plane is a row vector: p_world =
+  // M p_index gives plane_index = M^T plane_world), the box likewise.
+  const glm::dmat4& m = vol.indexToWorld();
+  f.planeCount = int(mClipPlanes.size());
+  for (int i = 0; i < f.planeCount; ++i) f.planes[i] = glm::transpose(m) * mClipPlanes[size_t(i)];
+  f.boxMode = mClipBoxMode;
+  f.indexToBox = mClipBoxWorldToBox * m;
+  f.boxLo = mClipBoxLo;
+  f.boxHi = mClipBoxHi;
+  f.clipping = f.planeCount > 0 || f.boxMode != ISC_CLIP_BOX_OFF;
+  f.cap = mCap;
+  f.capLo = in.capLo;
+  f.capInvWidth = in.capInvWidth;
   f.background = mBackground;
   for (int c = 0; c < 4; ++c) f.backgroundBytes[c] = toByte(mBackground[c]);
   f.material = mMaterial;
@@ -719,13 +477,80 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.depthEye = fb.depth_mode == ISC_DEPTH_EYE;
   f.noDepth = f.depthEye ? std::numeric_limits<float>::infinity() : 1.0f;
   f.bottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
-  screenSpans(f.indexToClip, f.dims, f.width, f.height, mSpans.data());
-  f.spans = mSpans.data();
-  f.tilesX = (f.width + kTile - 1) / kTile;
-  f.tileCount = f.tilesX * ((f.height + kTile - 1) / kTile);
+  f.host = fb.host_depth;
+  f.hostPitch = fb.host_depth_pitch;
+  f.hostEye = fb.host_depth_mode == ISC_DEPTH_EYE;
   f.stats = mThreadStats.data();
   f.poly = &poly;
+  if (pick) {
+    tracePixel(f, pickX, pickY, nullptr, nullptr, mThreadStats[0], pick);
+    return;
+  }
+  screenSpans(f.indexToClip, f.dims, f.width, f.height, mSpans.data());
+  f.spans = mSpans.data();
+  f.tilesX = (f.width + kFrameTile - 1) / kFrameTile;
+  f.tileCount = f.tilesX * ((f.height + kFrameTile - 1) / kFrameTile);
   mPool.run(&tileTask<T, Smp>, &f);
+}
+
+Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
+  if (mLevels.empty())
+    fail(ISC_ERROR_INVALID_OPERATION,
+         "no isosurface set (call isc_renderer_set_isosurfaces first)");
+  FrameInputs in;
+  // The surfaces in the order of their stored values (a negative rescale
+  // slope reverses it); values equal once rounded to float are one.
+  struct S {
+    float stored;
+    int index;
+  } order[kMaxIsovalues];
+  int n = 0;
+  for (size_t i = 0; i < mLevels.size(); ++i)
+    order[n++] = {float(vol.toStored(mLevels[i].surface.value)), int(i)};
+  // Insertion sort, stable (std::stable_sort may allocate, and a frame
+  // after the first must not).
+  for (int i = 1; i < n; ++i)
+    for (int k = i; k > 0 && order[k].stored < order[k - 1].stored; --k)
+      std::swap(order[k], order[k - 1]);
+  float stored[kMaxIsovalues];
+  int kept = 0;
+  for (int i = 0; i < n; ++i) {
+    if (kept > 0 && order[i].stored == stored[kept - 1]) continue;
+    stored[kept] = order[i].stored;
+    in.sorted[kept++] = order[i].index;
+  }
+  // Float voxels: lerps may round an ulp past their corners; never skip a
+  // node whose range comes within a few ulps of an isovalue.
+  float tol = 0.0f;
+  if (vol.type() == ISC_VOXEL_FLOAT32)
+    for (int j = 0; j < kept; ++j)
+      tol = std::max(tol, 4.0f * std::numeric_limits<float>::epsilon() *
+                              std::max(1.0f, std::fabs(stored[j])));
+  in.params.setIsovalues(stored, kept, tol);
+  in.params.step = mStep;
+  in.params.secantSteps = mSecantSteps;
+  in.params.mode = mIntersect;
+  in.isos.count = kept;
+  for (int j = 0; j < kept; ++j) {
+    in.isos.lo[j] = in.params.isoLo[j];
+    in.isos.hi[j] = in.params.isoHi[j];
+  }
+  // The caps' window in stored units: grey = (rescaled - lo) / width.
+  double lo, width;
+  if (mCapWidth > 0.0f) {
+    lo = double(mCapLevel) - 0.5 * double(mCapWidth);
+    width = mCapWidth;
+  } else {
+    const double a = vol.minStored() * vol.slope() + vol.intercept();
+    const double b = vol.maxStored() * vol.slope() + vol.intercept();
+    lo = std::min(a, b);
+    width = std::fabs(b - a);
+  }
+  if (!(width > 0.0) || !std::isfinite(width)) width = 1.0;
+  // rescaled = slope s + intercept, so grey = (s - (lo - icpt)/slope) * slope/width.
+  in.capLo = float((lo - vol.intercept()) / vol.slope());
+  in.capInvWidth = float(vol.slope() / width);
+  return in;
 }
 
 void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
@@ -750,34 +575,24 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   if (fb.flags & ~uint32_t(ISC_FRAME_BOTTOM_UP))
     fail(ISC_ERROR_INVALID_ARGUMENT, "unknown bits in fb.flags (0x%x)",
          fb.flags);
+  if (fb.host_depth) {
+    if (fb.host_depth_pitch < size_t(mWidth) * 4)
+      fail(ISC_ERROR_INVALID_ARGUMENT, "host_depth_pitch %zu < 4 * width (%u)",
+           fb.host_depth_pitch, 4 * mWidth);
+    if (fb.host_depth_pitch % alignof(float) != 0 ||
+        reinterpret_cast<uintptr_t>(fb.host_depth) % alignof(float) != 0)
+      fail(ISC_ERROR_INVALID_ARGUMENT,
+           "host_depth buffer and host_depth_pitch must be 4-byte aligned");
+    if (fb.host_depth_mode != ISC_DEPTH_WINDOW_Z && fb.host_depth_mode != ISC_DEPTH_EYE)
+      fail(ISC_ERROR_INVALID_ARGUMENT, "unknown host_depth_mode %d", fb.host_depth_mode);
+  }
   // Older callers may pass a shorter struct; only its prefix is written.
   if (stats && stats->struct_size < sizeof(uint32_t))
     fail(ISC_ERROR_INVALID_ARGUMENT,
          "stats.struct_size = %u is too small (call isc_frame_stats_init)",
          stats->struct_size);
-  if (mSurfaces.empty())
-    fail(ISC_ERROR_INVALID_OPERATION,
-         "no isosurface set (call isc_renderer_set_isosurfaces first)");
-
-  const isc_isosurface& surf = mSurfaces[0];
-  TraceParams params;
-  const double stored = vol.toStored(surf.value);
-  params.iso = float(stored);
-  // Float voxels: lerps may round an ulp past their corners; never skip a
-  // node whose range comes within a few ulps of the isovalue.
-  const float tol = vol.type() == ISC_VOXEL_FLOAT32
-                        ? 4.0f * std::numeric_limits<float>::epsilon() *
-                              std::max(1.0f, std::fabs(params.iso))
-                        : 0.0f;
-  params.isoLo = params.iso - tol;
-  params.isoHi = params.iso + tol;
-  // Integer voxels: hi < iso <=> hi < ceil(iso); lo > iso <=> lo > floor(iso).
-  const double lim = 2147483647.0;
-  params.isoLoInt = int32_t(std::max(-lim, std::min(lim, std::ceil(double(params.isoLo)))));
-  params.isoHiInt = int32_t(std::max(-lim, std::min(lim, std::floor(double(params.isoHi)))));
-  params.step = mStep;
-  params.secantSteps = mSecantSteps;
-  params.mode = mIntersect;
+  const FrameInputs in = frameInputs(vol);
+  const TraceParams& params = in.params;
 
   const MinMaxMap* map = nullptr;
   if (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL)
@@ -786,6 +601,16 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   const bool brick = mBrick == ISC_BRICK_ON ||
                      (mBrick == ISC_BRICK_AUTO && mMethod == ISC_METHOD_ISBS_FULL);
   if (brick) vol.bricked();
+  // The host's depth, kept for isc_renderer_pick (allocated by the first
+  // frame of a viewport that has one).
+  const size_t pixels = size_t(mWidth) * mHeight;
+  if (fb.host_depth) {
+    mHostCopy.resize(pixels);
+    for (uint32_t y = 0; y < mHeight; ++y)
+      std::memcpy(mHostCopy.data() + size_t(y) * mWidth,
+                  reinterpret_cast<const uint8_t*>(fb.host_depth) + y * fb.host_depth_pitch,
+                  size_t(mWidth) * 4);
+  }
 
   isc_frame_stats s;
   std::memset(&s, 0, sizeof s);
@@ -795,19 +620,21 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       fitDepthToBox(mProjection * mView * vol.indexToWorld(), vol.dims());
   PolyFrame poly;
   poly.fitted = fitted;
+  poly.parcIsos = &in.isos;
   SurfaceStart start;
+  const bool clipping = !mClipPlanes.empty() || mClipBoxMode != ISC_CLIP_BOX_OFF;
   const bool isbs = mMethod == ISC_METHOD_ISBS || mMethod == ISC_METHOD_ISBS_FULL;
   if (isbs) {
     FrameKey key;
     key.volume = vol.id();
-    key.iso = params.iso;
+    key.iso = params.iso[0];
+    key.state = mClipVersion;
     key.step = params.step;
     key.mode = params.mode;
     key.secantSteps = params.secantSteps;
     key.width = mWidth;
     key.height = mHeight;
     SavedFrame& next = mSaved[1 - mSavedCurrent];
-    const size_t pixels = size_t(mWidth) * mHeight;
     // Everything a bounding-surface frame needs is allocated by the first
     // (full) frame of a viewport, so later frames allocate nothing.
     for (SavedFrame& f : mSaved) {
@@ -827,8 +654,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       start.prevHitNear = mGrid.hitMin.data();
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
-      // saw from behind need the per-ray test before being ruled out.
-      if (boxInsideView(prev.indexToClip, vol.dims(), int(mWidth), int(mHeight))) {
+      // saw from behind need the per-ray test before being ruled out. Not
+      // with clipping or host depth: rays then enter or end elsewhere.
+      if (!clipping && !fb.host_depth &&
+          boxInsideView(prev.indexToClip, vol.dims(), int(mWidth), int(mHeight))) {
         const unsigned exposed = frontFaces(fitted, vol.dims()) &
                                  ~frontFaces(prev.indexToClip, vol.dims());
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),
@@ -849,7 +678,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   // rays seen edge-on: PARC then samples whole rays, as brute force.
   const bool flat = vol.dim(0) < 2 || vol.dim(1) < 2 || vol.dim(2) < 2;
   if (mMethod == ISC_METHOD_PARC && !flat) {
-    drawParc(vol, params.isoLo, params.isoHi, fitted, s);
+    drawParc(vol, in.isos, fitted, s);
     start.partCount = mPoly.parts();
     for (int p = 0; p < start.partCount; ++p) {
       start.parts[p] = mPoly.nearZ(p);
@@ -858,8 +687,6 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     poly.parc = &start;
     poly.parcPad = params.step;
     poly.parcCells = &mParc;
-    poly.parcIsoLo = params.isoLo;
-    poly.parcIsoHi = params.isoHi;
   }
   if (poly.start || poly.parc) {
     // Index-space point at window (x, y, z) of the fitted projection.
@@ -876,9 +703,9 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   for (ThreadStats& t : mThreadStats) t = ThreadStats();
   const auto tCast = Clock::now();
   const isc_frame_buffers out = fb;
-#define ISC_RENDER_TYPED(T)                                    \
-  (brick ? renderTyped<T, BrickedSampler<T>>(vol, map, params, out, poly) \
-         : renderTyped<T, Sampler<T>>(vol, map, params, out, poly))
+#define ISC_RENDER_TYPED(T)                                                          \
+  (brick ? renderTyped<T, BrickedSampler<T>>(vol, map, in, out, poly, nullptr, 0, 0) \
+         : renderTyped<T, Sampler<T>>(vol, map, in, out, poly, nullptr, 0, 0))
   switch (vol.type()) {
     case ISC_VOXEL_UINT8: ISC_RENDER_TYPED(uint8_t); break;
     case ISC_VOXEL_INT16: ISC_RENDER_TYPED(int16_t); break;
@@ -887,6 +714,9 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   }
 #undef ISC_RENDER_TYPED
   const double msCast = msSince(tCast);
+  mHostValid = fb.host_depth != nullptr;
+  mHostEye = fb.host_depth_mode == ISC_DEPTH_EYE;
+  mHostBottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;
   if (isbs) {
     mSavedCurrent = 1 - mSavedCurrent;
     SavedFrame& saved = mSaved[mSavedCurrent];
@@ -915,8 +745,116 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   }
 }
 
-void Renderer::pick(const Volume&, uint32_t, uint32_t, isc_pick_result&) {
-  fail(ISC_ERROR_UNSUPPORTED, "isc_renderer_pick: not built yet");
+void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& result) {
+  if (result.struct_size < 8)
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "result.struct_size = %u is too small (call isc_pick_result_init)",
+         result.struct_size);
+  if (x >= mWidth || y >= mHeight)
+    fail(ISC_ERROR_INVALID_ARGUMENT, "pixel (%u, %u) is outside the %ux%u viewport", x,
+         y, mWidth, mHeight);
+  const FrameInputs in = frameInputs(vol);
+  // One ray as minmax traces it (every method but the isbs ones agrees).
+  const MinMaxMap& map =
+      vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
+  isc_frame_buffers fb;
+  std::memset(&fb, 0, sizeof fb);
+  fb.struct_size = sizeof fb;
+  fb.depth_mode = ISC_DEPTH_EYE;
+  if (mHostValid && mHostCopy.size() == size_t(mWidth) * mHeight) {
+    fb.host_depth = mHostCopy.data();
+    fb.host_depth_pitch = size_t(mWidth) * 4;
+    fb.host_depth_mode = mHostEye ? ISC_DEPTH_EYE : ISC_DEPTH_WINDOW_Z;
+    if (mHostBottomUp) fb.flags = ISC_FRAME_BOTTOM_UP;
+  }
+  PolyFrame poly;
+  poly.parcIsos = &in.isos;
+  PixelRecord rec;
+  const int wx = int(x), wy = int(mHeight - 1 - y);  // window rows bottom-up
+#define ISC_PICK_TYPED(T) renderTyped<T, Sampler<T>>(vol, &map, in, fb, poly, &rec, wx, wy)
+  switch (vol.type()) {
+    case ISC_VOXEL_UINT8: ISC_PICK_TYPED(uint8_t); break;
+    case ISC_VOXEL_INT16: ISC_PICK_TYPED(int16_t); break;
+    case ISC_VOXEL_UINT16: ISC_PICK_TYPED(uint16_t); break;
+    case ISC_VOXEL_FLOAT32: ISC_PICK_TYPED(float); break;
+  }
+#undef ISC_PICK_TYPED
+  isc_pick_result r;
+  std::memset(&r, 0, sizeof r);
+  r.struct_size = result.struct_size;
+  if (rec.hit) {
+    const glm::dmat4& m = vol.indexToWorld();
+    const glm::dvec3 pi = rec.o + rec.t * rec.d;
+    const glm::dvec3 pw = glm::dvec3(m * glm::dvec4(pi, 1.0));
+    const glm::dvec3 dirW = glm::normalize(glm::dmat3(m) * rec.d);
+    // The normal: the clip face's for a cap, else the field's gradient;
+    // either turned to face the eye.
+    glm::dvec3 n(0.0);
+    if (rec.capFace >= 0 && rec.capFace < int(ISC_MAX_CLIP_PLANES)) {
+      n = glm::dvec3(mClipPlanes[size_t(rec.capFace)]);
+    } else if (rec.capFace >= 6) {
+      const int axis = (rec.capFace - 6) / 2;
+      // A box face's normal: row `axis` of world-to-box, as a world vector.
+      n = glm::dvec3(mClipBoxWorldToBox[0][axis], mClipBoxWorldToBox[1][axis],
+                     mClipBoxWorldToBox[2][axis]);
+    } else {
+      const double eps = 1e-3;
+      auto field = [&](glm::dvec3 q) {
+        Ray ray{};
+        for (int a = 0; a < 3; ++a) {
+          ray.o[a] = q[a];
+          ray.d[a] = 0.0;
+        }
+        switch (vol.type()) {
+          case ISC_VOXEL_UINT8: { const Sampler<uint8_t> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
+          case ISC_VOXEL_INT16: { const Sampler<int16_t> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
+          case ISC_VOXEL_UINT16: { const Sampler<uint16_t> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
+          default: { const Sampler<float> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
+        }
+      };
+      const glm::dvec3 g(
+          field(pi + glm::dvec3(1.0, 0, 0)) - field(pi - glm::dvec3(1.0, 0, 0)),
+          field(pi + glm::dvec3(0, 1.0, 0)) - field(pi - glm::dvec3(0, 1.0, 0)),
+          field(pi + glm::dvec3(0, 0, 1.0)) - field(pi - glm::dvec3(0, 0, 1.0)));
+      n = vol.gradientToWorld() * g;
+      (void)eps;
+    }
+    const double len = glm::length(n);
+    n = len > 0.0 && std::isfinite(len) ? n / len : -dirW;
+    if (glm::dot(n, dirW) > 0.0) n = -n;
+    Ray at{};
+    for (int a = 0; a < 3; ++a) {
+      at.o[a] = pi[a];
+      at.d[a] = 0.0;
+    }
+    double v;
+    switch (vol.type()) {
+      case ISC_VOXEL_UINT8: { const Sampler<uint8_t> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
+      case ISC_VOXEL_INT16: { const Sampler<int16_t> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
+      case ISC_VOXEL_UINT16: { const Sampler<uint16_t> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
+      default: { const Sampler<float> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
+    }
+    // The ray's origin: the eye (perspective) or its near-plane point.
+    const glm::dmat4 invView = glm::inverse(mView);
+    const bool perspective = mProjection[2][3] != 0.0;
+    glm::dvec3 origin;
+    if (perspective) {
+      origin = glm::dvec3(invView * glm::dvec4(0.0, 0.0, 0.0, 1.0));
+    } else {
+      origin = glm::dvec3(m * glm::dvec4(rec.o, 1.0));
+    }
+    r.hit = 1;
+    r.surface = mLevels[size_t(in.sorted[rec.surface])].callerIndex;
+    r.cap = rec.capFace >= 0 ? 1 : 0;
+    for (int a = 0; a < 3; ++a) {
+      r.position[a] = pw[a];
+      r.normal[a] = n[a];
+    }
+    r.value = v * vol.slope() + vol.intercept();
+    r.t = glm::length(pw - origin);
+    r.depth = -(mView * glm::dvec4(pw, 1.0)).z;
+  }
+  std::memcpy(&result, &r, std::min<size_t>(result.struct_size, sizeof r));
 }
 
 }  // namespace isc

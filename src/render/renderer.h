@@ -15,12 +15,13 @@
 #include "isocast.h"
 #include "render/thread_pool.h"
 #include "shade/shade.h"
+#include "trace/traverse.h"
 
 namespace isc {
 
 class Volume;
 class MinMaxMap;
-struct TraceParams;
+struct PixelRecord;
 
 struct ThreadStats {
   TraceCounters trace;
@@ -33,11 +34,12 @@ struct ThreadStats {
 /// previous one only if all of it is unchanged.
 struct FrameKey {
   uint64_t volume = 0;
+  uint64_t state = 0;  // Renderer::mClipVersion: surfaces, clipping, caps
   float iso = 0.0f, step = 0.0f;
   int mode = -1, secantSteps = 0;
   uint32_t width = 0, height = 0;
   bool operator==(const FrameKey& o) const noexcept {
-    return volume == o.volume && iso == o.iso && step == o.step &&
+    return volume == o.volume && state == o.state && iso == o.iso && step == o.step &&
            mode == o.mode && secantSteps == o.secantSteps &&
            width == o.width && height == o.height;
   }
@@ -74,16 +76,25 @@ class Renderer {
   struct PolyFrame;  // what the polygon pass hands to the ray setup
 
  private:
+  /// What a frame derives from the renderer's state and the volume.
+  struct FrameInputs {
+    TraceParams params;           // isovalues in stored units, ascending
+    int sorted[kMaxIsovalues];    // mLevels index of each isovalue
+    IsoRanges isos;               // PARC's ranges
+    float capLo = 0.0f, capInvWidth = 1.0f;  // caps: grey of a stored value
+  };
+  FrameInputs frameInputs(const Volume& volume) const;
   void applyThreads();
+  /// Traces the frame into fb, or only pixel (pickX, pickY) into *pick.
   template <class T, class Smp>
   void renderTyped(const Volume& volume, const MinMaxMap* map,
-                   const TraceParams& params, const isc_frame_buffers& fb,
-                   const PolyFrame& poly);
+                   const FrameInputs& in, const isc_frame_buffers& fb,
+                   const PolyFrame& poly, PixelRecord* pick, int pickX, int pickY);
   /// Draws the bounding surface from the saved frame, if it may be used.
   bool drawBoundingSurface(const FrameKey& key, const glm::dmat4& fitted,
                            isc_frame_stats& s);
-  /// Draws PARC's macrocell faces for the isovalue range.
-  void drawParc(const Volume& volume, float isoLo, float isoHi,
+  /// Draws PARC's macrocell faces for the isovalue ranges.
+  void drawParc(const Volume& volume, const IsoRanges& isos,
                 const glm::dmat4& fitted, isc_frame_stats& s);
 
   uint32_t mWidth, mHeight;
@@ -137,7 +148,10 @@ class Renderer {
   ParcCells mParc;
   std::vector<float> mParcQuads;
   size_t mParcQuadCount = 0;
-  float mParcIsoLo = 0.0f, mParcIsoHi = -1.0f;
+  IsoRanges mParcIsos;  // the ranges mParcQuads were made for
+  // The last frame's host depth, for pick (a copy, rows as given).
+  std::vector<float> mHostCopy;
+  bool mHostValid = false, mHostEye = false, mHostBottomUp = false;
 };
 
 }  // namespace isc

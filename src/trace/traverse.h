@@ -117,16 +117,50 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
   return out;
 }
 
+/// Most isovalues a frame traces (ISC_MAX_ISOSURFACES).
+constexpr int kMaxIsovalues = 16;
+
 /// What every ray of a frame shares.
 struct TraceParams {
-  float iso;        // stored units
-  float isoLo;      // skip only if a node's range lies outside
-  float isoHi;      //   [isoLo, isoHi] (widened for float rounding)
-  int32_t isoLoInt;  // the same test for integer voxels: hi < isoLoInt
-  int32_t isoHiInt;  //   or lo > isoHiInt
+  int count = 0;                 // isovalues, ascending and distinct
+  float iso[kMaxIsovalues];      // stored units
+  float isoLo[kMaxIsovalues];    // skip a node only if its range lies
+  float isoHi[kMaxIsovalues];    //   outside every [isoLo, isoHi]
+  int32_t isoLoInt[kMaxIsovalues];  // the same for integer voxels:
+  int32_t isoHiInt[kMaxIsovalues];  //   hi < isoLoInt or lo > isoHiInt
   float step;       // sampling step, voxels
   int secantSteps;
   isc_intersect mode;
+
+  /// Sets n ascending, distinct isovalues (stored units), each widened by
+  /// tol for the node test (float voxels: lerps may round an ulp past
+  /// their corners).
+  void setIsovalues(const float* values, int n, float tol) noexcept {
+    count = n;
+    const double lim = 2147483647.0;
+    for (int j = 0; j < n; ++j) {
+      iso[j] = values[j];
+      isoLo[j] = values[j] - tol;
+      isoHi[j] = values[j] + tol;
+      // Integer voxels: hi < iso <=> hi < ceil(iso); lo > iso <=> lo > floor(iso).
+      isoLoInt[j] = int32_t(std::max(-lim, std::min(lim, std::ceil(double(isoLo[j])))));
+      isoHiInt[j] = int32_t(std::max(-lim, std::min(lim, std::floor(double(isoHi[j])))));
+    }
+  }
+
+  /// The ray's level at value v: how many isovalues v reaches (the
+  /// paper's ray levels; NaN reaches none, as v >= iso is false).
+  int levelOf(float v) const noexcept {
+    int l = v >= iso[0] ? 1 : 0;
+    if (l && count > 1)
+      while (l < count && v >= iso[l]) ++l;
+    return l;
+  }
+  int levelOf(double v) const noexcept {
+    int l = 0;
+    while (l < count && v >= double(iso[l])) ++l;
+    return l;
+  }
 };
 
 /// Trilinear sampling in float with the position clamped to the domain.
@@ -231,30 +265,46 @@ inline float exitDistance(const LevelView<T>& lv, const RayLanes& r, v4f p,
   return hmin((face - p) * r.inv);
 }
 
+/// Whether a node's range holds none of the isovalues (so no sample or
+/// cell inside it changes the ray's level). The isovalues are sorted: only
+/// the first one not below the range can lie in it.
 template <class T>
 inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
-  if constexpr (std::is_integral_v<T>)
-    return int32_t(r.hi) < p.isoLoInt || int32_t(r.lo) > p.isoHiInt;
-  else
-    return r.hi < p.isoLo || r.lo > p.isoHi;
+  if constexpr (std::is_integral_v<T>) {
+    const int32_t lo = int32_t(r.lo), hi = int32_t(r.hi);
+    for (int j = 0; j < p.count; ++j)
+      if (!(lo > p.isoHiInt[j])) return hi < p.isoLoInt[j];
+  } else {
+    for (int j = 0; j < p.count; ++j)
+      if (!(r.lo > p.isoHi[j])) return r.hi < p.isoLo[j];
+  }
+  return true;
 }
 
-/// Locates the crossing inside [tLo, tHi] (values vLo, vHi on opposite
-/// sides of the isovalue) as the intersection mode asks.
+/// The level of every value of a node that excludes() accepted.
+template <class T>
+inline int rangeLevel(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
+  int l = 0;
+  while (l < p.count && float(r.lo) > p.isoHi[l]) ++l;
+  return l;
+}
+
+/// Locates the crossing of iso inside [tLo, tHi] (values vLo, vHi on
+/// opposite sides of it) as the intersection mode asks.
 template <class Smp>
 double refineSampled(const Smp& S, const float o[3], const float d[3],
-                     float tLo, float vLo, float tHi, float vHi,
+                     float tLo, float vLo, float tHi, float vHi, float iso,
                      const TraceParams& p, TraceCounters& c) noexcept {
   if (p.mode == ISC_INTERSECT_SAMPLE) return tHi;
-  const bool inLo = vLo >= p.iso;
+  const bool inLo = vLo >= iso;
   int steps = p.mode == ISC_INTERSECT_SECANT ? p.secantSteps : 0;
   for (;;) {
-    float t = tLo + (p.iso - vLo) / (vHi - vLo) * (tHi - tLo);
+    float t = tLo + (iso - vLo) / (vHi - vLo) * (tHi - tLo);
     if (!(t >= tLo && t <= tHi)) t = tHi;  // NaN voxels: keep the sample
     if (steps-- <= 0) return t;
     const float v = S(o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]);
     ++c.samples;
-    if ((v >= p.iso) == inLo) {
+    if ((v >= iso) == inLo) {
       tLo = t;
       vLo = v;
     } else {
@@ -263,6 +313,14 @@ double refineSampled(const Smp& S, const float o[3], const float d[3],
     }
   }
 }
+
+/// A change of the ray's level between two lattice samples (the sampled
+/// modes) or at one point (exact mode: tLo == tHi == the root).
+struct Crossing {
+  float tLo, vLo, tHi, vHi;  // sampled: the bracketing samples
+  double t;                  // exact: the root
+  int from, to;              // levels before and after
+};
 
 /// One ray's lattice in the sampled modes: t_k = tEnter + k step for
 /// k = 0..kMax, plus the exit itself when the lattice stops short of it.
@@ -303,7 +361,11 @@ struct Lattice {
 ///
 /// `level` 1..count tests nodes, 0 samples. A level whose test failed is
 /// not tried again before the end of the failed segment (blocked), so a ray
-/// does not bounce between two levels.
+/// does not bounce between two levels. `band` is the ray's level among the
+/// isovalues (the paper's ray level), not a min-max level.
+///
+/// step() returns false at a crossing (hit, with `crossing` set) or at the
+/// end of the ray; resume() continues past a crossing on the same lattice.
 template <class T, class Smp = Sampler<T>>
 struct SkipRay {
   const Smp& S;
@@ -316,9 +378,10 @@ struct SkipRay {
   int32_t k;
   float vPrev = 0.0f;
   bool haveValue = false;  // vPrev holds the value at lattice point k
-  int side = -1;           // -1 unknown, else whether the ray is inside
+  int band = -1;           // -1 unknown
   bool hit = false;
-  double tHit = 0.0;
+  Crossing crossing{};
+  int32_t kHit = 0;
 
   SkipRay(const Smp& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
@@ -337,8 +400,8 @@ struct SkipRay {
     return S.at(lanes.o + t * lanes.d);
   }
 
-  /// Advances by one operation; false once the ray is done (see hit).
-  /// Inlined into the batch loop: a call per node test costs ~10%.
+  /// Advances by one operation; false at a crossing or once the ray is
+  /// done. Inlined into the batch loop: a call per node test costs ~10%.
   __attribute__((always_inline)) bool step(TraceCounters& c) noexcept {
     if (k >= lat.kLast) return false;
     if (level > 0) {
@@ -348,7 +411,7 @@ struct SkipRay {
       v4i n;
       const MinMaxRange<T>& range = nodeAt(lv, pm, n);
       if (excludes(range, p)) {
-        if (side < 0) side = float(range.lo) > p.isoHi ? 1 : 0;
+        if (band < 0) band = rangeLevel(range, p);
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
         const float tx = std::min(
@@ -365,17 +428,16 @@ struct SkipRay {
       }
       return true;
     }
-    if (!haveValue) vPrev = valueAt(lat.tAt(k), c);  // side as before a skip
-    if (side < 0) side = vPrev >= p.iso ? 1 : 0;
-    const bool inside = side == 1;
+    if (!haveValue) vPrev = valueAt(lat.tAt(k), c);  // band as before a skip
+    if (band < 0) band = p.levelOf(vPrev);
     const int32_t kEnd = std::min(k + L.level[0].q, lat.kLast);
     for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
       const float v = valueAt(lat.tAt(kk), c);
-      if ((v >= p.iso) != inside) {
-        tHit = refineSampled(S, lat.o, lat.d, lat.tAt(kk - 1), vPrev,
-                             lat.tAt(kk), v, p, c);
+      const int b = p.levelOf(v);
+      if (b != band) {
+        crossing = {lat.tAt(kk - 1), vPrev, lat.tAt(kk), v, 0.0, band, b};
+        kHit = kk;
         hit = true;
-        k = lat.kLast;
         return false;
       }
       vPrev = v;
@@ -385,10 +447,75 @@ struct SkipRay {
     level = 1;
     return true;
   }
+
+  /// Continues after the crossing step() stopped at.
+  void resume() noexcept {
+    band = crossing.to;
+    k = kHit;
+    vPrev = crossing.vHi;
+    haveValue = true;
+    level = 1;
+    hit = false;
+  }
 };
 
-/// Sampled modes. levels == nullptr means brute force. Returns true and the
-/// index-space t of the first crossing.
+/// Brute force in the sampled modes: every lattice point, with the same
+/// interface as SkipRay.
+template <class Smp>
+struct StepRay {
+  const Smp& S;
+  const TraceParams& p;
+  const Lattice lat;
+  const RayLanes lanes;
+  int32_t k;
+  float vPrev = 0.0f;
+  int band = -1;
+  bool hit = false;
+  Crossing crossing{};
+
+  StepRay(const Smp& s, const TraceParams& tp, const Ray& ray) noexcept
+      : S(s), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d), k(lat.kFirst) {}
+
+  bool step(TraceCounters& c) noexcept {
+    if (band < 0) {
+      ++c.samples;
+      vPrev = S.at(lanes.o + lat.tAt(k) * lanes.d);
+      band = p.levelOf(vPrev);
+    }
+    for (; k < lat.kLast; ++k) {
+      ++c.samples;
+      const float v = S.at(lanes.o + lat.tAt(k + 1) * lanes.d);
+      const int b = p.levelOf(v);
+      if (b != band) {
+        crossing = {lat.tAt(k), vPrev, lat.tAt(k + 1), v, 0.0, band, b};
+        ++k;
+        hit = true;
+        return false;
+      }
+      vPrev = v;
+    }
+    return false;
+  }
+
+  void resume() noexcept {
+    band = crossing.to;
+    vPrev = crossing.vHi;
+    hit = false;
+  }
+};
+
+/// The t of the first surface of a sampled crossing (the lowest isovalue
+/// crossed going up, the highest going down).
+template <class Smp>
+double firstCrossingT(const Smp& S, const float o[3], const float d[3],
+                      const Crossing& x, const TraceParams& p,
+                      TraceCounters& c) noexcept {
+  const int j = x.to > x.from ? x.from : x.from - 1;
+  return refineSampled(S, o, d, x.tLo, x.vLo, x.tHi, x.vHi, p.iso[j], p, c);
+}
+
+/// Sampled modes, first crossing only. levels == nullptr means brute
+/// force. Returns true and the index-space t of the first surface crossed.
 template <class T, class Smp>
 bool traceSampled(const Smp& S, const Ray& ray,
                   const LevelStack<T>* levels, const TraceParams& p,
@@ -397,38 +524,25 @@ bool traceSampled(const Smp& S, const Ray& ray,
     SkipRay<T, Smp> r(S, *levels, p, ray);
     while (r.step(c)) {
     }
-    tHit = r.tHit;
+    if (r.hit) tHit = firstCrossingT(S, r.lat.o, r.lat.d, r.crossing, p, c);
     return r.hit;
   }
-  const Lattice lat(ray, p.step);
-  const RayLanes lanes(lat.o, lat.d);
-  auto valueAt = [&](float t) {
-    ++c.samples;
-    return S.at(lanes.o + t * lanes.d);
-  };
-  float vPrev = valueAt(lat.tAt(lat.kFirst));
-  const bool inside = vPrev >= p.iso;
-  for (int32_t k = lat.kFirst + 1; k <= lat.kLast; ++k) {
-    const float v = valueAt(lat.tAt(k));
-    if ((v >= p.iso) != inside) {
-      tHit = refineSampled(S, lat.o, lat.d, lat.tAt(k - 1), vPrev, lat.tAt(k),
-                           v, p, c);
-      return true;
-    }
-    vPrev = v;
-  }
-  return false;
+  StepRay<Smp> r(S, p, ray);
+  r.step(c);
+  if (r.hit) tHit = firstCrossingT(S, r.lat.o, r.lat.d, r.crossing, p, c);
+  return r.hit;
 }
 
 /// Up to kBatch rays with min-max skipping, advanced in turn so that their
-/// dependency chains overlap in the CPU (same results as one traceSampled
-/// call per ray, bit for bit).
+/// dependency chains overlap in the CPU (same results as one ray at a time,
+/// bit for bit). At each crossing, onCrossing(i, ray) is called; if it
+/// returns true the ray resumes past it, else it is done.
 constexpr int kBatch = 4;
 
-template <class T, class Smp>
+template <class T, class Smp, class OnCrossing>
 void traceSampledBatch(const Smp& S, const Ray* rays, int n,
                        const LevelStack<T>& levels, const TraceParams& p,
-                       TraceCounters& c, bool hit[], double tHit[]) noexcept {
+                       TraceCounters& c, OnCrossing&& onCrossing) noexcept {
   // SkipRay holds references, so it is built in place; it is trivially
   // destructible, so nothing is torn down.
   static_assert(std::is_trivially_destructible_v<SkipRay<T, Smp>>);
@@ -439,12 +553,15 @@ void traceSampledBatch(const Smp& S, const Ray* rays, int n,
   int alive = n;
   for (int i = 0; i < kBatch; ++i) live[i] = i < n;
   while (alive > 0)
-    for (int i = 0; i < kBatch; ++i)
-      if (live[i] && !(live[i] = r[i].step(c))) --alive;
-  for (int i = 0; i < n; ++i) {
-    hit[i] = r[i].hit;
-    tHit[i] = r[i].tHit;
-  }
+    for (int i = 0; i < kBatch; ++i) {
+      if (!live[i] || r[i].step(c)) continue;
+      if (r[i].hit && onCrossing(i, r[i])) {
+        r[i].resume();
+        continue;
+      }
+      live[i] = false;
+      --alive;
+    }
 }
 
 /// Exact mode: walks the cells crossed by [tFrom, tTo] starting at the cell
@@ -474,13 +591,16 @@ double fieldAt(const G& g, const int cellMax[3], const Ray& r,
   return v[0] + f[2] * (v[1] - v[0]);
 }
 
-/// `inside` is the ray's state where its search started (field >= iso);
-/// a crossing is where that state changes, so touching the isovalue
-/// (a plateau at it, a double root) is not one.
+/// `band` is the ray's level where its search started; a crossing is
+/// where it changes, so touching an isovalue (a plateau at it, a double
+/// root) is not one. Cells are examined from tMin on (the last crossing,
+/// when resuming past one) and otherwise over their whole span inside the
+/// ray's [tEnter, tExit]. Returns the root and the new level.
 template <class G>
 bool walkCells(const G& g, const int cellMax[3], const Ray& r,
-               double iso, bool inside, double tFrom, double tTo,
-               TraceCounters& c, double& tHit, double& tDone) noexcept {
+               const TraceParams& p, int band, double tFrom, double tTo,
+               double tMin, TraceCounters& c, double& tHit, int& bandOut,
+               double& tDone) noexcept {
   int cell[3];
   for (int a = 0; a < 3; ++a) {
     const double x = std::floor(r.o[a] + tFrom * r.d[a]);
@@ -526,7 +646,8 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
         exitAxis = a;
       }
     }
-    const double lo = std::max(t0, r.tEnter), hi = std::min(t1, r.tExit);
+    const double lo = std::max(std::max(t0, r.tEnter), tMin);
+    const double hi = std::min(t1, r.tExit);
     if (hi >= lo) {
       ++c.cells;
       int64_t off[2][3];
@@ -547,15 +668,30 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
         anyNan |= corner[n] != corner[n];
       }
       // Cells with NaN or infinite corners have no usable cubic: exact
-      // mode passes over them (every method alike); elsewhere the state
-      // can change only where the corners reach past the isovalue.
+      // mode passes over them (every method alike); elsewhere the level
+      // can change only where the corners reach past a bounding isovalue.
       const bool usable = std::isfinite(mn) && std::isfinite(mx) && !anyNan;
-      if (usable && (inside ? mn < iso : mx >= iso)) {
+      const bool up = band < p.count && mx >= double(p.iso[band]);
+      const bool down = band > 0 && mn < double(p.iso[band - 1]);
+      if (usable && (up || down)) {
         double u0[3];
         for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
-        double tau;
-        if (cellFirstRoot(corner, iso, u0, r.d, hi - lo, inside, tau)) {
+        double tau = HUGE_VAL, tu;
+        int to = band;
+        if (up && cellFirstRoot(corner, double(p.iso[band]), u0, r.d, hi - lo,
+                                false, tu)) {
+          tau = tu;
+          to = band + 1;
+        }
+        if (down && cellFirstRoot(corner, double(p.iso[band - 1]), u0, r.d,
+                                  hi - lo, true, tu) &&
+            tu < tau) {
+          tau = tu;
+          to = band - 1;
+        }
+        if (to != band) {
           tHit = lo + tau;
+          bandOut = to;
           return true;
         }
       }
@@ -572,54 +708,104 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
   return false;
 }
 
+/// Exact mode for one ray, resumable past each crossing: min-max skipping
+/// (levels non-null) or every cell.
+template <class T, class Smp>
+struct ExactRay {
+  const Smp& S;
+  const Ray& r;
+  const LevelStack<T>* levels;
+  const TraceParams& p;
+  int band;
+  double a;           // where the search goes on
+  double tMin;        // cells are examined from here on
+  int level;
+  double blocked[kMaxMinMaxLevels + 1] = {};
+  bool hit = false;
+  Crossing crossing{};
+
+  ExactRay(const Smp& s, const Ray& ray, const LevelStack<T>* l,
+           const TraceParams& tp) noexcept
+      : S(s), r(ray), levels(l && l->count > 0 ? l : nullptr), p(tp),
+        // The ray's level at its entry, for every method alike (a search
+        // that starts later, behind a bounding surface, is in the same
+        // level there unless it skipped a crossing).
+        band(tp.levelOf(fieldAt(s.g, s.cellMax, ray, ray.tEnter))),
+        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? levels->count : 0) {}
+
+  /// Finds the next crossing (true, crossing.t and levels) or ends.
+  bool next(TraceCounters& c) noexcept {
+    hit = false;
+    double tHit, tDone = a;
+    int to;
+    if (!levels) {
+      if (a < r.tStop &&
+          walkCells(S.g, S.cellMax, r, p, band, a, r.tStop, tMin, c, tHit, to, tDone))
+        return found(tHit, to);
+      a = r.tStop;
+      return false;
+    }
+    const int top = levels->count;
+    const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
+    const float of[3] = {float(r.o[0]), float(r.o[1]), float(r.o[2])};
+    const RayLanes lanes(of, df);
+    while (a < r.tStop) {
+      if (level > 0) {
+        const LevelView<T>& lv = levels->level[level - 1];
+        const double tm = a + 0.5 * lv.s;
+        const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
+                        float(r.o[2] + tm * r.d[2]), 0.0f};
+        v4i n;
+        if (excludes(nodeAt(lv, pm, n), p)) {
+          const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
+          a = std::max(a + lv.s, tx);
+          ++c.skipped;
+          if (level < top && a >= blocked[level + 1]) ++level;
+        } else {
+          blocked[level] = a + lv.s;
+          --level;
+          ++c.descended;
+        }
+        continue;
+      }
+      // Start a hair early: rounding must not drop a sliver of the segment.
+      if (walkCells(S.g, S.cellMax, r, p, band, std::max(r.tStart, a - 1e-4),
+                    std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit,
+                    to, tDone))
+        return found(tHit, to);
+      a = std::max(tDone, a + levels->level[0].s);
+      level = 1;
+    }
+    return false;
+  }
+
+  /// Continues past the crossing next() found. Roots closer than 1e-7
+  /// voxel to it are the same crossing seen through rounding.
+  void resume() noexcept {
+    band = crossing.to;
+    tMin = crossing.t + 1e-7 * std::max(1.0, std::fabs(crossing.t));
+    a = std::max(a, tMin);
+    level = 0;
+  }
+
+ private:
+  bool found(double t, int to) noexcept {
+    crossing = {0.0f, 0.0f, 0.0f, 0.0f, t, band, to};
+    a = t;
+    hit = true;
+    return true;
+  }
+};
+
+/// Exact mode, first crossing only.
 template <class T, class Smp>
 bool traceExact(const Smp& S, const Ray& r, const LevelStack<T>* levels,
                 const TraceParams& p, TraceCounters& c,
                 double& tHit) noexcept {
-  const double iso = p.iso;
-  double tDone = r.tStart;
-  // The ray's state at its entry, for every method alike (a search that
-  // starts later, behind a bounding surface, is in the same state there
-  // unless it skipped a crossing).
-  const double v0 = fieldAt(S.g, S.cellMax, r, r.tEnter);
-  const bool inside = v0 >= iso;  // NaN is outside, as in the sampled modes
-  if (!levels || levels->count == 0)
-    return walkCells(S.g, S.cellMax, r, iso, inside, r.tStart, r.tStop, c,
-                     tHit, tDone);
-  const int top = levels->count;
-  const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
-  const float of[3] = {float(r.o[0]), float(r.o[1]), float(r.o[2])};
-  const RayLanes lanes(of, df);
-  double blocked[kMaxMinMaxLevels + 1] = {};
-  int level = top;
-  double a = r.tStart;
-  while (a < r.tStop) {
-    if (level > 0) {
-      const LevelView<T>& lv = levels->level[level - 1];
-      const double tm = a + 0.5 * lv.s;
-      const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
-                      float(r.o[2] + tm * r.d[2]), 0.0f};
-      v4i n;
-      if (excludes(nodeAt(lv, pm, n), p)) {
-        const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
-        a = std::max(a + lv.s, tx);
-        ++c.skipped;
-        if (level < top && a >= blocked[level + 1]) ++level;
-      } else {
-        blocked[level] = a + lv.s;
-        --level;
-        ++c.descended;
-      }
-      continue;
-    }
-    // Start a hair early: rounding must not drop a sliver of the segment.
-    if (walkCells(S.g, S.cellMax, r, iso, inside, std::max(r.tStart, a - 1e-4),
-                  std::min(a + levels->level[0].s, r.tStop), c, tHit, tDone))
-      return true;
-    a = std::max(tDone, a + levels->level[0].s);
-    level = 1;
-  }
-  return false;
+  ExactRay<T, Smp> x(S, r, levels, p);
+  if (!x.next(c)) return false;
+  tHit = x.crossing.t;
+  return true;
 }
 
 }  // namespace isc

@@ -196,10 +196,8 @@ void expectSameTraces(const Volume& vol, const Smp& B, std::mt19937& rng) {
   for (isc_intersect mode :
        {ISC_INTERSECT_LINEAR, ISC_INTERSECT_SECANT, ISC_INTERSECT_EXACT}) {
     TraceParams p;
-    p.iso = 127.5f;
-    p.isoLo = p.isoHi = p.iso;
-    p.isoLoInt = 128;
-    p.isoHiInt = 127;
+    const float iso = 127.5f;
+    p.setIsovalues(&iso, 1, 0.0f);
     p.step = step;
     p.secantSteps = 2;
     p.mode = mode;

@@ -45,10 +45,8 @@ TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
     for (isc_intersect mode : {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR,
                                ISC_INTERSECT_SECANT, ISC_INTERSECT_EXACT}) {
       TraceParams p;
-      p.iso = float(60 + rng() % 140);
-      p.isoLo = p.isoHi = p.iso;
-      p.isoLoInt = int32_t(std::ceil(p.iso));
-      p.isoHiInt = int32_t(std::floor(p.iso));
+      const float iso = float(60 + rng() % 140);
+      p.setIsovalues(&iso, 1, 0.0f);
       p.step = step;
       p.secantSteps = 2;
       p.mode = mode;

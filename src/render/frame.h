@@ -1,0 +1,687 @@
+/// \file frame.h
+/// \brief One frame's per-pixel work: the ray of a pixel, its visible
+/// segments (clip planes and box), the host's depth, the polygon pass's
+/// narrowing, the traversal of each segment with front-to-back compositing
+/// of every surface it crosses (and caps where it enters the solid at a
+/// clip), and the pixel's outputs. Used by renderer.cpp for tiles and for
+/// isc_renderer_pick.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <glm/glm.hpp>
+
+#include "accel/parc.h"
+#include "bsurf/bsurf.h"
+#include "bsurf/poly_pass.h"
+#include "render/renderer.h"
+#include "shade/shade.h"
+#include "trace/traverse.h"
+
+namespace isc {
+
+/// What the polygon pass hands to the ray setup, and where a bounding-
+/// surface frame saves its depth for the next one.
+struct Renderer::PolyFrame {
+  const SurfaceStart* start = nullptr;  // isbs: start rays at the surface
+  const SurfaceStart* parc = nullptr;   // parc: nearest faces (and far)
+  const float* parcFar[PolyPass::kMaxParts] = {};
+  double parcPad = 0.0;  // voxels added on both sides of [near, far]
+  const ParcCells* parcCells = nullptr;
+  const IsoRanges* parcIsos = nullptr;
+  float* saveZ = nullptr;  // isbs: this frame's depth, for the next
+  uint8_t* saveKind = nullptr;
+  glm::dmat4 fitted{1.0};
+};
+
+/// The first visible thing along a pixel's ray (isc_renderer_pick).
+struct PixelRecord {
+  bool hit = false;
+  double t = 0.0;     // index-space t along the pixel's ray
+  int surface = -1;   // sorted surface index
+  int capFace = -1;   // -1, a clip plane 0..5, or 6 + 2 axis + side (box)
+  glm::dvec3 o{0.0}, d{0.0};  // the ray
+};
+
+/// A ray's visible part: up to two segments of its box range (a clip box
+/// kept outside cuts one out of it), each a Ray with its own lattice
+/// anchored at its start. capFace[i] names the clip face segment i starts
+/// at (-1: the box or the near plane, where no cap is drawn).
+struct Segments {
+  int n = 0;
+  Ray seg[2];
+  int capFace[2] = {-1, -1};
+  bool live[2] = {true, true};  // false: narrowed to nothing
+};
+
+/// Pixels per side of the tiles threads take in turn.
+constexpr int kFrameTile = 16;
+
+/// Everything a tile task needs, for voxel type T read through Smp
+/// (Sampler<T>, or a bricked sampler from trace/bricked_sampler.h).
+template <class T, class Smp = Sampler<T>>
+struct FrameT {
+  Smp sampler;
+  LevelStack<T> levels;
+  const LevelStack<T>* levelsOrNull;
+  TraceParams params;
+  int dims[3];
+  // Homogeneous index-space points of the near and far plane at window
+  // (x, y) are base + x*dx + y*dy (before the divide).
+  glm::dvec4 nearBase, nearDx, nearDy, farBase, farDx, farDy;
+  glm::dmat4 indexToEye, indexToClip, clipToIndex;
+  glm::dmat4 projection, invProjection;
+  glm::mat3 gradToWorld;
+  glm::mat3 indexDirToWorld;
+  // Sorted surfaces: colour and opacity.
+  glm::vec3 color[kMaxIsovalues];
+  float alpha[kMaxIsovalues];
+  float opacityThreshold;
+  glm::vec4 background;
+  uint8_t backgroundBytes[4];
+  float noDepth;  // +inf (eye depth) or 1 (window z)
+  Material material;
+  // Clipping in index space: kept where dot(plane, (p, 1)) >= 0, and the
+  // box [boxLo, boxHi] in the coordinates indexToBox maps to.
+  int planeCount = 0;
+  glm::dvec4 planes[ISC_MAX_CLIP_PLANES];
+  isc_clip_box_mode boxMode = ISC_CLIP_BOX_OFF;
+  glm::dmat4 indexToBox{1.0};
+  glm::dvec3 boxLo{0.0}, boxHi{0.0};
+  bool clipping = false;
+  bool cap = true;
+  float capLo = 0.0f, capInvWidth = 0.0f;  // grey = (v - capLo) * capInvWidth
+  // Host depth (rows in output order), or null.
+  const float* host = nullptr;
+  size_t hostPitch = 0;
+  bool hostEye = false;
+  int width, height;
+  uint8_t* rgba;
+  size_t rgbaPitch;
+  float* depth;
+  size_t depthPitch;
+  bool depthEye;
+  bool bottomUp;
+  int tilesX, tileCount;
+  const int* spans;  // per window row y: pixels [spans[2y], spans[2y+1]) may
+                     // see the box (screenSpans)
+  std::atomic<int> nextTile{0};
+  ThreadStats* stats;
+  const Renderer::PolyFrame* poly;
+
+  explicit FrameT(const Volume& v) : sampler(v) {}
+};
+
+/// The ray of window pixel (x, y) in index space, clipped to the box and to
+/// near..far; false if it misses the box.
+template <class T, class Smp>
+bool setupRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
+  const double wx = x + 0.5, wy = y + 0.5;
+  const glm::dvec4 hn = f.nearBase + wx * f.nearDx + wy * f.nearDy;
+  const glm::dvec4 hf = f.farBase + wx * f.farDx + wy * f.farDy;
+  const glm::dvec3 pn = glm::dvec3(hn) * (1.0 / hn.w);
+  glm::dvec3 dir = glm::dvec3(hf) * (1.0 / hf.w) - pn;
+  const double len = std::sqrt(glm::dot(dir, dir));
+  if (!(len > 0.0) || !std::isfinite(len)) return false;
+  dir *= 1.0 / len;
+  for (int a = 0; a < 3; ++a) {
+    ray.o[a] = pn[a];
+    ray.d[a] = dir[a];
+  }
+  return clipToBox(ray, f.dims, 0.0, len);
+}
+
+/// Cuts [ray.tEnter, ray.tExit] to what the clip planes and box keep.
+template <class T, class Smp>
+void clipSegments(const FrameT<T, Smp>& f, const Ray& ray, Segments& out) noexcept {
+  out.n = 0;
+  double t0 = ray.tEnter, t1 = ray.tExit;
+  int face0 = -1;
+  const glm::dvec4 o(ray.o[0], ray.o[1], ray.o[2], 1.0);
+  const glm::dvec4 d(ray.d[0], ray.d[1], ray.d[2], 0.0);
+  for (int i = 0; i < f.planeCount; ++i) {
+    const double a = glm::dot(f.planes[i], o), b = glm::dot(f.planes[i], d);
+    if (b == 0.0) {
+      if (!(a >= 0.0)) return;  // parallel and outside
+      continue;
+    }
+    const double tc = -a / b;
+    if (b > 0.0) {
+      if (tc > t0) {
+        t0 = tc;
+        face0 = i;
+      }
+    } else if (tc < t1) {
+      t1 = tc;
+    }
+  }
+  if (!(t0 < t1)) return;
+  auto push = [&](double a, double b, int face) {
+    if (!(a < b)) return;
+    Ray& s = out.seg[out.n];
+    s = ray;
+    s.tEnter = s.tStart = a;
+    s.tExit = s.tStop = b;
+    out.live[out.n] = true;
+    out.capFace[out.n++] = face;
+  };
+  if (f.boxMode == ISC_CLIP_BOX_OFF) {
+    push(t0, t1, face0);
+    return;
+  }
+  // The box's slabs along the ray, in box coordinates.
+  const glm::dvec4 ob = f.indexToBox * o, db = f.indexToBox * d;
+  double b0 = -HUGE_VAL, b1 = HUGE_VAL;
+  int entryFace = -1;
+  bool missed = false;
+  for (int a = 0; a < 3; ++a) {
+    if (db[a] == 0.0) {
+      if (ob[a] < f.boxLo[a] || ob[a] > f.boxHi[a]) missed = true;
+      continue;
+    }
+    const double inv = 1.0 / db[a];
+    double ta = (f.boxLo[a] - ob[a]) * inv, tb = (f.boxHi[a] - ob[a]) * inv;
+    int side = 0;
+    if (ta > tb) {
+      std::swap(ta, tb);
+      side = 1;  // enters through the hi face
+    }
+    if (ta > b0) {
+      b0 = ta;
+      entryFace = 6 + 2 * a + side;
+    }
+    b1 = std::min(b1, tb);
+  }
+  missed = missed || !(b0 < b1);
+  if (f.boxMode == ISC_CLIP_BOX_INSIDE) {
+    if (missed) return;
+    if (b0 > t0) push(b0, std::min(t1, b1), entryFace);
+    else push(t0, std::min(t1, b1), face0);
+    return;
+  }
+  // Kept outside the box: what lies before it and after it.
+  if (missed || b1 <= t0 || b0 >= t1) {
+    push(t0, t1, face0);
+    return;
+  }
+  push(t0, b0, face0);
+  // The exit face of the box, for a cap: the slab that ends at b1.
+  int exitFace = -1;
+  for (int a = 0; a < 3 && exitFace < 0; ++a) {
+    if (db[a] == 0.0) continue;
+    const double inv = 1.0 / db[a];
+    const double ta = (f.boxLo[a] - ob[a]) * inv, tb = (f.boxHi[a] - ob[a]) * inv;
+    if (std::max(ta, tb) == b1) exitFace = 6 + 2 * a + (ta > tb ? 0 : 1);
+  }
+  push(b1, t1, exitFace);
+}
+
+/// The host's depth at pixel (x, y) as NDC z under this frame's camera;
+/// NaN where it has none.
+template <class T, class Smp>
+double hostNdcZ(const FrameT<T, Smp>& f, int x, int y) noexcept {
+  const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
+  const float v = reinterpret_cast<const float*>(
+      reinterpret_cast<const uint8_t*>(f.host) + row * f.hostPitch)[x];
+  if (!(v == v)) return std::numeric_limits<double>::quiet_NaN();
+  if (!f.hostEye) return 2.0 * double(v) - 1.0;
+  if (std::isinf(v)) return v > 0.0f ? HUGE_VAL : -HUGE_VAL;
+  // The eye-space point of the pixel's ray at depth v, projected.
+  const double nx = (x + 0.5) * 2.0 / f.width - 1.0;
+  const double ny = (y + 0.5) * 2.0 / f.height - 1.0;
+  const glm::dvec4 en = f.invProjection * glm::dvec4(nx, ny, -1.0, 1.0);
+  const glm::dvec4 ef = f.invProjection * glm::dvec4(nx, ny, 1.0, 1.0);
+  const glm::dvec3 pn = glm::dvec3(en) / en.w, pf = glm::dvec3(ef) / ef.w;
+  const double s = (-double(v) - pn.z) / (pf.z - pn.z);
+  const glm::dvec4 c = f.projection * glm::dvec4(pn + s * (pf - pn), 1.0);
+  return c.z / c.w;
+}
+
+/// The t along ray at NDC depth nz of pixel (x, y): +inf past the far
+/// plane or without host geometry, -inf before the near plane.
+template <class T, class Smp>
+double hostT(const FrameT<T, Smp>& f, int x, int y, double nz, const Ray& ray) noexcept {
+  if (!(nz == nz) || nz >= 1.0) return HUGE_VAL;
+  if (nz <= -1.0) return -HUGE_VAL;
+  const double nx = (x + 0.5) * 2.0 / f.width - 1.0;
+  const double ny = (y + 0.5) * 2.0 / f.height - 1.0;
+  const glm::dvec4 h = f.clipToIndex * glm::dvec4(nx, ny, nz, 1.0);
+  const glm::dvec3 p = glm::dvec3(h) / h.w;
+  const double t = (p.x - ray.o[0]) * ray.d[0] + (p.y - ray.o[1]) * ray.d[1] +
+                   (p.z - ray.o[2]) * ray.d[2];
+  return t == t ? t : HUGE_VAL;
+}
+
+/// The host's depth at NDC z nz in the output's convention.
+template <class T, class Smp>
+float hostOutputDepth(const FrameT<T, Smp>& f, int x, int y, double nz) noexcept {
+  if (!f.depthEye) return float(std::min(1.0, std::max(0.0, 0.5 * nz + 0.5)));
+  if (!(nz < 1.0)) return std::numeric_limits<float>::infinity();
+  const double nx = (x + 0.5) * 2.0 / f.width - 1.0;
+  const double ny = (y + 0.5) * 2.0 / f.height - 1.0;
+  const glm::dvec4 e = f.invProjection * glm::dvec4(nx, ny, std::max(nz, -1.0), 1.0);
+  return float(-e.z / e.w);
+}
+
+/// Front-to-back compositing of one pixel's surfaces.
+struct Composite {
+  glm::vec3 rgb{0.0f};  // premultiplied
+  float alpha = 0.0f;
+  int visible = 0;
+  glm::vec3 firstRgb{0.0f};
+  float firstAlpha = 0.0f;
+  double tFirst = 0.0;
+  int firstSurface = -1, firstCap = -1;
+
+  /// Adds a surface behind the ones so far; true once the ray may stop.
+  bool add(const glm::vec3& c, float a, double t, int surface, int capFace,
+           float threshold) noexcept {
+    if (!(a > 0.0f)) return false;
+    if (visible++ == 0) {
+      firstRgb = c;
+      firstAlpha = a;
+      tFirst = t;
+      firstSurface = surface;
+      firstCap = capFace;
+    }
+    const float w = (1.0f - alpha) * a;
+    rgb += w * c;
+    alpha += w;
+    return alpha >= threshold;
+  }
+};
+
+/// Shades sorted surface j at t along ray and adds it; true once full.
+template <class T, class Smp>
+bool addSurface(const FrameT<T, Smp>& f, const Ray& ray, double t, int j,
+                Composite& acc) noexcept {
+  if (!(f.alpha[j] > 0.0f)) return false;  // crossed, not shown
+  const glm::dvec3 p = glm::dvec3(ray.o[0], ray.o[1], ray.o[2]) +
+                       t * glm::dvec3(ray.d[0], ray.d[1], ray.d[2]);
+  const glm::vec3 pf(p);
+  const glm::vec3 g = gradientAt(f.sampler, pf.x, pf.y, pf.z);
+  const glm::vec3 dir(float(ray.d[0]), float(ray.d[1]), float(ray.d[2]));
+  const glm::vec3 toEye = -glm::normalize(f.indexDirToWorld * dir);
+  const glm::vec3 rgb = shadeHeadlight(f.gradToWorld * g, toEye, f.color[j], f.material);
+  return acc.add(rgb, f.alpha[j], t, j, -1, f.opacityThreshold);
+}
+
+/// Composites every surface of a crossing, nearest first; true once full.
+template <class T, class Smp>
+bool addCrossing(const FrameT<T, Smp>& f, const Ray& ray, const Lattice* lat,
+                 const Crossing& x, Composite& acc, TraceCounters& c) noexcept {
+  const TraceParams& p = f.params;
+  if (!lat) {  // exact mode: one surface at the root
+    const int j = x.to > x.from ? x.from : x.to;
+    return addSurface(f, ray, x.t, j, acc);
+  }
+  // Sampled: every isovalue between the two samples' levels, each
+  // refined on its own, in the order of t (secant steps may reorder).
+  int js[kMaxIsovalues];
+  double ts[kMaxIsovalues];
+  int n = 0;
+  const int step = x.to > x.from ? 1 : -1;
+  for (int j = x.to > x.from ? x.from : x.from - 1; j != (x.to > x.from ? x.to : x.to - 1);
+       j += step) {
+    const double t =
+        refineSampled(f.sampler, lat->o, lat->d, x.tLo, x.vLo, x.tHi, x.vHi, p.iso[j], p, c);
+    int i = n++;
+    for (; i > 0 && ts[i - 1] > t; --i) {
+      ts[i] = ts[i - 1];
+      js[i] = js[i - 1];
+    }
+    ts[i] = t;
+    js[i] = j;
+  }
+  for (int i = 0; i < n; ++i)
+    if (addSurface(f, ray, ts[i], js[i], acc)) return true;
+  return false;
+}
+
+/// A cap where segment s starts inside the solid at a clip face; true
+/// once full. The level is read as the segment's traversal will read it.
+template <class T, class Smp>
+bool addCap(const FrameT<T, Smp>& f, const Ray& s, int capFace, Composite& acc) noexcept {
+  if (!f.cap || capFace < 0) return false;
+  double v;
+  if (f.params.mode == ISC_INTERSECT_EXACT) {
+    v = fieldAt(f.sampler.g, f.sampler.cellMax, s, s.tEnter);
+  } else {
+    const Lattice lat(s, f.params.step);
+    const RayLanes lanes(lat.o, lat.d);
+    v = f.sampler.at(lanes.o + lat.tAt(0) * lanes.d);
+  }
+  const int band = f.params.levelOf(v);
+  if (band == 0) return false;
+  const float grey =
+      std::min(1.0f, std::max(0.0f, float((v - f.capLo) * f.capInvWidth)));
+  // Cut surface band-1's solid: its opacity, but every cap is drawn.
+  const int j = band - 1;
+  const float a = f.alpha[j] > 0.0f ? f.alpha[j] : 0.0f;
+  return acc.add(glm::vec3(grey), a, s.tEnter, j, capFace, f.opacityThreshold);
+}
+
+/// Whether the point at t along ray lies in an active PARC macrocell.
+inline bool activeAt(const Renderer::PolyFrame& p, const Ray& ray, double t) noexcept {
+  return p.parcCells->activeAt(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                               ray.o[2] + t * ray.d[2], *p.parcIsos);
+}
+
+/// Narrows the segments to what the polygon pass allows; false if it rules
+/// the pixel out. Segments left empty get tStart >= tExit.
+template <class T, class Smp>
+bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcept {
+  const Renderer::PolyFrame& p = *f.poly;
+  if (p.start) {
+    double t;
+    if (!p.start->startT(x, y, sg.seg[0], t)) return false;
+    for (int i = 0; i < sg.n; ++i) {
+      sg.seg[i].tStart = std::max(sg.seg[i].tEnter, t);
+      sg.live[i] = sg.seg[i].tStart < sg.seg[i].tExit;
+    }
+    return true;
+  }
+  if (!p.parc) return true;
+  const size_t i = size_t(y) * size_t(f.width) + size_t(x);
+  const float zNear = p.parc->nearest(i);
+  float zFar = p.parcFar[0][i];
+  for (int k = 1; k < p.parc->partCount; ++k) zFar = std::max(zFar, p.parcFar[k][i]);
+  if (!(zNear < 1.0f)) {
+    // No face along the ray: ruled out, unless a segment starts or ends
+    // inside an active macrocell, or a neighbouring pixel is covered (a
+    // face's edge may pass within rounding of this pixel's centre): then
+    // the whole segments.
+    bool near = false;
+    for (int s = 0; s < sg.n && !near; ++s)
+      near = activeAt(p, sg.seg[s], sg.seg[s].tEnter) ||
+             activeAt(p, sg.seg[s], sg.seg[s].tExit);
+    for (int dy = -1; dy <= 1 && !near; ++dy)
+      for (int dx = -1; dx <= 1 && !near; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= f.width || yy >= f.height) continue;
+        near = p.parc->nearest(size_t(yy) * size_t(f.width) + size_t(xx)) < 1.0f;
+      }
+    return near;
+  }
+  const double t0 = p.parc->tAt(x, y, zNear, sg.seg[0]) - p.parcPad;
+  const double t1 = p.parc->tAt(x, y, zFar, sg.seg[0]) + p.parcPad;
+  for (int s = 0; s < sg.n; ++s) {
+    Ray& r = sg.seg[s];
+    double a = t0, b = t1;
+    // A segment that starts (or ends) inside an active macrocell - the eye,
+    // the near or far plane or a clip inside the volume - has no face
+    // there: search from its start (to its end).
+    if (activeAt(p, r, r.tEnter)) a = r.tEnter;
+    if (activeAt(p, r, r.tExit)) b = r.tExit;
+    if (std::isfinite(a)) r.tStart = std::max(r.tEnter, std::min(a, r.tExit));
+    if (std::isfinite(b)) r.tStop = std::min(r.tExit, std::max(b, r.tStart));
+  }
+  return true;
+}
+
+/// Traces segment s, compositing into acc; true once acc is full.
+template <class T, class Smp>
+bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
+                  TraceCounters& c) noexcept {
+  if (f.params.mode == ISC_INTERSECT_EXACT) {
+    ExactRay<T, Smp> r(f.sampler, s, f.levelsOrNull, f.params);
+    for (int n = 0; n < 256 && r.next(c); ++n) {
+      if (addCrossing(f, s, nullptr, r.crossing, acc, c)) return true;
+      r.resume();
+    }
+    return false;
+  }
+  if (f.levelsOrNull) {
+    SkipRay<T, Smp> r(f.sampler, f.levels, f.params, s);
+    for (;;) {
+      while (r.step(c)) {
+      }
+      if (!r.hit) return false;
+      if (addCrossing(f, s, &r.lat, r.crossing, acc, c)) return true;
+      r.resume();
+    }
+  }
+  StepRay<Smp> r(f.sampler, f.params, s);
+  for (;;) {
+    r.step(c);
+    if (!r.hit) return false;
+    if (addCrossing(f, s, &r.lat, r.crossing, acc, c)) return true;
+    r.resume();
+  }
+}
+
+/// Window z of the fitted projection at t along ray.
+inline float fittedZ(const Renderer::PolyFrame& p, const Ray& ray, double t) noexcept {
+  const glm::dvec4 c = p.fitted * glm::dvec4(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                                            ray.o[2] + t * ray.d[2], 1.0);
+  return float(0.5 * c.z / c.w + 0.5);
+}
+
+/// Output depth of the point at t along ray.
+template <class T, class Smp>
+float outputDepth(const FrameT<T, Smp>& f, const Ray& ray, double t) noexcept {
+  const glm::dvec4 ph(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                      ray.o[2] + t * ray.d[2], 1.0);
+  if (f.depthEye) return float(-(f.indexToEye * ph).z);
+  const glm::dvec4 c = f.indexToClip * ph;
+  return float(0.5 * c.z / c.w + 0.5);
+}
+
+/// What a pixel's ray came to, for its outputs.
+struct PixelOut {
+  const Ray* ray = nullptr;  // null: the ray missed the box
+  double hostNdcZ = std::numeric_limits<double>::quiet_NaN();
+  double tHost = HUGE_VAL;   // the host's geometry along the ray
+};
+
+/// Writes pixel x of a row from its composite: colour over the background,
+/// depth of the first visible surface (else the host's, else none), and
+/// the saved frame's depth.
+template <class T, class Smp>
+void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int y,
+                const PixelOut& px, const Composite& acc, ThreadStats& st) noexcept {
+  bool hit = acc.visible > 0 && px.ray;
+  float d = f.noDepth;
+  if (hit) {
+    d = outputDepth(f, *px.ray, acc.tFirst);
+    // Extreme cameras (eye depths past float's range): a NaN depth is no
+    // hit at all, an infinite one the largest float, so that a hit always
+    // has a finite depth.
+    if (!(d == d)) {
+      hit = false;
+      d = f.noDepth;
+    } else if (std::isinf(d)) {
+      d = std::copysign(std::numeric_limits<float>::max(), d);
+    }
+  }
+  const bool host = px.hostNdcZ == px.hostNdcZ;
+  if (!hit && host) {
+    // The nearer of the two is the host's: its own value when the
+    // conventions agree, else converted.
+    const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
+    d = f.hostEye == f.depthEye
+            ? reinterpret_cast<const float*>(
+                  reinterpret_cast<const uint8_t*>(f.host) + row * f.hostPitch)[x]
+            : hostOutputDepth(f, x, y, px.hostNdcZ);
+  }
+  if (hit) ++st.raysHit;
+  if (rgba) {
+    uint8_t out[4];
+    if (!hit) {
+      std::memcpy(out, f.backgroundBytes, 4);
+    } else {
+      // One surface: exactly "surface over background", as always.
+      const glm::vec4 c = acc.visible == 1
+                              ? compositeOver(glm::vec4(acc.firstRgb, acc.firstAlpha), f.background)
+                              : compositeOver(glm::vec4(acc.rgb / acc.alpha, acc.alpha), f.background);
+      for (int k = 0; k < 4; ++k) out[k] = toByte(c[k]);
+    }
+    std::memcpy(rgba + size_t(x) * 4, out, 4);
+  }
+  if (depth) depth[x] = d;
+  if (f.poly->saveZ) {
+    // A hit at its depth; the host's geometry as a hit (nothing behind it
+    // was seen; at the box's entry if it lies before it); a miss saw its
+    // whole ray empty, which the far end of the box's depth range (1) says
+    // as well as its exit and costs nothing.
+    const size_t i = size_t(y) * size_t(f.width) + size_t(x);
+    uint8_t kind = px.ray ? kMiss : kNoBox;
+    float z = 1.0f;
+    if (hit) {
+      kind = kHit;
+      z = fittedZ(*f.poly, *px.ray, acc.tFirst);
+    } else if (px.ray && px.tHost < px.ray->tExit) {
+      kind = kHit;
+      z = fittedZ(*f.poly, *px.ray, std::max(px.tHost, px.ray->tEnter));
+    }
+    f.poly->saveKind[i] = kind;
+    f.poly->saveZ[i] = z;
+  }
+}
+
+/// Everything about pixel (x, y) but the batched fast path: segments,
+/// host depth, narrowing, caps and every segment's traversal.
+template <class T, class Smp>
+void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* depth,
+                ThreadStats& st, PixelRecord* rec) noexcept {
+  Ray ray;
+  Composite acc;
+  PixelOut px;
+  if (f.host) px.hostNdcZ = hostNdcZ(f, x, y);
+  if (!setupRay(f, x, y, ray)) {
+    if (!rec) writePixel(f, rgba, depth, x, y, px, acc, st);
+    return;
+  }
+  px.ray = &ray;
+  Segments sg;
+  if (f.clipping) {
+    clipSegments(f, ray, sg);
+  } else {
+    sg.n = 1;
+    sg.seg[0] = ray;
+  }
+  if (f.host) {
+    px.tHost = hostT(f, x, y, px.hostNdcZ, ray);
+    int kept = 0;
+    for (int i = 0; i < sg.n; ++i) {
+      Ray& s = sg.seg[i];
+      if (!(s.tEnter < px.tHost)) continue;
+      s.tExit = s.tStop = std::min(s.tExit, px.tHost);
+      sg.capFace[kept] = sg.capFace[i];
+      sg.seg[kept++] = s;
+    }
+    sg.n = kept;
+  }
+  if (sg.n > 0 && !narrowSegments(f, x, y, sg)) sg.n = 0;
+  bool cast = false;
+  for (int i = 0; i < sg.n; ++i) cast |= sg.live[i];
+  if (cast) ++st.raysCast;
+  for (int i = 0; i < sg.n; ++i) {
+    // A cap lies at its segment's start, which the previous frame saved
+    // as a hit: drawn even where the bounding surface narrowed the search.
+    if (addCap(f, sg.seg[i], sg.capFace[i], acc)) break;
+    if (sg.live[i] && traceSegment(f, sg.seg[i], acc, st.trace)) break;
+  }
+  if (rec) {
+    rec->hit = acc.visible > 0;
+    rec->t = acc.tFirst;
+    rec->surface = acc.firstSurface;
+    rec->capFace = acc.firstCap;
+    rec->o = glm::dvec3(ray.o[0], ray.o[1], ray.o[2]);
+    rec->d = glm::dvec3(ray.d[0], ray.d[1], ray.d[2]);
+    return;
+  }
+  writePixel(f, rgba, depth, x, y, px, acc, st);
+}
+
+/// Traces one row of a tile. Sampled rays with min-max skipping and
+/// nothing but one segment go in batches (traceSampledBatch), so that
+/// several rays' dependency chains overlap; the others one by one.
+template <class T, class Smp>
+void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
+  const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
+  uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
+  float* depth = f.depth ? reinterpret_cast<float*>(
+                               reinterpret_cast<uint8_t*>(f.depth) +
+                               row * f.depthPitch)
+                         : nullptr;
+  const bool batched = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT &&
+                       !f.clipping && !f.host;
+  const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
+  Ray batch[kBatch];
+  int batchX[kBatch];
+  Composite acc[kBatch];
+  int queued = 0;
+  auto flush = [&] {
+    traceSampledBatch(f.sampler, batch, queued, f.levels, f.params, st.trace,
+                      [&](int i, const SkipRay<T, Smp>& r) {
+                        return !addCrossing(f, batch[i], &r.lat, r.crossing, acc[i], st.trace);
+                      });
+    for (int i = 0; i < queued; ++i) {
+      PixelOut px;
+      px.ray = &batch[i];
+      writePixel(f, rgba, depth, batchX[i], y, px, acc[i], st);
+      acc[i] = Composite();
+    }
+    queued = 0;
+  };
+  const SurfaceStart* start = f.poly->start;
+  for (int x = x0; x < x1; ++x) {
+    if (start && x >= sx0 && x < sx1 &&
+        start->quickRuledOut(size_t(y) * size_t(f.width) + size_t(x))) {
+      PixelOut px;
+      Ray none;  // counted as a ray that met the box, with nothing on it
+      none.tEnter = none.tExit = 0.0;
+      px.ray = &none;
+      writePixel(f, rgba, depth, x, y, px, Composite(), st);
+      continue;
+    }
+    if (x < sx0 || x >= sx1) {
+      writePixel(f, rgba, depth, x, y, PixelOut(), Composite(), st);
+      continue;
+    }
+    if (!batched) {
+      tracePixel(f, x, y, rgba, depth, st, nullptr);
+      continue;
+    }
+    Ray& ray = batch[queued];
+    if (!setupRay(f, x, y, ray)) {
+      writePixel(f, rgba, depth, x, y, PixelOut(), Composite(), st);
+      continue;
+    }
+    Segments sg;
+    sg.n = 1;
+    sg.seg[0] = ray;
+    if (!narrowSegments(f, x, y, sg) || !sg.live[0]) {  // ruled out
+      PixelOut px;
+      px.ray = &ray;
+      writePixel(f, rgba, depth, x, y, px, Composite(), st);
+      continue;
+    }
+    ray = sg.seg[0];
+    ++st.raysCast;
+    batchX[queued++] = x;
+    if (queued == kBatch) flush();
+  }
+  if (queued > 0) flush();
+}
+
+template <class T, class Smp>
+void tileTask(void* context, int thread) {
+  FrameT<T, Smp>& f = *static_cast<FrameT<T, Smp>*>(context);
+  ThreadStats& st = f.stats[thread];
+  for (;;) {
+    const int tile = f.nextTile.fetch_add(1, std::memory_order_relaxed);
+    if (tile >= f.tileCount) return;
+    const int x0 = (tile % f.tilesX) * kFrameTile, y0 = (tile / f.tilesX) * kFrameTile;
+    const int x1 = std::min(x0 + kFrameTile, f.width);
+    const int y1 = std::min(y0 + kFrameTile, f.height);
+    for (int y = y0; y < y1; ++y) traceRow(f, y, x0, x1, st);
+  }
+}
+
+}  // namespace isc
