@@ -436,7 +436,7 @@ bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
     return false;
   }
   if (f.levelsOrNull) {
-    SkipRay<T, Smp> r(f.sampler, f.levels, f.params, s);
+    SkipRay<T, Smp, true> r(f.sampler, f.levels, f.params, s);
     for (;;) {
       while (r.step(c)) {
       }
@@ -445,13 +445,16 @@ bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
       r.resume();
     }
   }
-  StepRay<Smp> r(f.sampler, f.params, s);
-  for (;;) {
-    r.step(c);
-    if (!r.hit) return false;
-    if (addCrossing(f, s, &r.lat, r.crossing, acc, c)) return true;
-    r.resume();
-  }
+  auto brute = [&](auto&& r) {
+    for (;;) {
+      r.step(c);
+      if (!r.hit) return false;
+      if (addCrossing(f, s, &r.lat, r.crossing, acc, c)) return true;
+      r.resume();
+    }
+  };
+  if (f.params.count > 1) return brute(StepRay<Smp, true>(f.sampler, f.params, s));
+  return brute(StepRay<Smp, false>(f.sampler, f.params, s));
 }
 
 /// Window z of the fitted projection at t along ray.
@@ -616,11 +619,17 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
   int batchX[kBatch];
   Composite acc[kBatch];
   int queued = 0;
+  const bool multi = f.params.count > 1;
   auto flush = [&] {
-    traceSampledBatch(f.sampler, batch, queued, f.levels, f.params, st.trace,
-                      [&](int i, const SkipRay<T, Smp>& r) {
-                        return !addCrossing(f, batch[i], &r.lat, r.crossing, acc[i], st.trace);
-                      });
+    auto onCrossing = [&](int i, const auto& r) {
+      return !addCrossing(f, batch[i], &r.lat, r.crossing, acc[i], st.trace);
+    };
+    if (multi)
+      traceSampledBatch<T, Smp, true>(f.sampler, batch, queued, f.levels, f.params, st.trace,
+                                      onCrossing);
+    else
+      traceSampledBatch<T, Smp, false>(f.sampler, batch, queued, f.levels, f.params,
+                                       st.trace, onCrossing);
     for (int i = 0; i < queued; ++i) {
       PixelOut px;
       px.ray = &batch[i];
@@ -653,16 +662,18 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       writePixel(f, rgba, depth, x, y, PixelOut(), Composite(), st);
       continue;
     }
-    Segments sg;
-    sg.n = 1;
-    sg.seg[0] = ray;
-    if (!narrowSegments(f, x, y, sg) || !sg.live[0]) {  // ruled out
-      PixelOut px;
-      px.ray = &ray;
-      writePixel(f, rgba, depth, x, y, px, Composite(), st);
-      continue;
+    if (f.poly->start || f.poly->parc) {
+      Segments sg;
+      sg.n = 1;
+      sg.seg[0] = ray;
+      if (!narrowSegments(f, x, y, sg) || !sg.live[0]) {  // ruled out
+        PixelOut px;
+        px.ray = &ray;
+        writePixel(f, rgba, depth, x, y, px, Composite(), st);
+        continue;
+      }
+      ray = sg.seg[0];
     }
-    ray = sg.seg[0];
     ++st.raysCast;
     batchX[queued++] = x;
     if (queued == kBatch) flush();

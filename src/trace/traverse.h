@@ -156,6 +156,13 @@ struct TraceParams {
       while (l < count && v >= iso[l]) ++l;
     return l;
   }
+  /// The same, for one isovalue when !Multi (the hot loops are
+  /// instantiated for both, so that one surface costs what it did).
+  template <bool Multi>
+  int levelOf(float v) const noexcept {
+    if constexpr (Multi) return levelOf(v);
+    else return v >= iso[0] ? 1 : 0;
+  }
   int levelOf(double v) const noexcept {
     int l = 0;
     while (l < count && v >= double(iso[l])) ++l;
@@ -268,13 +275,15 @@ inline float exitDistance(const LevelView<T>& lv, const RayLanes& r, v4f p,
 /// Whether a node's range holds none of the isovalues (so no sample or
 /// cell inside it changes the ray's level). The isovalues are sorted: only
 /// the first one not below the range can lie in it.
-template <class T>
+template <class T, bool Multi = true>
 inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
   if constexpr (std::is_integral_v<T>) {
     const int32_t lo = int32_t(r.lo), hi = int32_t(r.hi);
+    if constexpr (!Multi) return hi < p.isoLoInt[0] || lo > p.isoHiInt[0];
     for (int j = 0; j < p.count; ++j)
       if (!(lo > p.isoHiInt[j])) return hi < p.isoLoInt[j];
   } else {
+    if constexpr (!Multi) return r.hi < p.isoLo[0] || r.lo > p.isoHi[0];
     for (int j = 0; j < p.count; ++j)
       if (!(r.lo > p.isoHi[j])) return r.hi < p.isoLo[j];
   }
@@ -366,7 +375,7 @@ struct Lattice {
 ///
 /// step() returns false at a crossing (hit, with `crossing` set) or at the
 /// end of the ray; resume() continues past a crossing on the same lattice.
-template <class T, class Smp = Sampler<T>>
+template <class T, class Smp = Sampler<T>, bool Multi = true>
 struct SkipRay {
   const Smp& S;
   const LevelStack<T>& L;
@@ -410,7 +419,7 @@ struct SkipRay {
       const v4f pm = lanes.o + tm * lanes.d;
       v4i n;
       const MinMaxRange<T>& range = nodeAt(lv, pm, n);
-      if (excludes(range, p)) {
+      if (excludes<T, Multi>(range, p)) {
         if (band < 0) band = rangeLevel(range, p);
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
@@ -429,11 +438,11 @@ struct SkipRay {
       return true;
     }
     if (!haveValue) vPrev = valueAt(lat.tAt(k), c);  // band as before a skip
-    if (band < 0) band = p.levelOf(vPrev);
+    if (band < 0) band = p.levelOf<Multi>(vPrev);
     const int32_t kEnd = std::min(k + L.level[0].q, lat.kLast);
     for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
       const float v = valueAt(lat.tAt(kk), c);
-      const int b = p.levelOf(v);
+      const int b = p.levelOf<Multi>(v);
       if (b != band) {
         crossing = {lat.tAt(kk - 1), vPrev, lat.tAt(kk), v, 0.0, band, b};
         kHit = kk;
@@ -461,7 +470,7 @@ struct SkipRay {
 
 /// Brute force in the sampled modes: every lattice point, with the same
 /// interface as SkipRay.
-template <class Smp>
+template <class Smp, bool Multi = true>
 struct StepRay {
   const Smp& S;
   const TraceParams& p;
@@ -480,12 +489,12 @@ struct StepRay {
     if (band < 0) {
       ++c.samples;
       vPrev = S.at(lanes.o + lat.tAt(k) * lanes.d);
-      band = p.levelOf(vPrev);
+      band = p.levelOf<Multi>(vPrev);
     }
     for (; k < lat.kLast; ++k) {
       ++c.samples;
       const float v = S.at(lanes.o + lat.tAt(k + 1) * lanes.d);
-      const int b = p.levelOf(v);
+      const int b = p.levelOf<Multi>(v);
       if (b != band) {
         crossing = {lat.tAt(k), vPrev, lat.tAt(k + 1), v, 0.0, band, b};
         ++k;
@@ -539,16 +548,17 @@ bool traceSampled(const Smp& S, const Ray& ray,
 /// returns true the ray resumes past it, else it is done.
 constexpr int kBatch = 4;
 
-template <class T, class Smp, class OnCrossing>
+template <class T, class Smp, bool Multi, class OnCrossing>
 void traceSampledBatch(const Smp& S, const Ray* rays, int n,
                        const LevelStack<T>& levels, const TraceParams& p,
                        TraceCounters& c, OnCrossing&& onCrossing) noexcept {
+  using R = SkipRay<T, Smp, Multi>;
   // SkipRay holds references, so it is built in place; it is trivially
   // destructible, so nothing is torn down.
-  static_assert(std::is_trivially_destructible_v<SkipRay<T, Smp>>);
-  alignas(SkipRay<T, Smp>) unsigned char storage[kBatch * sizeof(SkipRay<T, Smp>)];
-  SkipRay<T, Smp>* r = reinterpret_cast<SkipRay<T, Smp>*>(storage);
-  for (int i = 0; i < n; ++i) new (&r[i]) SkipRay<T, Smp>(S, levels, p, rays[i]);
+  static_assert(std::is_trivially_destructible_v<R>);
+  alignas(R) unsigned char storage[kBatch * sizeof(R)];
+  R* r = reinterpret_cast<R*>(storage);
+  for (int i = 0; i < n; ++i) new (&r[i]) R(S, levels, p, rays[i]);
   bool live[kBatch];
   int alive = n;
   for (int i = 0; i < kBatch; ++i) live[i] = i < n;
