@@ -52,6 +52,13 @@ struct Frame {
 Frame renderFrame(isc_renderer *r, const isc_volume *vol, uint32_t width, uint32_t height,
                   int32_t depth_mode = ISC_DEPTH_EYE, uint32_t flags = 0);
 
+/** renderFrame with the host's depth buffer (width*height floats, rows in
+ *  the order flags give, in host_mode's convention). */
+Frame renderFrameWithHost(isc_renderer *r, const isc_volume *vol, uint32_t width,
+                          uint32_t height, const std::vector<float> &host,
+                          int32_t host_mode, int32_t depth_mode = ISC_DEPTH_EYE,
+                          uint32_t flags = 0);
+
 /** The reference camera of an isc_camera. */
 RefCamera refCamera(const isc_camera &cam, int width, int height);
 

@@ -22,6 +22,7 @@
 #include <cstring>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "capi_util.h"
 #include "test_io.h"
@@ -55,6 +56,12 @@ struct SceneSetup {
   int intersect = ISC_INTERSECT_LINEAR;
   float step = 1.0f;
   int secant = 2;
+  /** Several surfaces instead of iso/rgba (issue 4's scenes). */
+  std::vector<isc_isosurface> surfaces;
+  /** Anything else to set: clip planes, box, caps. */
+  std::function<void(isc_renderer *)> extra;
+  /** The host's eye depth (kSize x kSize, top-down), if any. */
+  std::vector<float> host;
 };
 
 void runGolden(const std::string &name, const isc_volume *vol, const SceneSetup &s) {
@@ -63,13 +70,20 @@ void runGolden(const std::string &name, const isc_volume *vol, const SceneSetup 
   const float bg[4] = {0.08f, 0.09f, 0.12f, 1.0f};
   ASSERT_EQ(isc_renderer_set_background(r.get(), bg), ISC_OK);
   ASSERT_EQ(isc_renderer_set_camera(r.get(), &s.camera), ISC_OK);
-  ASSERT_EQ(setSurface(r.get(), s.iso, s.rgba[0], s.rgba[1], s.rgba[2], s.rgba[3]), ISC_OK);
+  if (s.surfaces.empty())
+    ASSERT_EQ(setSurface(r.get(), s.iso, s.rgba[0], s.rgba[1], s.rgba[2], s.rgba[3]), ISC_OK);
+  else
+    ASSERT_EQ(isc_renderer_set_isosurfaces(r.get(), s.surfaces.data(), uint32_t(s.surfaces.size())),
+              ISC_OK);
+  if (s.extra) s.extra(r.get());
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1), ISC_OK);
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, s.method), ISC_OK);
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_INTERSECT, s.intersect), ISC_OK);
   ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, s.step), ISC_OK);
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_SECANT_STEPS, s.secant), ISC_OK);
-  Frame f = renderFrame(r.get(), vol, kSize, kSize, ISC_DEPTH_EYE);
+  Frame f = s.host.empty()
+                ? renderFrame(r.get(), vol, kSize, kSize, ISC_DEPTH_EYE)
+                : renderFrameWithHost(r.get(), vol, kSize, kSize, s.host, ISC_DEPTH_EYE);
   ASSERT_EQ(f.status, ISC_OK) << f.message;
   int hits = 0;
   for (float d : f.depth) hits += std::isfinite(d);
@@ -275,6 +289,80 @@ TEST(Golden, CtHeadSkinBruteExact) {
   s.intersect = ISC_INTERSECT_EXACT;
   s.rgba[0] = 0.95f; s.rgba[1] = 0.78f; s.rgba[2] = 0.65f;
   runGolden("ct_head_skin_brute_exact_profile", vol.get(), s);
+}
+
+// --- issue 4: several surfaces, clipping with caps, host depth -------------------
+
+// (h) The CT head, skin (-500 HU) at 30% opacity over opaque bone (400 HU),
+// in one pass: the paper's Figure 8 scene.
+TEST(Golden, CtHeadSkinOverBone) {
+  std::string err;
+  const CtSample *ct = ctSample(&err);
+  ASSERT_TRUE(ct) << err << " (the shipped sample under tests/data)";
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  SceneSetup s;
+  s.camera = lookAt(kHeadTarget + orbitDir(30, 10) * 520.0, kHeadTarget, {0, 0, 1}, 36, 1.0, 300, 800);
+  s.surfaces = {{-500.0f, {0.95f, 0.78f, 0.65f, 0.3f}}, {400.0f, {0.95f, 0.93f, 0.85f, 1.0f}}};
+  runGolden("ct_head_skin_over_bone", vol.get(), s);
+}
+
+// (i) The CT head cut by a plane through its middle (the half towards the
+// camera removed), skin and bone opaque, caps through a soft-tissue window
+// (level 40, width 400 HU).
+TEST(Golden, CtHeadCutWithCaps) {
+  std::string err;
+  const CtSample *ct = ctSample(&err);
+  ASSERT_TRUE(ct) << err << " (the shipped sample under tests/data)";
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  SceneSetup s;
+  const Vec3 dir = orbitDir(30, 10);
+  s.camera = lookAt(kHeadTarget + dir * 520.0, kHeadTarget, {0, 0, 1}, 36, 1.0, 300, 800);
+  s.surfaces = {{-500.0f, {0.95f, 0.78f, 0.65f, 1.0f}}, {400.0f, {0.95f, 0.93f, 0.85f, 1.0f}}};
+  // Keep what lies behind the plane through the target facing the camera.
+  const double plane[4] = {-dir.x, -dir.y, -dir.z, dot(dir, kHeadTarget)};
+  s.extra = [plane](isc_renderer *r) {
+    ASSERT_EQ(isc_renderer_set_clip_planes(r, plane, 1), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_float(r, ISC_PARAM_CAP_LEVEL, 40.0f), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_float(r, ISC_PARAM_CAP_WIDTH, 400.0f), ISC_OK);
+  };
+  runGolden("ct_head_cut_with_caps", vol.get(), s);
+}
+
+// (j) Two nested analytic shells (a radial field, radii 24 and 14 voxels):
+// the outer at 35% opacity over the opaque inner, exact mode.
+TEST(Golden, NestedShellsExact) {
+  const Vec3 c(31.7, 32.2, 31.4);
+  AnalyticVolume v = sampleWorld("radial", 64, 64, 64, Mat4::identity(), false,
+                                 [&](Vec3 p) { return -length(p - c); });
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  SceneSetup s;
+  s.camera = lookAt(c + Vec3(45, -70, 30), c, {0, 0, 1}, 35, 1.0, 10, 300);
+  s.intersect = ISC_INTERSECT_EXACT;
+  s.surfaces = {{-24.0f, {0.55f, 0.75f, 0.95f, 0.35f}}, {-14.0f, {0.95f, 0.6f, 0.3f, 1.0f}}};
+  runGolden("nested_shells_exact", vol.get(), s);
+}
+
+// (k) A sphere behind and in front of the host's geometry: a plane of eye
+// depth rising from left to right cuts through it.
+TEST(Golden, HostDepthOcclusion) {
+  const Vec3 c(31.7, 32.2, 31.4);
+  AnalyticVolume v = sphereField(64, 64, 64, {1, 1, 1}, c, 22.0);
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  SceneSetup s;
+  s.camera = lookAt(c + Vec3(45, -70, 30), c, {0, 0, 1}, 35, 1.0, 10, 300);
+  s.iso = v.iso;
+  s.intersect = ISC_INTERSECT_LINEAR;
+  s.rgba[0] = 0.9f; s.rgba[1] = 0.55f; s.rgba[2] = 0.35f;
+  const double centre = length(Vec3(45, -70, 30));
+  s.host.resize(size_t(kSize) * kSize);
+  for (uint32_t y = 0; y < kSize; ++y)
+    for (uint32_t x = 0; x < kSize; ++x)
+      s.host[size_t(y) * kSize + x] = float(centre - 30.0 + 60.0 * x / (kSize - 1));
+  runGolden("host_depth_occlusion", vol.get(), s);
 }
 
 }  // namespace
