@@ -649,8 +649,10 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       writePixel(f, rgba, depth, x, y, px, Composite(), st);
       continue;
     }
-    if (x < sx0 || x >= sx1) {
-      writePixel(f, rgba, depth, x, y, PixelOut(), Composite(), st);
+    if (x < sx0 || x >= sx1) {  // misses the box: the host's depth, if any
+      PixelOut px;
+      if (f.host) px.hostNdcZ = hostNdcZ(f, x, y);
+      writePixel(f, rgba, depth, x, y, px, Composite(), st);
       continue;
     }
     if (!batched) {

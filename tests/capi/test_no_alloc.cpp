@@ -283,6 +283,53 @@ TEST(NoAlloc, RendersAfterTheFirstFrameAllocateNothing) {
 // The polygon methods (CPU backend): their first frame of a viewport
 // allocates their buffers (and, for PARC, its macrocells and faces of the
 // isovalue); turning frames with the bounding surface then allocate nothing.
+TEST(NoAlloc, SeveralSurfacesClippingAndHostDepthAfterTheFirstFrame) {
+  // Issue 4's state: three surfaces, two clip planes, a clip box (each
+  // mode), caps and the host's depth; every method. The first frame of a
+  // method may allocate (the host depth's copy for pick, the saved frames);
+  // later ones, with the state changing between them, must not.
+  Scene s;
+  ASSERT_NO_FATAL_FAILURE(s.init(ISC_VOLUME_PREBUILD, 1));
+  Outputs out(kW, kH);
+  std::vector<float> host(size_t(kW) * kH, 1e9f);
+  for (size_t i = 0; i < host.size(); i += 3) host[i] = 0.6f;  // window z
+  out.fb.host_depth = host.data();
+  out.fb.host_depth_pitch = size_t(kW) * 4;
+  out.fb.host_depth_mode = ISC_DEPTH_WINDOW_Z;
+  const isc_isosurface surfs[3] = {{0.62f, {1, 1, 1, 1}}, {0.3f, {1, 0, 0, 0.3f}}, {0.5f, {0, 1, 0, 0.5f}}};
+  ASSERT_EQ(isc_renderer_set_isosurfaces(s.r.get(), surfs, 3), ISC_OK);
+  const double planes[8] = {1, 0.2, 0, -3, 0, -1, 0.1, 40};
+  ASSERT_EQ(isc_renderer_set_clip_planes(s.r.get(), planes, 2), ISC_OK);
+  isc_clip_box box;
+  isc_clip_box_init(&box);
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = 4;
+    box.hi[a] = 12;
+  }
+  int bad = 0;
+  for (int method : {ISC_METHOD_MINMAX, ISC_METHOD_BRUTE, ISC_METHOD_PARC, ISC_METHOD_ISBS,
+                     ISC_METHOD_ISBS_FULL}) {
+    ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    isc_status st;
+    armedRender(s.r.get(), s.vol.get(), &out, &st);
+    ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+    for (int i = 0; i < 8; ++i) {
+      box.mode = i % 3 == 0 ? ISC_CLIP_BOX_OFF : i % 3 == 1 ? ISC_CLIP_BOX_INSIDE : ISC_CLIP_BOX_OUTSIDE;
+      ASSERT_EQ(isc_renderer_set_clip_box(s.r.get(), &box), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_INTERSECT, i % 4), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(s.r.get(), &s.cams[size_t(i) % s.cams.size()]), ISC_OK);
+      out.fb.host_depth = (i & 1) ? nullptr : host.data();
+      const long n = armedRender(s.r.get(), s.vol.get(), &out, &st);
+      ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+      if (n != 0) {
+        ++bad;
+        ADD_FAILURE() << n << " allocation(s): " << methodName(method) << ", frame " << i;
+      }
+    }
+  }
+  EXPECT_EQ(bad, 0);
+}
+
 TEST(NoAlloc, PolygonMethodsAfterTheirFirstFrame) {
   for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL, ISC_METHOD_PARC})
     for (int threads : {1, 2}) {
@@ -393,9 +440,12 @@ TEST(NoAlloc, EveryMethodAfterItsFirstFrameAllocatesNothing) {
     for (int i = 1; i <= 12; ++i) {
       const isc_camera cam = orbitCamera(lo, hi, 30 + 2.0 * i, 20 + 0.5 * i, 30, double(kW) / kH, 3.0);
       ASSERT_EQ(isc_renderer_set_camera(s.r.get(), &cam), ISC_OK);
-      if (i % 4 == 0) ASSERT_EQ(setSurface(s.r.get(), i % 8 ? 0.45 : 0.55), ISC_OK);
-      if (i % 3 == 0)
+      if (i % 4 == 0) {
+        ASSERT_EQ(setSurface(s.r.get(), i % 8 ? 0.45 : 0.55), ISC_OK);
+      }
+      if (i % 3 == 0) {
         ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_INTERSECT, (i / 3) % 4), ISC_OK);
+      }
       out.fb.depth_mode = (i & 1) ? ISC_DEPTH_WINDOW_Z : ISC_DEPTH_EYE;
       const long n = armedRender(s.r.get(), s.vol.get(), &out, &st);
       ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());

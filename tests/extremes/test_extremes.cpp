@@ -677,8 +677,7 @@ TEST(Extremes, SixteenAndCoincidentIsosurfaces) {
   EXPECT_EQ(isc_renderer_set_isosurfaces(r.get(), s, 17),
             ISC_ERROR_INVALID_ARGUMENT);
   isc_status st = isc_renderer_set_isosurfaces(r.get(), s, 16);
-  ASSERT_TRUE(st == ISC_OK || st == ISC_ERROR_UNSUPPORTED)
-      << isc_status_string(st);
+  ASSERT_EQ(st, ISC_OK) << isc_status_string(st);  // since v0.3
   Frame sixteen = renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE);
   expectSane(sixteen, "16 surfaces");
   if (st == ISC_ERROR_UNSUPPORTED) {
@@ -689,8 +688,7 @@ TEST(Extremes, SixteenAndCoincidentIsosurfaces) {
   const isc_isosurface twin[2] = {{float(v.iso), {0.9f, 0.85f, 0.8f, 1.0f}},
                                   {float(v.iso), {0.9f, 0.85f, 0.8f, 1.0f}}};
   st = isc_renderer_set_isosurfaces(r.get(), twin, 2);
-  ASSERT_TRUE(st == ISC_OK || st == ISC_ERROR_UNSUPPORTED)
-      << isc_status_string(st);
+  ASSERT_EQ(st, ISC_OK) << isc_status_string(st);
   Frame two = renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE);
   expectSane(two, "coincident surfaces");
   if (st == ISC_OK) {
