@@ -428,12 +428,16 @@ template <class T, class Smp>
 bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
                   TraceCounters& c) noexcept {
   if (f.params.mode == ISC_INTERSECT_EXACT) {
-    ExactRay<T, Smp> r(f.sampler, s, f.levelsOrNull, f.params);
-    for (int n = 0; n < 256 && r.next(c); ++n) {
-      if (addCrossing(f, s, nullptr, r.crossing, acc, c)) return true;
-      r.resume();
-    }
-    return false;
+    auto exact = [&](auto&& r) {
+      for (int n = 0; n < 256 && r.next(c); ++n) {  // 256: a bound, not a limit met
+        if (addCrossing(f, s, nullptr, r.crossing, acc, c)) return true;
+        r.resume();
+      }
+      return false;
+    };
+    if (f.params.count > 1)
+      return exact(ExactRay<T, Smp, true>(f.sampler, s, f.levelsOrNull, f.params));
+    return exact(ExactRay<T, Smp, false>(f.sampler, s, f.levelsOrNull, f.params));
   }
   if (f.levelsOrNull) {
     SkipRay<T, Smp, true> r(f.sampler, f.levels, f.params, s);

@@ -606,7 +606,7 @@ double fieldAt(const G& g, const int cellMax[3], const Ray& r,
 /// root) is not one. Cells are examined from tMin on (the last crossing,
 /// when resuming past one) and otherwise over their whole span inside the
 /// ray's [tEnter, tExit]. Returns the root and the new level.
-template <class G>
+template <bool Multi = true, class G>
 bool walkCells(const G& g, const int cellMax[3], const Ray& r,
                const TraceParams& p, int band, double tFrom, double tTo,
                double tMin, TraceCounters& c, double& tHit, int& bandOut,
@@ -681,9 +681,22 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
       // mode passes over them (every method alike); elsewhere the level
       // can change only where the corners reach past a bounding isovalue.
       const bool usable = std::isfinite(mn) && std::isfinite(mx) && !anyNan;
-      const bool up = band < p.count && mx >= double(p.iso[band]);
-      const bool down = band > 0 && mn < double(p.iso[band - 1]);
-      if (usable && (up || down)) {
+      if constexpr (!Multi) {
+        const double iso = p.iso[0];
+        if (usable && (band ? mn < iso : mx >= iso)) {
+          double u0[3];
+          for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
+          double tau;
+          if (cellFirstRoot(corner, iso, u0, r.d, hi - lo, band == 1, tau)) {
+            tHit = lo + tau;
+            bandOut = 1 - band;
+            return true;
+          }
+        }
+      }
+      const bool up = Multi && band < p.count && mx >= double(p.iso[band]);
+      const bool down = Multi && band > 0 && mn < double(p.iso[band - 1]);
+      if (Multi && usable && (up || down)) {
         double u0[3];
         for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
         double tau = HUGE_VAL, tu;
@@ -720,7 +733,7 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
 
 /// Exact mode for one ray, resumable past each crossing: min-max skipping
 /// (levels non-null) or every cell.
-template <class T, class Smp>
+template <class T, class Smp, bool Multi = true>
 struct ExactRay {
   const Smp& S;
   const Ray& r;
@@ -750,7 +763,7 @@ struct ExactRay {
     int to;
     if (!levels) {
       if (a < r.tStop &&
-          walkCells(S.g, S.cellMax, r, p, band, a, r.tStop, tMin, c, tHit, to, tDone))
+          walkCells<Multi>(S.g, S.cellMax, r, p, band, a, r.tStop, tMin, c, tHit, to, tDone))
         return found(tHit, to);
       a = r.tStop;
       return false;
@@ -766,7 +779,7 @@ struct ExactRay {
         const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
                         float(r.o[2] + tm * r.d[2]), 0.0f};
         v4i n;
-        if (excludes(nodeAt(lv, pm, n), p)) {
+        if (excludes<T, Multi>(nodeAt(lv, pm, n), p)) {
           const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
           a = std::max(a + lv.s, tx);
           ++c.skipped;
@@ -779,7 +792,7 @@ struct ExactRay {
         continue;
       }
       // Start a hair early: rounding must not drop a sliver of the segment.
-      if (walkCells(S.g, S.cellMax, r, p, band, std::max(r.tStart, a - 1e-4),
+      if (walkCells<Multi>(S.g, S.cellMax, r, p, band, std::max(r.tStart, a - 1e-4),
                     std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit,
                     to, tDone))
         return found(tHit, to);
