@@ -26,6 +26,7 @@ add_executable(isocast_cli
   json.cpp
   orbit.cpp
   render_cmd.cpp
+  scene_flags.cpp
   table.cpp)
 set_target_properties(isocast_cli PROPERTIES OUTPUT_NAME isocast)
 target_link_libraries(isocast_cli PRIVATE isocast isocast_cli_io)

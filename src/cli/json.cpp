@@ -35,6 +35,13 @@ std::string json_number(double v) {
   return std::string(buf, res.ptr);
 }
 
+std::string json_number(float v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
 void JsonWriter::newline_indent() {
   if (compact_) return;
   out_ += '\n';
@@ -108,6 +115,10 @@ JsonWriter &JsonWriter::value(const std::string &s) {
 }
 JsonWriter &JsonWriter::value(const char *s) { return value(std::string(s ? s : "")); }
 JsonWriter &JsonWriter::value(double v) {
+  raw(json_number(v));
+  return *this;
+}
+JsonWriter &JsonWriter::value(float v) {
   raw(json_number(v));
   return *this;
 }

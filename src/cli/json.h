@@ -24,6 +24,7 @@ class JsonWriter {
   JsonWriter &value(const std::string &s);
   JsonWriter &value(const char *s);
   JsonWriter &value(double v);
+  JsonWriter &value(float v);  // the float's own shortest decimal (0.94, not 0.9399999976)
   JsonWriter &value(int64_t v);
   JsonWriter &value(uint64_t v);
   JsonWriter &value(int v) { return value(int64_t(v)); }
@@ -60,6 +61,7 @@ class JsonWriter {
 std::string json_quote(const std::string &s);
 // Shortest decimal that reads back as v; "null" if not finite.
 std::string json_number(double v);
+std::string json_number(float v);
 
 }  // namespace iscli
 

@@ -1,5 +1,6 @@
-// `isocast render`: one image of one isosurface, written as PNG, with
-// optional linear eye depth (PFM) and frame statistics (JSON).
+// `isocast render`: one image of one or more isosurfaces, written as PNG,
+// with optional linear eye depth (PFM), frame statistics (JSON), the host's
+// depth to end rays at (PFM) and the pick of one pixel (JSON on stdout).
 #include <cmath>
 #include <cstdio>
 #include <algorithm>
@@ -15,15 +16,16 @@
 #include "image_io.h"
 #include "json.h"
 #include "orbit.h"
+#include "scene_flags.h"
 #include "table.h"
 
 namespace iscli {
 
 const char *const kRenderHelp =
     "usage: isocast render VOLUME.raw[.gz] --dims X Y Z --type uint8|int16|uint16|float32\n"
-    "                      --iso V [options]\n"
+    "                      --iso V[:R,G,B[,A]] [--iso ...] [options]\n"
     "\n"
-    "Renders the isosurface V of a headerless raw volume (x fastest, little-endian;\n"
+    "Renders isosurfaces of a headerless raw volume (x fastest, little-endian;\n"
     "NAME.raw.gz is read through zlib). The file must hold exactly X*Y*Z voxels.\n"
     "\n"
     "volume:\n"
@@ -32,9 +34,16 @@ const char *const kRenderHelp =
     "  --spacing SX SY SZ      voxel spacing in world units (default 1 1 1)\n"
     "  --rescale SLOPE,ICPT    stored s means s*SLOPE+ICPT (e.g. HU); --iso is in\n"
     "                          rescaled units (default 1,0)\n"
-    "surface and image:\n"
-    "  --iso V                 isovalue (required)\n"
-    "  --color R,G,B[,A]       surface colour in [0,1] (default 1,0.94,0.86,1)\n"
+    "surfaces and image:\n"
+    "  --iso V[:R,G,B[,A]]     an isovalue (required) and its straight colour in [0,1],\n"
+    "                          alpha = opacity (default 1). Repeat it for up to 16\n"
+    "                          surfaces of distinct values; translucent ones composite\n"
+    "                          front to back. Without a colour: the first\n"
+    "                          1,0.94,0.86,1, the next skin-like, bone-like, red, blue,\n"
+    "                          green, violet, cyan, orange (all opaque), repeating\n"
+    "  --color R,G,B[,A]       the first surface's colour (when its --iso has none)\n"
+    "  --opacity-threshold F   a ray stops compositing surfaces once its opacity\n"
+    "                          reaches F, in [0,1] (library default 0.95)\n"
     "  --background R,G,B,A    background in [0,1] (default 0,0,0,1: opaque black)\n"
     "  --material KA,KD,KS,N   ambient, diffuse, specular, shininess (library defaults)\n"
     "  --size WxH              image size (default 512x512)\n"
@@ -53,6 +62,28 @@ const char *const kRenderHelp =
     "  so azimuth 0 looks at the face) and reaching +x at 90. Elevation lifts the\n"
     "  eye toward +z. The camera frames the whole volume: its bounding sphere fits\n"
     "  the vertical and the horizontal field of view.\n"
+    "clipping (world units, applied together: what is kept is kept by all):\n"
+    "  --clip-plane A,B,C,D    keep the points where A*x + B*y + C*z + D >= 0 (up to 6;\n"
+    "                          repeat the flag)\n"
+    "  --clip-box X0,Y0,Z0,X1,Y1,Z1\n"
+    "                          keep what lies inside this world-axis-aligned box\n"
+    "  --clip-box-outside      keep what lies outside it instead (cut a window)\n"
+    "  --cap-window LEVEL,WIDTH\n"
+    "                          where a clip cuts the solid, the cap shows the field\n"
+    "                          as grey: black below LEVEL-WIDTH/2, white above\n"
+    "                          LEVEL+WIDTH/2 (rescaled units; WIDTH 0, the default,\n"
+    "                          maps the volume's whole value range)\n"
+    "  --no-cap                leave the cuts open (no caps)\n"
+    "host geometry and picking:\n"
+    "  --host-depth DEPTH.pfm  the host's opaque geometry as linear eye depth, in the\n"
+    "                          format --depth-out writes (+inf or NaN: none), exactly\n"
+    "                          the image's size and seen with this camera: rays end\n"
+    "                          there and --depth-out is the nearer of the two\n"
+    "  --pick X,Y              print what lies under pixel X,Y (from the top left) as\n"
+    "                          one JSON object on stdout instead of the summary line:\n"
+    "                          x, y, hit, surface (the index of its --iso, from 0),\n"
+    "                          cap, position, normal (world), value, t, depth (null\n"
+    "                          when hit is false); after the render, with its host depth\n"
     "method and accuracy:\n"
     "  --method M              brute, minmax (default), parc, isbs, isbs-full (a method\n"
     "                          this library refuses is an error: exit status 2)\n"
@@ -93,15 +124,16 @@ const char *const kRenderHelp =
     "Errors print one line \"isocast: error: ...\" on stderr and exit with status 2.\n"
     "example:\n"
     "  isocast render head.raw.gz --dims 64 64 93 --type int16 --spacing 3.2 3.2 1.5 \\\n"
-    "      --iso 500 --azimuth 0 --elevation 10 --out head.png\n";
+    "      --iso 500 --azimuth 0 --elevation 10 --out head.png\n"
+    "  skin at 30% opacity over the bone, front half cut away at y = 100:\n"
+    "  isocast render head.raw.gz --dims 64 64 93 --type int16 --spacing 3.2 3.2 1.5 \\\n"
+    "      --iso 500:0.9,0.64,0.52,0.3 --iso 1150 --clip-plane 0,1,0,-100 --out cut.png\n";
 
 namespace {
 
 struct RenderOptions {
   VolumeSpec volume;
-  bool have_iso = false;
-  float iso = 0;
-  float color[4] = {1.0f, 0.94f, 0.86f, 1.0f};
+  SceneFlags scene;  // --iso, --color, clipping, caps, --opacity-threshold
   float background[4] = {0, 0, 0, 1};
   bool have_material = false;
   double material[4] = {0, 0, 0, 0};
@@ -127,6 +159,10 @@ struct RenderOptions {
   int turntable = 0;
   bool have_turn_step = false;
   double turn_step = 5;
+  // the host's geometry and the pick
+  std::string host_depth;
+  bool have_pick = false;
+  uint32_t pick_x = 0, pick_y = 0;
   // outputs
   std::string out, depth_out, stats;
   bool quiet = false;
@@ -196,11 +232,8 @@ RenderOptions parse_render_args(Args &args) {
       if (!(v[0] > 0)) throw Error("--rescale: the slope must be > 0");
       o.volume.rescale_slope = v[0];
       o.volume.rescale_intercept = v[1];
-    } else if (f == "--iso") {
-      o.iso = parse_float(args.value(f), f);
-      o.have_iso = true;
-    } else if (f == "--color") {
-      parse_rgba(args.value(f), f, o.color);
+    } else if (parse_scene_flag(f, args, o.scene)) {
+      // --iso, --color, --clip-plane, --clip-box[-outside], caps, --opacity-threshold
     } else if (f == "--background") {
       parse_rgba(args.value(f), f, o.background);
     } else if (f == "--material") {
@@ -258,6 +291,14 @@ RenderOptions parse_render_args(Args &args) {
       o.turn_step = parse_double(args.value(f), f);
       if (!(std::fabs(o.turn_step) <= 360)) throw Error("--turn-step must be in [-360, 360] degrees");
       o.have_turn_step = true;
+    } else if (f == "--host-depth") {
+      o.host_depth = args.value(f);
+    } else if (f == "--pick") {
+      if (o.have_pick) throw Error("--pick is given twice (one pixel per run)");
+      std::vector<std::string> xy = args.values(f, 2);
+      o.pick_x = uint32_t(parse_uint(xy[0], f + " X", 0, ISC_MAX_VIEWPORT));
+      o.pick_y = uint32_t(parse_uint(xy[1], f + " Y", 0, ISC_MAX_VIEWPORT));
+      o.have_pick = true;
     } else if (f == "--out") {
       o.out = args.value(f);
     } else if (f == "--depth-out") {
@@ -275,7 +316,15 @@ RenderOptions parse_render_args(Args &args) {
   o.volume.path = positional[0];
   if (!o.volume.have_dims) throw Error("--dims X Y Z is required");
   if (!o.volume.have_type) throw Error("--type uint8|int16|uint16|float32 is required");
-  if (!o.have_iso) throw Error("--iso V is required");
+  validate_scene(o.scene);
+  if (o.have_pick && (o.pick_x >= o.width || o.pick_y >= o.height))
+    throw Error(format("--pick: pixel %u,%u is outside the %ux%u image (x in [0, %u], y in [0, %u] "
+                       "from the top left)",
+                       o.pick_x, o.pick_y, o.width, o.height, o.width - 1, o.height - 1));
+  // Both belong to one camera: a turntable moves it.
+  if (o.turntable && !o.host_depth.empty())
+    throw Error("--host-depth holds one view's depth; it cannot be combined with --turntable");
+  if (o.turntable && o.have_pick) throw Error("--pick picks in one view; it cannot be combined with --turntable");
   if (!o.have_eye && (o.have_center || o.have_up))
     throw Error("--center and --up need --eye (the orbit camera uses --azimuth/--elevation)");
   if (o.have_eye && o.have_orbit)
@@ -359,7 +408,15 @@ void stats_json(JsonWriter &j, const isc_frame_stats &st, const RenderOptions &o
   if (frame >= 0) j.field("frame", frame).field("turn_deg", turn_deg);
   j.field("width", o.width).field("height", o.height);
   j.field("method", method_name(o.method)).field("isect", isect_name(o.isect));
-  j.field("iso", double(o.iso));
+  j.field("iso", double(o.scene.surfaces[0].value));  // the first, as before v0.3
+  j.key("isosurfaces").begin_array();
+  for (const isc_isosurface &surf : isosurfaces_of(o.scene)) {
+    j.begin_object().field("value", surf.value);
+    j.key("rgba").inline_array();
+    for (float c : surf.rgba) j.value(c);
+    j.end_array().end_object();
+  }
+  j.end_array();
   j.field("volume", o.volume.path);
   j.field("ms_surface", st.ms_surface).field("ms_polygon", st.ms_polygon);
   j.field("ms_raycast", st.ms_raycast).field("ms_total", st.ms_total);
@@ -369,6 +426,54 @@ void stats_json(JsonWriter &j, const isc_frame_stats &st, const RenderOptions &o
   j.field("nodes_descended", st.nodes_descended).field("polygons", st.polygons);
   j.field("full_frame", st.full_frame).field("threads", st.threads);
   j.end_object();
+}
+
+// The host depth file: linear eye depth as --depth-out writes it, one value
+// per pixel of this image (rows top-down once read).
+FloatImage read_host_depth(const RenderOptions &o) {
+  FloatImage img;
+  try {
+    img = read_pfm(o.host_depth);
+  } catch (const Error &e) {
+    throw Error(std::string("--host-depth: ") + e.what());
+  }
+  if (img.width != o.width || img.height != o.height)
+    throw Error(format("--host-depth: '%s' is %ux%u, but the image is %ux%u (--size): they must "
+                       "be equal",
+                       printable(o.host_depth).c_str(), img.width, img.height, o.width, o.height));
+  // Eye depth is a distance in front of the eye; NaN and +inf mean no
+  // geometry there.
+  for (size_t i = 0; i < img.values.size(); ++i) {
+    const float d = img.values[i];
+    if (d < 0)
+      throw Error(format("--host-depth: '%s' has depth %g at pixel %zu,%zu (x, y from the top "
+                         "left); eye depths are >= 0, +inf or NaN where there is no geometry",
+                         printable(o.host_depth).c_str(), double(d), i % o.width, i / o.width));
+  }
+  return img;
+}
+
+// The pick as one JSON line, fields named after isc_pick_result; a miss
+// has hit false and nulls where a hit has values.
+std::string pick_json(const RenderOptions &o, const isc_pick_result &p) {
+  JsonWriter j(true);
+  j.begin_object();
+  j.field("x", o.pick_x).field("y", o.pick_y);
+  j.field("hit", p.hit != 0);
+  auto vec3 = [&](const char *name, const double v[3]) {
+    j.key(name).inline_array().value(v[0]).value(v[1]).value(v[2]).end_array();
+  };
+  if (p.hit) {
+    j.field("surface", int(p.surface)).field("cap", p.cap != 0);
+    vec3("position", p.position);
+    vec3("normal", p.normal);
+    j.field("value", p.value).field("t", p.t).field("depth", p.depth);
+  } else {
+    j.key("surface").null().field("cap", false);
+    for (const char *k : {"position", "normal", "value", "t", "depth"}) j.key(k).null();
+  }
+  j.end_object();
+  return j.str();
 }
 
 }  // namespace
@@ -392,10 +497,7 @@ int run_render(Args &args, const char *) {
   RendererPtr r(isc_renderer_create(o.width, o.height));
   if (!r) check(isc_last_status(), "cannot create the renderer", isc_last_error_message());
   isc_renderer *rr = r.get();
-  isc_isosurface surf;
-  surf.value = o.iso;
-  for (int i = 0; i < 4; ++i) surf.rgba[i] = o.color[i];
-  check(isc_renderer_set_isosurfaces(rr, &surf, 1), rr, "cannot set the isosurface");
+  apply_scene(rr, o.scene);
   check(isc_renderer_set_background(rr, o.background), rr, "cannot set --background");
   check(isc_renderer_set_int(rr, ISC_PARAM_METHOD, o.method), rr,
         std::string("cannot use --method ") + method_name(o.method));
@@ -414,6 +516,9 @@ int run_render(Args &args, const char *) {
   apply_accel(rr, o.accel);
   check(isc_renderer_set_int(rr, ISC_PARAM_THREADS, o.threads), rr, "cannot set --threads");
 
+  FloatImage host_depth;
+  if (!o.host_depth.empty()) host_depth = read_host_depth(o);
+
   LoadedVolume vol;
   load_volume(o.volume, 0, vol);
 
@@ -428,6 +533,11 @@ int run_render(Args &args, const char *) {
     fb.depth = depth.data();
     fb.depth_pitch = size_t(o.width) * sizeof(float);
     fb.depth_mode = ISC_DEPTH_EYE;
+  }
+  if (!o.host_depth.empty()) {
+    fb.host_depth = host_depth.values.data();
+    fb.host_depth_pitch = size_t(o.width) * sizeof(float);
+    fb.host_depth_mode = ISC_DEPTH_EYE;
   }
 
   std::string summary;
@@ -463,9 +573,9 @@ int run_render(Args &args, const char *) {
       stats_file->write(text.data(), text.size());
     }
 
-    std::string line = format("%ux%u %s/%s iso %g: %.2f ms (raycast %.2f ms), %llu rays, %llu hits",
+    std::string line = format("%ux%u %s/%s iso %s: %.2f ms (raycast %.2f ms), %llu rays, %llu hits",
                               o.width, o.height, method_name(o.method), isect_name(o.isect).c_str(),
-                              double(o.iso), st.ms_total, st.ms_raycast,
+                              iso_list_text(o.scene).c_str(), st.ms_total, st.ms_raycast,
                               (unsigned long long)st.rays_cast, (unsigned long long)st.rays_hit);
     if (!o.out.empty()) line += " -> " + frame_file_name(o, o.out, frame);
     if (o.turntable) line = format("frame %d/%d turn %g: ", frame, frames, turn) + line;
@@ -473,9 +583,20 @@ int run_render(Args &args, const char *) {
     // A turntable reports each frame as it goes; one frame once it is written.
     if (!o.quiet && o.turntable) std::fputs(summary.c_str(), stdout);
   }
+  // The pick before any file is committed, so a refused pick leaves none.
+  std::string pick;
+  if (o.have_pick) {
+    isc_pick_result p;
+    isc_pick_result_init(&p);
+    check(isc_renderer_pick(rr, vol.handle.get(), o.pick_x, o.pick_y, &p), rr,
+          format("--pick %u,%u failed", o.pick_x, o.pick_y));
+    pick = pick_json(o, p);
+  }
   for (auto &f : staged) f->commit();
   if (stats_file) stats_file->commit();
-  if (!o.quiet && !o.turntable) std::fputs(summary.c_str(), stdout);
+  // With --pick, stdout is the pick's JSON alone.
+  if (o.have_pick) std::fputs(pick.c_str(), stdout);
+  else if (!o.quiet && !o.turntable) std::fputs(summary.c_str(), stdout);
   return 0;
 }
 
