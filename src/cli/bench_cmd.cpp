@@ -70,9 +70,13 @@ const char *const kBenchHelp =
     "  the counts, speed-ups against brute force and the best PARC. A method or\n"
     "  scene the library refuses (ISC_ERROR_UNSUPPORTED) is shown as unsupported.\n"
     "  The paper's own 1999 figures are printed after (and in the JSON).\n"
-    "  Default volume scenes: bone=83, skin=40 and skin+bone=40+83 (Figure 7(a),\n"
-    "  two surfaces); with a VOLUME, --iso-list NAME=V,... (NAME=A+B: several\n"
-    "  surfaces). --size 256x256, --threads 2 and --isect linear as above.\n"
+    "  Default volume scenes: bone=83, skin=40 and skin+bone=40+83 (Figure 7(a):\n"
+    "  the skin at 30% opacity over the opaque bone, in one pass); with a VOLUME,\n"
+    "  --iso-list NAME=V,... (NAME=A+B: several surfaces, all but the last at 30%\n"
+    "  opacity). Each several-surface row is set beside the sum of its surfaces'\n"
+    "  single-surface rows (same case, backend and step, same run): one pass\n"
+    "  against a pass per surface, with the paper's own ratio for skin+bone.\n"
+    "  --size 256x256, --threads 2 and --isect linear as above.\n"
     "  --frames N              frames after frame 0 (default 30)\n"
     "  --table1-steps D1,D2    degrees per frame about each axis (default 5,20)\n"
     "  --methods M1,...        the cases to run (default all five)\n"
@@ -81,7 +85,8 @@ const char *const kBenchHelp =
     "  --bsurf-block K / --bsurf-margin V / --bsurf-max-angle DEG / --brick MODE\n"
     "                          set on every renderer (library defaults otherwise)\n"
     "  --json FILE             one row per scene x case x backend x step, the\n"
-    "                          machine, and the paper's figures\n";
+    "                          one-pass comparisons (pass_comparison), the machine,\n"
+    "                          and the paper's figures\n";
 
 namespace {
 

@@ -65,24 +65,24 @@ const char *const kPaperSetup =
 
 // ---------------------------------------------------------------------------
 
-// HOOK (multi-surface): the paper's Figure 7(a) renders skin and bone
-// together. The library refuses more than one isosurface for now
-// (ISC_ERROR_UNSUPPORTED from isc_renderer_set_isosurfaces), so these rows
-// show as unsupported; once multi-surface rendering lands they are measured
-// with no change here. A user's --iso-list takes NAME=A+B the same way.
+// Figure 7(a) renders skin and bone in one pass: the skin at 30% opacity
+// over the opaque bone. Its rows are compared with the skin and bone rows
+// of the same run (compare_passes). A library that refuses several
+// surfaces (ISC_ERROR_UNSUPPORTED) shows those rows as unsupported. A
+// user's --iso-list takes NAME=A+B the same way.
 std::vector<Scene> table1_default_scenes() {
   return {Scene{"bone", 83, {83}}, Scene{"skin", 40, {40}},
           Scene{"skin+bone", 40, {40, 83}}};
 }
 
 // The colours of a scene's surfaces: one surface opaque; several, all but
-// the last (innermost) translucent, as in the paper's Figure 7(a).
+// the last (innermost) at 30% opacity.
 std::vector<isc_isosurface> scene_surfaces(const Scene &s) {
   std::vector<isc_isosurface> out;
   for (size_t i = 0; i < s.isos.size(); ++i) {
     bool last = i + 1 == s.isos.size();
     isc_isosurface surf = {s.isos[i], {1.0f, 0.94f, 0.86f, 1.0f}};
-    if (!last) surf = {s.isos[i], {1.0f, 0.8f, 0.7f, 0.4f}};
+    if (!last) surf = {s.isos[i], {1.0f, 0.8f, 0.7f, 0.3f}};
     out.push_back(surf);
   }
   return out;
@@ -271,6 +271,70 @@ void compute_ratios(std::vector<Row> &rows) {
   }
 }
 
+// A multi-surface row against its surfaces rendered one scene each (same
+// case, backend, macrocell size and step, same run): the paper's claim is
+// that one pass over several surfaces costs less than a pass per surface,
+// whose images a viewer would then blend (a per-pixel cost left out here).
+struct PassComparison {
+  size_t row = 0;             // the multi-surface row
+  std::vector<size_t> parts;  // the single-surface row of each isovalue, in the scene's order
+  double sum = NAN;           // of the parts' median totals
+  double ratio = NAN;         // one pass / sum: below 1, the one pass is cheaper
+};
+
+bool same_config(const Config &a, const Config &b) {
+  return a.case_no == b.case_no && a.method == b.method && a.has_backend == b.has_backend &&
+         a.backend == b.backend && a.parc_cell == b.parc_cell;
+}
+
+// The measured single-surface row of isovalue v matching row r, or -1.
+long part_row(const BenchOptions &o, const std::vector<Row> &rows, const Row &r, float v) {
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const Row &q = rows[k];
+    const Scene &qs = o.scenes[q.scene];
+    if (q.supported && qs.isos.size() == 1 && qs.isos[0] == v && q.step_deg == r.step_deg &&
+        same_config(q.config, r.config))
+      return long(k);
+  }
+  return -1;
+}
+
+std::vector<PassComparison> compare_passes(const BenchOptions &o, const std::vector<Row> &rows) {
+  std::vector<PassComparison> out;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const Row &r = rows[i];
+    const Scene &scene = o.scenes[r.scene];
+    if (scene.isos.size() < 2 || !r.supported) continue;
+    PassComparison c;
+    c.row = i;
+    for (float v : scene.isos) {
+      long k = part_row(o, rows, r, v);
+      if (k < 0) break;
+      c.parts.push_back(size_t(k));
+    }
+    if (c.parts.size() != scene.isos.size()) continue;
+    c.sum = 0;
+    for (size_t k : c.parts) c.sum += rows[k].total;
+    if (c.sum > 0) c.ratio = r.total / c.sum;
+    out.push_back(c);
+  }
+  return out;
+}
+
+// The paper's own one pass / sum: 7(a) / (7(b) + 7(c)) for a case (NAN
+// for min-max alone, which it does not have).
+double paper_pass_ratio(int case_no, const PaperMachine PaperScene::*machine) {
+  const PaperMachine &a = kPaperTable1[0].*machine, &b = kPaperTable1[1].*machine,
+                     &c = kPaperTable1[2].*machine;
+  switch (case_no) {
+    case 1: return a.brute / (b.brute + c.brute);
+    case 2: return a.parc / (b.parc + c.parc);
+    case 3: return a.isbs[0] / (b.isbs[0] + c.isbs[0]);
+    case 4: return a.isbs_full[0] / (b.isbs_full[0] + c.isbs_full[0]);
+  }
+  return NAN;
+}
+
 std::string ms(double v) { return std::isnan(v) ? "-" : format("%.2f", v); }
 std::string ratio(double v) { return std::isnan(v) ? "-" : format("%.1fx", v); }
 
@@ -360,6 +424,75 @@ void print_tables(const BenchOptions &o, const std::vector<Row> &rows) {
               o.table1_steps[0], t.str().c_str());
 }
 
+void print_pass_comparison(const BenchOptions &o, const std::vector<Row> &rows,
+                           const std::vector<PassComparison> &comps) {
+  for (size_t si = 0; si < o.scenes.size(); ++si) {
+    const Scene &scene = o.scenes[si];
+    if (scene.isos.size() < 2) continue;
+    // The paper's figures belong to its scene: skin+bone of the default volume.
+    const bool paper = !o.have_volume && scene.name == "skin+bone";
+    std::vector<std::string> part_names;
+    for (float v : scene.isos) {
+      std::string name;
+      for (const Scene &q : o.scenes)
+        if (q.isos.size() == 1 && q.isos[0] == v) name = q.name;
+      if (name.empty()) {
+        std::printf("\n%s: no single-surface scene at iso %s in this run, so no one-pass "
+                    "comparison (add NAME=%s to --iso-list)\n",
+                    scene.name.c_str(), json_number(v).c_str(), json_number(v).c_str());
+        part_names.clear();
+        break;
+      }
+      part_names.push_back(name);
+    }
+    if (part_names.empty()) continue;
+    std::vector<std::string> header = {"deg", "case", "poly", "one pass"};
+    for (const std::string &n : part_names) header.push_back(n);
+    header.push_back("sum");
+    header.push_back("one pass / sum");
+    if (paper) {
+      header.push_back("paper SGI");
+      header.push_back("paper PC");
+    }
+    std::vector<bool> right(header.size(), true);
+    right[1] = right[2] = false;
+    TextTable t(header, right);
+    for (const PassComparison &c : comps) {
+      const Row &r = rows[c.row];
+      if (r.scene != si) continue;
+      std::vector<std::string> cells = {format("%g", r.step_deg), case_label(r.config),
+                                        r.config.has_backend ? poly_backend_name(r.config.backend)
+                                                             : "-",
+                                        ms(r.total)};
+      for (size_t k : c.parts) cells.push_back(ms(rows[k].total));
+      cells.push_back(ms(c.sum));
+      cells.push_back(std::isnan(c.ratio) ? "-" : format("%.2f", c.ratio));
+      if (paper) {
+        // The paper's PARC is its best macrocell: shown beside ours.
+        const bool comparable = r.config.case_no != 2 || r.parc_best;
+        for (auto m : {&PaperScene::sgi, &PaperScene::pc}) {
+          double pr = comparable ? paper_pass_ratio(r.config.case_no, m) : NAN;
+          cells.push_back(std::isnan(pr) ? "-" : format("%.2f", pr));
+        }
+      }
+      t.add_row(cells);
+    }
+    std::string parts;
+    for (size_t k = 0; k < part_names.size(); ++k)
+      parts += (k ? " + " : "") + part_names[k] + " " + json_number(scene.isos[k]);
+    std::printf("\nSeveral surfaces in one pass against one pass per surface (same run, medians "
+                "in ms): %s (iso %s, all but the last at 30%% opacity) against %s (each opaque)\n%s",
+                scene.name.c_str(), iso_text(scene).c_str(), parts.c_str(), t.str().c_str());
+    std::printf("one pass = the %s row's median total; sum = the single-surface rows' median "
+                "totals added (what a pass per surface costs before its images are blended; "
+                "the blend is not counted); one pass / sum below 1: the single pass is cheaper%s\n",
+                scene.name.c_str(),
+                paper ? "; paper = its Table 1's 7(a) / (7(b) + 7(c)), totals (PARC: at our "
+                        "best macrocell only)"
+                      : "");
+  }
+}
+
 void print_paper_table() {
   std::printf("\nThe paper's Table 1 (%s), seconds -- %s.\n", kPaperSource, kPaperSetup);
   std::vector<std::string> header = {"case"};
@@ -423,11 +556,51 @@ void paper_json(JsonWriter &j) {
     j.end_object();
   }
   j.end_array();
+  // 7(a) / (7(b) + 7(c)): what the paper measured for one pass over skin and
+  // bone against one pass per surface.
+  j.key("skin_bone_one_pass_over_sum").begin_object();
+  for (const auto &mm : {std::make_pair("SGI", &PaperScene::sgi), std::make_pair("PC", &PaperScene::pc)}) {
+    j.key(mm.first).begin_object();
+    j.field("brute", paper_pass_ratio(1, mm.second)).field("parc", paper_pass_ratio(2, mm.second));
+    j.field("isbs", paper_pass_ratio(3, mm.second));
+    j.field("isbs_full", paper_pass_ratio(4, mm.second));
+    j.end_object();
+  }
+  j.end_object();
   j.end_object();
 }
 
+void pass_comparison_json(JsonWriter &j, const BenchOptions &o, const std::vector<Row> &rows,
+                          const std::vector<PassComparison> &comps) {
+  j.key("pass_comparison").begin_array();
+  for (const PassComparison &c : comps) {
+    const Row &r = rows[c.row];
+    j.begin_object();
+    j.field("scene", o.scenes[r.scene].name);
+    j.field("step_deg", r.step_deg);
+    j.field("case", r.config.case_no).field("case_name", case_label(r.config));
+    j.field("method", method_name(r.config.method));
+    if (r.config.has_backend) j.field("backend", poly_backend_name(r.config.backend));
+    else j.key("backend").null();
+    if (r.config.parc_cell) j.field("parc_cell", r.config.parc_cell);
+    else j.key("parc_cell").null();
+    j.field("one_pass_ms", r.total);
+    j.key("parts").begin_array();
+    for (size_t k : c.parts) {
+      const Scene &ps = o.scenes[rows[k].scene];
+      j.begin_object().field("scene", ps.name).field("isovalue", double(ps.isos[0]));
+      j.field("ms", rows[k].total).end_object();
+    }
+    j.end_array();
+    j.field("sum_ms", c.sum).field("one_pass_over_sum", c.ratio);
+    j.end_object();
+  }
+  j.end_array();
+}
+
 void write_table1_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol,
-                       const std::vector<Row> &rows, bool have_gl) {
+                       const std::vector<Row> &rows, const std::vector<PassComparison> &comps,
+                       bool have_gl) {
   JsonWriter j;
   j.begin_object();
   j.field("mode", "table1");
@@ -507,6 +680,7 @@ void write_table1_json(AtomicFile &file, const BenchOptions &o, const LoadedVolu
     j.end_object();
   }
   j.end_array();
+  pass_comparison_json(j, o, rows, comps);
   paper_json(j);
   j.end_object();
   std::string text = j.str();
@@ -577,11 +751,13 @@ int run_table1(BenchOptions &o) {
         rows.push_back(std::move(row));
       }
   compute_ratios(rows);
+  const std::vector<PassComparison> comps = compare_passes(o, rows);
   print_tables(o, rows);
+  print_pass_comparison(o, rows, comps);
   print_paper_table();
 
   if (json_file) {
-    write_table1_json(*json_file, o, vol, rows, have_gl);
+    write_table1_json(*json_file, o, vol, rows, comps, have_gl);
     json_file->commit();
     std::printf("json: %s\n", o.json.c_str());
   }
