@@ -172,6 +172,7 @@ if(Python3_Interpreter_FOUND)
     set_tests_properties(cli.${check} PROPERTIES LABELS cli)
   endforeach()
 endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/cli/v03.cmake)  # v0.3 CLI checks, tests/examples
 
 # --- bench: memory bricking side by side (tests/bench, docs/bricking.md) ---------
 # Not a test: run build/bin/brick_bench by hand (needs ../shared/data).

@@ -15,14 +15,22 @@ e.g. the bench --table1 check on ../shared/data/vhm_hip_ct8.raw.gz:
 
 Nothing here asserts that a method is unsupported: parc, isbs and isbs-full
 may be refused now and measured later, and both must pass.
+
+The v0.3 checks (render_multi_iso, render_clip, render_host_depth,
+render_pick) use the first two single values of --iso-list as an outer and
+an inner surface (skin and bone by default) and check what the images,
+depths and picks must show by the header's contract, so they fail against
+a library that ignores a flag.
 """
 import argparse
 import json
 import math
 import os
+import struct
 import subprocess
 import sys
 import tempfile
+import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.join(os.path.dirname(HERE), "data")
@@ -71,6 +79,84 @@ class Cli:
         return lines[0]
 
 
+def read_png(path):
+    """(width, height, rows of RGBA byte tuples, top-down) of an 8-bit RGBA PNG."""
+    with open(path, "rb") as f:
+        data = f.read()
+    expect(data[:8] == PNG_SIGNATURE, "%s is not a PNG" % path)
+    pos, idat, width, height = 8, b"", 0, 0
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        pos += 12 + n
+        if kind == b"IHDR":
+            width, height, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", body)
+            expect((depth, colour, interlace) == (8, 6, 0),
+                   "%s: want 8-bit RGBA, not interlaced" % path)
+        elif kind == b"IDAT":
+            idat += body
+    raw = zlib.decompress(idat)
+    stride, rows, prev = width * 4, [], bytearray(width * 4)
+    for y in range(height):
+        kind, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - 4] if i >= 4 else 0
+            b = prev[i]
+            c = prev[i - 4] if i >= 4 else 0
+            if kind == 1:
+                line[i] = (line[i] + a) & 255
+            elif kind == 2:
+                line[i] = (line[i] + b) & 255
+            elif kind == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif kind == 4:
+                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append([tuple(line[4 * x:4 * x + 4]) for x in range(width)])
+        prev = line
+    return width, height, rows
+
+
+def read_pfm(path):
+    """(width, height, rows of floats, top-down) of a grey little-endian PFM."""
+    with open(path, "rb") as f:
+        data = f.read()
+    parts = data.split(b"\n", 3)
+    expect(parts[0] == b"Pf" and float(parts[2]) < 0, "%s is not a little-endian grey PFM" % path)
+    width, height = map(int, parts[1].split())
+    values = struct.unpack("<%df" % (width * height), parts[3])
+    rows = [list(values[y * width:(y + 1) * width]) for y in range(height)]
+    return width, height, rows[::-1]  # PFM rows go bottom-to-top
+
+
+def write_pfm(path, rows):
+    """rows top-down, as read_pfm returns them."""
+    height, width = len(rows), len(rows[0])
+    with open(path, "wb") as f:
+        f.write(b"Pf\n%d %d\n-1.0\n" % (width, height))
+        for row in rows[::-1]:
+            f.write(struct.pack("<%df" % width, *row))
+
+
+def pixels(rows):
+    return [v for row in rows for v in row]
+
+
+def close_depth(a, b, rel=1e-3):
+    """Equal eye depths: both +inf, or within rel of each other."""
+    if math.isinf(a) or math.isinf(b):
+        return a == b
+    return abs(a - b) <= rel * max(1.0, abs(a), abs(b))
+
+
+def close_rgba(a, b, tol=2):
+    return all(abs(x - y) <= tol for x, y in zip(a, b))
+
+
+def luminance(p):
+    return (p[0] + p[1] + p[2]) / 3.0
+
+
 def no_temporaries(directory):
     for root, _, files in os.walk(directory):
         for f in files:
@@ -114,6 +200,70 @@ def test_render_bad_flags(cli):
         line = cli.error(base + extra)
         expect(word in line, "isocast render ... %s: the message should name %r: %s" %
                (" ".join(extra), word, line))
+
+
+def test_render_bad_scene_flags(cli):
+    """The v0.3 flags: each bad value is one line naming the flag, exit 2."""
+    base = cli.render_args() + ["--iso", cli.opts.iso, "--size", "32x32"]
+    with tempfile.TemporaryDirectory() as d:
+        def pfm(name, rows):
+            path = os.path.join(d, name)
+            write_pfm(path, rows)
+            return path
+        good = pfm("good.pfm", [[100.0] * 32] * 32)
+        small = pfm("small.pfm", [[100.0] * 31] * 32)
+        negative = pfm("negative.pfm", [[100.0] * 32] * 31 + [[100.0] * 31 + [-1.0]])
+        minus_inf = pfm("minus_inf.pfm", [[-math.inf] * 32] * 32)
+        not_pfm = os.path.join(d, "not.pfm")
+        with open(not_pfm, "wb") as f:
+            f.write(b"P6\n32 32\n255\n" + b"\0" * 3072)
+        short = os.path.join(d, "short.pfm")
+        with open(good, "rb") as f:
+            data = f.read()
+        with open(short, "wb") as f:
+            f.write(data[:-4])
+        others = ["%d" % (1000 + i) for i in range(16)]  # with the base's, 17 surfaces
+        bad = [
+            (["--iso", "400:1,1"], "--iso"), (["--iso", "400:1,1,2"], "--iso"),
+            (["--iso", "400:"], "--iso"), (["--iso", ":1,1,1"], "--iso"),
+            (["--iso", "nan:1,1,1"], "--iso"), (["--iso", "400:1,1,1,1,1"], "--iso"),
+            (["--iso", "400:-0.5,1,1"], "--iso"), (["--iso", cli.opts.iso], "--iso"),  # twice
+            (sum((["--iso", v] for v in others), []), "--iso"),
+            (["--clip-plane", "0,0,0,1"], "--clip-plane"), (["--clip-plane", "1,2,3"], "--clip-plane"),
+            (["--clip-plane", "1,2,3,x"], "--clip-plane"), (["--clip-plane", "1,nan,0,0"], "--clip-plane"),
+            (["--clip-plane"], "--clip-plane"),
+            (sum((["--clip-plane", "1,0,0,%d" % i] for i in range(7)), []), "--clip-plane"),
+            (["--clip-box", "1,2,3,4,5"], "--clip-box"), (["--clip-box", "5,0,0,1,1,1"], "--clip-box"),
+            (["--clip-box", "0,0,0,1,1,inf"], "--clip-box"), (["--clip-box-outside"], "--clip-box"),
+            (["--cap-window", "1"], "--cap-window"), (["--cap-window", "1,-1"], "--cap-window"),
+            (["--cap-window", "x,1"], "--cap-window"), (["--cap-window", "1e31,1"], "--cap-window"),
+            (["--no-cap", "--cap-window", "0,100"], "--cap-window"),
+            (["--opacity-threshold", "-0.1"], "--opacity-threshold"),
+            (["--opacity-threshold", "1.5"], "--opacity-threshold"),
+            (["--opacity-threshold", "x"], "--opacity-threshold"), (["--opacity-threshold"], "--opacity-threshold"),
+            (["--host-depth", os.path.join(d, "missing.pfm")], "--host-depth"),
+            (["--host-depth", d], "--host-depth"),  # a directory
+            (["--host-depth", not_pfm], "--host-depth"), (["--host-depth", short], "--host-depth"),
+            (["--host-depth", small], "--host-depth"),
+            (["--host-depth", good, "--size", "32x31"], "--host-depth"),
+            (["--host-depth", negative], "--host-depth"), (["--host-depth", minus_inf], "--host-depth"),
+            (["--host-depth", good, "--turntable", "2"], "--host-depth"),
+            (["--pick", "32,0"], "--pick"), (["--pick", "0,32"], "--pick"), (["--pick", "-1,0"], "--pick"),
+            (["--pick", "1"], "--pick"), (["--pick", "1,2,3"], "--pick"), (["--pick", "a,b"], "--pick"),
+            (["--pick", "1.5,2"], "--pick"), (["--pick", "1,1", "--pick", "2,2"], "--pick"),
+            (["--pick", "1,1", "--turntable", "2"], "--pick"),
+        ]
+        for extra, word in bad:
+            line = cli.error(base + extra)
+            expect(word in line, "isocast render ... %s: the message should name %r: %s" %
+                   (" ".join(extra), word, line))
+        size = cli.error(base + ["--host-depth", small])
+        expect("31x32" in size and "32x32" in size, "the size error should give both sizes: %s" % size)
+        # --color and a colour in the first --iso colour the same surface.
+        line = cli.error(cli.render_args() + ["--iso", "400:1,0,0,1", "--color", "0,1,0"])
+        expect("--color" in line, "want a message naming --color: %s" % line)
+        line = cli.error(cli.render_args() + ["--size", "8x8"])
+        expect("--iso" in line, "want a message naming --iso: %s" % line)
 
 
 def test_render_accel_flags(cli):
@@ -210,6 +360,292 @@ def test_render_unsupported_method(cli):
             expect(rc == 2 and len(err.splitlines()) == 1 and
                    err.startswith("isocast: error: cannot use --method " + method),
                    "%s: exit %d, stderr %r" % (method, rc, err))
+
+
+# --- v0.3: several surfaces, clipping, host depth, pick ---------------------------
+
+def two_surfaces(cli):
+    """An outer and an inner isovalue: the first two single values of --iso-list."""
+    singles = [item.split("=")[-1] for item in cli.opts.iso_list.split(",")]
+    singles = [v for v in singles if "+" not in v]
+    expect(len(singles) >= 2, "--iso-list needs two single values (outer, inner): %r" %
+           cli.opts.iso_list)
+    return singles[0], singles[1]
+
+
+def volume_frame(cli):
+    """The world box's centre and radius, and an eye on its -y side looking
+    along +y, so a point's eye depth is its y minus the eye's."""
+    o = cli.opts
+    hi = [(int(n) - 1) * float(sp) for n, sp in zip(o.dims, o.spacing)]
+    centre = [h / 2 for h in hi]
+    radius = math.sqrt(sum(h * h for h in hi)) / 2
+    eye = [centre[0], centre[1] - 4 * radius, centre[2]]
+    args = ["--eye", "%r,%r,%r" % tuple(eye), "--center", "%r,%r,%r" % tuple(centre),
+            "--up", "0,0,1"]
+    return hi, centre, eye, args
+
+
+class Frame:
+    """One render's image and eye depth, flattened top-down."""
+
+    def __init__(self, cli, directory, name, extra, size=(64, 64)):
+        png = os.path.join(directory, name + ".png")
+        pfm = os.path.join(directory, name + ".pfm")
+        self.args = extra
+        self.stdout = cli.ok(cli.render_args() + ["--size", "%dx%d" % size, "--out", png,
+                                                  "--depth-out", pfm] + extra)
+        self.width, self.height, rgba = read_png(png)
+        _, _, depth = read_pfm(pfm)
+        self.rgba, self.depth = pixels(rgba), pixels(depth)
+        self.pfm = pfm
+
+    def hits(self):
+        return [i for i, z in enumerate(self.depth) if not math.isinf(z)]
+
+
+def expect_same(a, b, what):
+    """Same depths everywhere (within 1e-3), same colours (within 2/255) on all
+    but 0.5% of the pixels."""
+    depth_off = [i for i in range(len(a.depth)) if not close_depth(a.depth[i], b.depth[i])]
+    rgba_off = [i for i in range(len(a.rgba)) if not close_rgba(a.rgba[i], b.rgba[i])]
+    expect(len(depth_off) <= len(a.depth) // 200 and len(rgba_off) <= len(a.rgba) // 200,
+           "%s: %d pixels of other depth (first %s: %s vs %s), %d of other colour "
+           "(render %s against %s)" %
+           (what, len(depth_off), depth_off[:1], [a.depth[i] for i in depth_off[:1]],
+            [b.depth[i] for i in depth_off[:1]], len(rgba_off), a.args, b.args))
+
+
+def test_render_multi_iso(cli):
+    outer, inner = two_surfaces(cli)
+    glass = outer + ":1,0.8,0.7,0.3"
+    with tempfile.TemporaryDirectory() as d:
+        # The CLI's side: given colours, the default palette, stats, summary.
+        stats = os.path.join(d, "s.json")
+        out = cli.ok(cli.render_args() + ["--size", "24x24", "--iso", glass, "--iso", inner,
+                                          "--iso", "12345", "--stats", stats])
+        with open(stats) as f:
+            doc = json.load(f)
+        surfs = doc["isosurfaces"]
+        expect([x["value"] for x in surfs] == [float(outer), float(inner), 12345.0] and
+               doc["iso"] == float(outer), "stats isosurfaces %r, iso %r" % (surfs, doc["iso"]))
+        expect(surfs[0]["rgba"] == [1, 0.8, 0.7, 0.3], "given colour %r" % surfs[0]["rgba"])
+        palette = [tuple(x["rgba"]) for x in surfs[1:]]
+        expect(len(set(palette + [(1, 0.94, 0.86, 1)])) == 3 and
+               all(c[3] == 1 and all(0 <= v <= 1 for v in c) for c in palette),
+               "default colours should be distinct from each other and the single default, "
+               "opaque: %r" % palette)
+        expect(("iso %g+%g+12345" % (float(outer), float(inner))) in out, "summary: %r" % out)
+        cli.ok(cli.render_args() + ["--size", "8x8", "--iso", inner, "--stats", stats, "-q"])
+        with open(stats) as f:
+            one = json.load(f)["isosurfaces"]
+        expect(one == [{"value": float(inner), "rgba": [1, 0.94, 0.86, 1]}],
+               "a lone --iso keeps the single-surface default colour: %r" % one)
+        cli.ok(cli.render_args() + ["--size", "8x8", "--iso", inner, "--iso", outer,
+                                    "--color", "0,1,0,0.5", "--stats", stats, "-q"])
+        with open(stats) as f:
+            two = json.load(f)["isosurfaces"]
+        expect(two[0]["rgba"] == [0, 1, 0, 0.5], "--color colours the first --iso: %r" % two)
+
+        # The library's side, by the header's contract.
+        bone = Frame(cli, d, "bone", ["--iso", inner])
+        expect(len(bone.hits()) > 100, "the inner surface should cover some pixels")
+        # A surface of opacity 0 is crossed but neither shaded nor in depth.
+        expect_same(Frame(cli, d, "hidden", ["--iso", outer + ":1,0,0,0", "--iso", inner]), bone,
+                    "an outer surface of opacity 0 should leave the inner one as it is alone")
+        # An opaque outer surface hides the inner one.
+        skin = Frame(cli, d, "skin", ["--iso", outer])
+        expect_same(Frame(cli, d, "skin_first", ["--iso", outer, "--iso", inner]), skin,
+                    "an opaque outer surface should look as it does alone")
+        # Translucent: depth is the first visible crossing's; the inner
+        # surface shows through where it lies behind.
+        alone = Frame(cli, d, "glass", ["--iso", glass])
+        both = Frame(cli, d, "glass_bone", ["--iso", glass, "--iso", inner])
+        off = [i for i in range(len(both.depth)) if not close_depth(both.depth[i], alone.depth[i])]
+        expect(len(off) <= len(both.depth) // 200,
+               "translucent outer surface: the depth should be its own, %d pixels differ" % len(off))
+        brighter = [i for i in bone.hits() if luminance(both.rgba[i]) > luminance(alone.rgba[i]) + 10]
+        expect(len(brighter) >= len(bone.hits()) // 5,
+               "the inner surface should show through the translucent outer one: %d of %d "
+               "inner-surface pixels are brighter" % (len(brighter), len(bone.hits())))
+        # --opacity-threshold 0: the first visible surface only.
+        first = Frame(cli, d, "first", ["--iso", glass, "--iso", inner, "--opacity-threshold", "0"])
+        expect_same(first, Frame(cli, d, "glass_first", ["--iso", glass, "--opacity-threshold", "0"]),
+                    "--opacity-threshold 0 should stop at the first visible surface")
+        dimmer = [i for i in bone.hits() if luminance(first.rgba[i]) + 10 < luminance(both.rgba[i])]
+        expect(len(dimmer) >= len(bone.hits()) // 5,
+               "--opacity-threshold 0 should hide the inner surface: %d of %d pixels" %
+               (len(dimmer), len(bone.hits())))
+
+
+def test_render_clip(cli):
+    outer, _ = two_surfaces(cli)
+    hi, centre, eye, camera = volume_frame(cli)
+    plane_depth = centre[1] - eye[1]  # the plane y = centre's, facing the eye
+    near = lambda z: abs(z - plane_depth) <= 1e-3 * plane_depth
+    with tempfile.TemporaryDirectory() as d:
+        base = ["--iso", outer] + camera
+        whole = Frame(cli, d, "whole", base)
+        expect(any(whole.depth[i] < plane_depth for i in whole.hits()),
+               "the surface should reach in front of the plane through the centre")
+        # Keep y >= the centre's: no hit nearer than the plane; where the
+        # ray enters the solid at the plane, a cap at the plane's depth.
+        cut = ["--clip-plane", "0,1,0,%r" % -centre[1]]
+        capped = Frame(cli, d, "capped", base + cut)
+        hits = capped.hits()
+        expect(len(hits) > 100, "the clipped surface should still cover some pixels")
+        expect(all(capped.depth[i] >= plane_depth * (1 - 1e-4) for i in hits),
+               "a hit in front of the clip plane (depth %r < %r)" %
+               (min(capped.depth[i] for i in hits), plane_depth))
+        caps = [i for i in hits if near(capped.depth[i])]
+        expect(len(caps) >= len(hits) // 4, "only %d of %d pixels show a cap at the plane" %
+               (len(caps), len(hits)))
+        open_cut = Frame(cli, d, "open", base + cut + ["--no-cap"])
+        opened = [i for i in open_cut.hits() if near(open_cut.depth[i])]
+        expect(len(opened) <= max(2, len(caps) // 20),
+               "--no-cap: %d pixels still at the plane's depth (%d with caps)" % (len(opened), len(caps)))
+        expect(all(open_cut.depth[i] >= plane_depth * (1 - 1e-4) for i in open_cut.hits()),
+               "--no-cap: a hit in front of the clip plane")
+        # The caps' grey map: a window below every value is white, above black.
+        white = Frame(cli, d, "white", base + cut + ["--cap-window", "-1e29,1"])
+        black = Frame(cli, d, "black", base + cut + ["--cap-window", "1e29,1"])
+        mean = lambda f: sum(luminance(f.rgba[i]) for i in caps) / len(caps)
+        expect(mean(white) > mean(black) + 0.3 * 255,
+               "--cap-window: caps below the window %.1f, above it %.1f (of 255)" %
+               (mean(black), mean(white)))
+        # Two planes keep what both keep: x >= the centre's too empties the
+        # image's left half (+x is to the right, the plane passes the eye).
+        half = Frame(cli, d, "half", base + cut + ["--clip-plane", "1,0,0,%r" % -centre[0]])
+        left = [i for i in half.hits() if i % half.width < half.width // 2 - 1]
+        expect(half.hits() and not left, "two clip planes: %d hits in the left half" % len(left))
+
+        # A box inside the volume: every hit within its depth range.
+        lo = [0.25 * hi[0], 0.3 * hi[1], 0.25 * hi[2]]
+        up = [0.75 * hi[0], hi[1], 0.75 * hi[2]]
+        box = "%r,%r,%r,%r,%r,%r" % tuple(lo + up)
+        inside = Frame(cli, d, "box", base + ["--clip-box", box])
+        front, back = lo[1] - eye[1], up[1] - eye[1]
+        expect(any(whole.depth[i] < front for i in whole.hits()),
+               "the box should cut the surface's front")
+        expect(len(inside.hits()) > 50 and
+               all(front * (1 - 1e-4) <= inside.depth[i] <= back * (1 + 1e-4) for i in inside.hits()),
+               "--clip-box: hits outside the box's depth range [%r, %r]: %r" %
+               (front, back, sorted(inside.depth[i] for i in inside.hits())[:3]))
+        expect(any(near_z for near_z in (abs(inside.depth[i] - front) <= 1e-3 * front
+                                         for i in inside.hits())),
+               "--clip-box: no cap on the box's front face")
+        # Boxes that keep everything, or nothing.
+        everything = "%r,%r,%r,%r,%r,%r" % (-1, -1, -1, hi[0] + 1, hi[1] + 1, hi[2] + 1)
+        far_away = "%r,%r,%r,%r,%r,%r" % tuple([10 * max(hi) + 1] * 3 + [10 * max(hi) + 2] * 3)
+        expect_same(Frame(cli, d, "all", base + ["--clip-box", everything]), whole,
+                    "a clip box around the whole volume should cut nothing")
+        expect_same(Frame(cli, d, "out_far", base + ["--clip-box", far_away, "--clip-box-outside"]),
+                    whole, "--clip-box-outside of a box away from the volume should cut nothing")
+        none = Frame(cli, d, "out_all", base + ["--clip-box", everything, "--clip-box-outside"])
+        expect(not none.hits(), "--clip-box-outside of the whole volume: %d hits" % len(none.hits()))
+
+
+def test_render_host_depth(cli):
+    outer, _ = two_surfaces(cli)
+    with tempfile.TemporaryDirectory() as d:
+        ref = Frame(cli, d, "ref", ["--iso", outer])
+        hits = sorted(ref.depth[i] for i in ref.hits())
+        expect(len(hits) > 100, "the surface should cover some pixels")
+        wall = hits[len(hits) // 2]  # half the surface in front of it, half behind
+        w, h = ref.width, ref.height
+        # The host's geometry: a wall at depth `wall` on the left half, nothing
+        # on the right; NaN (no geometry either) on the first rows.
+        host = [[(math.nan if y < 4 else wall) if x < w // 2 else math.inf for x in range(w)]
+                for y in range(h)]
+        host_pfm = os.path.join(d, "host.pfm")
+        write_pfm(host_pfm, host)
+        got = Frame(cli, d, "got", ["--iso", outer, "--host-depth", host_pfm])
+        flat = pixels(host)
+        counts = {"free": 0, "nearer": 0, "behind": 0}
+        for i in range(w * h):
+            z, r, hz = got.depth[i], ref.depth[i], flat[i]
+            if math.isnan(hz) or math.isinf(hz):
+                kind, ok = "free", close_depth(z, r) and close_rgba(got.rgba[i], ref.rgba[i])
+            elif r < hz:
+                kind, ok = "nearer", close_depth(z, r) and close_rgba(got.rgba[i], ref.rgba[i])
+            else:
+                # The ray ends at the wall: nothing drawn, the wall's depth.
+                kind, ok = "behind", close_depth(z, hz) and got.rgba[i] == (0, 0, 0, 255)
+            expect(ok, "pixel %d,%d (%s of the host's depth %r): depth %r colour %r, alone %r %r" %
+                   (i % w, i // w, kind, hz, z, got.rgba[i], r, ref.rgba[i]))
+            counts[kind] += 1
+        expect(all(counts.values()), "every kind of pixel should occur: %r" % counts)
+        # The pick sees the host's geometry of the render too.
+        behind = [i for i in ref.hits() if flat[i] == wall and ref.depth[i] > wall * 1.01]
+        expect(behind, "no surface pixel behind the wall")
+        i = behind[len(behind) // 2]
+        out = cli.ok(cli.render_args() + ["--size", "%dx%d" % (w, h), "--iso", outer,
+                                          "--host-depth", host_pfm, "--pick", "%d,%d" % (i % w, i // w)])
+        expect(json.loads(out)["hit"] is False, "a pick behind the host's wall: %s" % out)
+
+
+PICK_KEYS = ["x", "y", "hit", "surface", "cap", "position", "normal", "value", "t", "depth"]
+
+
+def pick(cli, extra):
+    out = cli.ok(cli.render_args() + extra)
+    lines = out.splitlines()
+    expect(len(lines) == 1, "--pick should print one JSON line and nothing else: %r" % out)
+    o = json.loads(lines[0])
+    expect(list(o) == PICK_KEYS, "pick keys %r, want %r" % (list(o), PICK_KEYS))
+    return o
+
+
+def test_render_pick(cli):
+    outer, inner = two_surfaces(cli)
+    hi, centre, eye, camera = volume_frame(cli)
+    size = ["--size", "64x64"]
+    with tempfile.TemporaryDirectory() as d:
+        frame = Frame(cli, d, "ref", ["--iso", outer] + camera)
+        px = 32 * 64 + 32
+        expect(not math.isinf(frame.depth[px]), "the centre pixel should hit the surface")
+        p = pick(cli, size + ["--iso", outer, "--pick", "32,32"] + camera)
+        expect(p["x"] == 32 and p["y"] == 32 and p["hit"] is True and p["surface"] == 0 and
+               p["cap"] is False, "pick at the centre: %r" % p)
+        expect(all(isinstance(p[k], list) and len(p[k]) == 3 for k in ("position", "normal")) and
+               all(isinstance(p[k], (int, float)) for k in ("value", "t", "depth")),
+               "pick value types: %r" % p)
+        pos, normal = p["position"], p["normal"]
+        expect(abs(math.sqrt(sum(v * v for v in normal)) - 1) < 1e-6, "normal not unit: %r" % normal)
+        expect(sum(n * (e - q) for n, e, q in zip(normal, eye, pos)) > 0,
+               "the normal should face the eye: %r" % p)
+        expect(close_depth(p["depth"], frame.depth[px]), "pick depth %r, the render's %r" %
+               (p["depth"], frame.depth[px]))
+        expect(close_depth(p["depth"], pos[1] - eye[1]), "depth %r, position %r" % (p["depth"], pos))
+        expect(close_depth(p["t"], math.dist(pos, eye)), "t %r is not the eye distance" % p["t"])
+        # The value lies near the isovalue (linear intersection: within a
+        # few percent of the surfaces' distance).
+        expect(abs(p["value"] - float(outer)) <= 0.1 * abs(float(inner) - float(outer)),
+               "value %r at isovalue %s" % (p["value"], outer))
+        # Nothing under a corner.
+        miss = pick(cli, size + ["--iso", outer, "--pick", "0,0"] + camera)
+        expect(miss["hit"] is False and miss["cap"] is False and
+               all(miss[k] is None for k in ("surface", "position", "normal", "value", "t", "depth")),
+               "a miss: %r" % miss)
+        # surface is the index in the order given, whatever the values.
+        under = pick(cli, size + ["--iso", inner, "--iso", outer + ":1,0,0,0", "--pick", "32,32"] + camera)
+        expect(under["hit"] and under["surface"] == 0 and
+               abs(under["value"] - float(inner)) <= 0.1 * abs(float(inner) - float(outer)),
+               "under an invisible outer surface, the inner one (index 0): %r" % under)
+        over = pick(cli, size + ["--iso", inner, "--iso", outer, "--pick", "32,32"] + camera)
+        expect(over["hit"] and over["surface"] == 1 and close_depth(over["depth"], p["depth"]),
+               "the opaque outer surface given second (index 1): %r" % over)
+        # A cap: where the clip plane cuts the solid, facing the eye.
+        cap = pick(cli, size + ["--iso", outer, "--clip-plane", "0,1,0,%r" % -centre[1],
+                                "--pick", "32,32"] + camera)
+        expect(cap["hit"] and cap["cap"] is True and cap["surface"] == 0 and
+               close_depth(cap["depth"], centre[1] - eye[1]) and
+               abs(cap["normal"][1] + 1) < 1e-6 and abs(cap["position"][1] - centre[1]) < 1e-3 * hi[1],
+               "a cap at the clip plane: %r" % cap)
+        # The pick's output files are written as a render's.
+        png = os.path.join(d, "with_pick.png")
+        pick(cli, size + ["--iso", outer, "--pick", "5,6", "--out", png] + camera)
+        check_png(png, 64, 64)
 
 
 # --- bench ----------------------------------------------------------------------
