@@ -7,6 +7,7 @@
 #include <memory>
 
 #include <png.h>
+#include <sys/stat.h>
 
 #include "atomic_file.h"
 #include "error.h"
@@ -148,6 +149,9 @@ FloatImage read_pfm(const std::string &path) {
   std::unique_ptr<std::FILE, int (*)(std::FILE *)> f(std::fopen(path.c_str(), "rb"),
                                                      &std::fclose);
   if (!f) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
+  struct stat st;
+  if (fstat(fileno(f.get()), &st) == 0 && S_ISDIR(st.st_mode))
+    throw Error("cannot read " + quoted(path) + ": it is a directory");
   // Header: three whitespace-separated tokens after "Pf", then exactly one
   // whitespace byte.
   char magic[3] = {0, 0, 0};

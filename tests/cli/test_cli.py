@@ -447,11 +447,13 @@ def test_render_multi_iso(cli):
             two = json.load(f)["isosurfaces"]
         expect(two[0]["rgba"] == [0, 1, 0, 0.5], "--color colours the first --iso: %r" % two)
 
-        # The library's side, by the header's contract.
-        bone = Frame(cli, d, "bone", ["--iso", inner])
+        # The library's side, by the header's contract. The inner surface has
+        # one colour throughout (given second, it would get the palette's).
+        solid = inner + ":1,0.94,0.86,1"
+        bone = Frame(cli, d, "bone", ["--iso", solid])
         expect(len(bone.hits()) > 100, "the inner surface should cover some pixels")
         # A surface of opacity 0 is crossed but neither shaded nor in depth.
-        expect_same(Frame(cli, d, "hidden", ["--iso", outer + ":1,0,0,0", "--iso", inner]), bone,
+        expect_same(Frame(cli, d, "hidden", ["--iso", outer + ":1,0,0,0", "--iso", solid]), bone,
                     "an outer surface of opacity 0 should leave the inner one as it is alone")
         # An opaque outer surface hides the inner one.
         skin = Frame(cli, d, "skin", ["--iso", outer])
@@ -731,6 +733,36 @@ def test_bench_table1(cli):
                 expect(math.isclose(r["vs_brute"], 1.0), "brute vs brute %r" % r["vs_brute"])
             elif r["method"] == "minmax":
                 expect(r["vs_brute"] > 0, "minmax vs brute %r" % r["vs_brute"])
+        # Each several-surface row beside the sum of its surfaces' rows.
+        def same_config(a, b):
+            return all(a[k] == b[k] for k in ("case", "method", "backend", "parc_cell", "step_deg"))
+        comps = doc["pass_comparison"]
+        want = 0
+        for r in rows:
+            if len(r["isovalues"]) < 2 or r["status"] != "ok":
+                continue
+            parts = [[q for q in rows if q["isovalues"] == [v] and q["status"] == "ok" and
+                      same_config(q, r)] for v in r["isovalues"]]
+            if not all(parts):
+                continue
+            want += 1
+            c = [c for c in comps if c["scene"] == r["scene"] and same_config(c, r)]
+            expect(len(c) == 1, "%s %s %g deg: %d comparisons" % (r["scene"], r["case_name"],
+                                                                  r["step_deg"], len(c)))
+            c = c[0]
+            total = sum(p[0]["median_ms"]["total"] for p in parts)
+            expect(c["one_pass_ms"] == r["median_ms"]["total"] and
+                   [p["ms"] for p in c["parts"]] == [p[0]["median_ms"]["total"] for p in parts] and
+                   math.isclose(c["sum_ms"], total) and
+                   math.isclose(c["one_pass_over_sum"], r["median_ms"]["total"] / total),
+                   "comparison %r against rows %r" % (c, [r] + [p[0] for p in parts]))
+        expect(len(comps) == want, "%d comparisons, want %d" % (len(comps), want))
+        expect(not want or "Several surfaces in one pass against one pass per surface" in out,
+               "the one-pass comparison is not printed")
+        ratios = doc["paper_table1"]["skin_bone_one_pass_over_sum"]
+        expect(math.isclose(ratios["PC"]["brute"], 21.19 / (18.40 + 21.24)) and
+               math.isclose(ratios["SGI"]["isbs_full"], 1.60 / (0.74 + 0.58)),
+               "the paper's one pass / sum %r" % ratios)
         # The paper's figures, labelled as such.
         paper = doc["paper_table1"]
         expect("1999" in paper["note"] and paper["units"] == "seconds", "paper note %r" % paper)

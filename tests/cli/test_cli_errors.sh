@@ -29,6 +29,21 @@ open("crc.raw.gz", "wb").write(g[:-8] + b"\0" * 8)
 open("garbage.raw.gz", "wb").write(b"\x1f\x8b\x08garbage")
 open("notgz.raw.gz", "wb").write(b)
 open("tiny.raw.gz", "wb").write(gzip.compress(b"abc", mtime=0))
+# Host depth (PFM) for a 16x16 image: good, and hostile.
+import struct
+def pfm(w, h, values, scale=b"-1.0"):
+    return b"Pf\n%d %d\n%s\n" % (w, h, scale) + struct.pack("<%df" % len(values), *values)
+good = pfm(16, 16, [50.0] * 256)
+open("depth_ok.pfm", "wb").write(good)
+open("depth_cut.pfm", "wb").write(good[:-100])
+open("depth_long.pfm", "wb").write(good + b"\0")
+open("depth_huge.pfm", "wb").write(b"Pf\n200000 200000\n-1.0\n" + b"\0" * 16)
+open("depth_wrap.pfm", "wb").write(b"Pf\n-1 -1\n-1.0\n" + b"\0" * 16)
+open("depth_size.pfm", "wb").write(pfm(16, 15, [50.0] * 240))
+open("depth_colour.pfm", "wb").write(b"PF\n16 16\n-1.0\n" + b"\0" * (16 * 16 * 12))
+open("depth_garbage.pfm", "wb").write(b"Pf\nsixteen 16\n-1.0\n")
+open("depth_scale.pfm", "wb").write(pfm(16, 16, [50.0] * 256, b"nan"))
+open("depth_negative.pfm", "wb").write(pfm(16, 16, [50.0] * 255 + [-2.0]))
 PY
 mkdir adir
 ok="--dims 24 24 24 --type uint8 --iso 100 --size 16x16"
@@ -85,6 +100,24 @@ expect_error "unwritable depth"     vol.raw $ok --out out.png --depth-out /nonex
 expect_error "unwritable stats"     vol.raw $ok --out out.png --stats /nonexistent/out.json
 expect_error "image is a directory" vol.raw $ok --out adir --depth-out out.pfm
 
+# The v0.3 flags: hostile host depth files and bad values fail before any
+# output is written.
+for f in cut long huge wrap size colour garbage scale negative; do
+  expect_error "host depth $f"      vol.raw $ok --host-depth depth_$f.pfm $outs
+done
+expect_error "host depth missing"   vol.raw $ok --host-depth nothere.pfm $outs
+expect_error "host depth directory" vol.raw $ok --host-depth adir $outs
+expect_error "17 isosurfaces"       vol.raw $ok $(for i in $(seq 1 16); do echo --iso $((100 + i)); done) $outs
+expect_error "iso colour too large" vol.raw $ok --iso 50:1,1,1.5 $outs
+expect_error "iso value twice"      vol.raw $ok --iso 100:1,0,0,1 $outs
+expect_error "clip plane zero"      vol.raw $ok --clip-plane 0,0,0,5 $outs
+expect_error "clip plane overflow"  vol.raw $ok --clip-plane 1e999,0,0,0 $outs
+expect_error "clip box inverted"    vol.raw $ok --clip-box 9,0,0,1,9,9 $outs
+expect_error "cap width negative"   vol.raw $ok --cap-window 10,-1 $outs
+expect_error "opacity threshold"    vol.raw $ok --opacity-threshold 2 $outs
+expect_error "pick outside"         vol.raw $ok --pick 16,0 $outs
+expect_error "pick huge"            vol.raw $ok --pick 99999999999999999999,0 $outs
+
 # And the good input works, writing all three outputs.
 rm -f out.png out.pfm out.json
 if "$isocast" render vol.raw.gz $ok $outs >/dev/null 2>stderr.txt && [ -s out.png ] && [ -s out.pfm ] && [ -s out.json ]; then
@@ -92,6 +125,18 @@ if "$isocast" render vol.raw.gz $ok $outs >/dev/null 2>stderr.txt && [ -s out.pn
   passes=$((passes + 1))
 else
   echo "FAIL good input: $(cat stderr.txt)"
+  fails=$((fails + 1))
+fi
+# The flags' good values render (a host depth and caps need no library
+# feature beyond the header's).
+rm -f out.png out.pfm out.json
+if "$isocast" render vol.raw.gz $ok --iso 50:1,0,0,0.3 --clip-plane 1,0,0,-11 --cap-window 100,50 \
+     --opacity-threshold 0.9 --host-depth depth_ok.pfm $outs >/dev/null 2>stderr.txt &&
+   [ -s out.png ] && [ -s out.pfm ] && [ -s out.json ]; then
+  echo "ok   good v0.3 flags render all outputs"
+  passes=$((passes + 1))
+else
+  echo "FAIL good v0.3 flags: $(cat stderr.txt)"
   fails=$((fails + 1))
 fi
 echo "cli errors: $passes passed, $fails failed"

@@ -33,9 +33,10 @@ static const double kCentre[3] = {15.5, 15.5, 15.5};
 static const float kIso = 100.0f;
 /* The host's quads, facing the eye (which looks down -z): z and x, y ranges.
  * The red one lies in front of the sphere (whose front is at z 25.5), the
- * blue one behind it (its back is at z 5.5); both cut the volume's box. */
-static const double kFrontZ = 28.0, kFrontX[2] = {2.0, 13.0};
-static const double kBackZ = 3.0, kBackX[2] = {18.0, 30.0};
+ * blue one behind it (its back is at z 5.5); both reach out of the volume's
+ * box [0,31]^3, so some of their pixels see no voxel at all. */
+static const double kFrontZ = 28.0, kFrontX[2] = {-4.0, 13.0};
+static const double kBackZ = 3.0, kBackX[2] = {18.0, 36.0};
 static const double kQuadY[2] = {2.0, 29.0};
 static const GLfloat kClear[4] = {0.1f, 0.1f, 0.15f, 1.0f};
 
@@ -258,6 +259,7 @@ static void check(const isc_camera *cam, const Image *host, const Image *iso, co
   const double back_under_sphere[3] = {22.0, 15.5, kBackZ};
   const double sphere_alone[3] = {15.5, 15.5, 25.5};
   const double back_alone[3] = {28.0, 27.0, kBackZ};
+  const double front_off_box[3] = {-2.0, 15.5, kFrontZ}; /* its ray misses the box */
   const int corners[4][2] = {{1, 1}, {W - 2, 1}, {1, H - 2}, {W - 2, H - 2}};
   int p, i, nearer = 0, ended = 0;
   char detail[160];
@@ -268,6 +270,8 @@ static void check(const isc_camera *cam, const Image *host, const Image *iso, co
               "the sphere hides the blue quad behind it");
   check_point(cam, host, iso, out, sphere_alone, SHOWS_SPHERE, "the sphere alone");
   check_point(cam, host, iso, out, back_alone, SHOWS_BACK_QUAD, "the blue quad alone");
+  check_point(cam, host, iso, out, front_off_box, SHOWS_FRONT_QUAD,
+              "the red quad where the ray misses the volume's box");
   for (i = 0; i < 4; ++i) {
     const uint8_t *o;
     p = corners[i][1] * W + corners[i][0];
