@@ -359,10 +359,10 @@ bool addCap(const FrameT<T, Smp>& f, const Ray& s, int capFace, Composite& acc) 
   if (band == 0) return false;
   const float grey =
       std::min(1.0f, std::max(0.0f, float((v - f.capLo) * f.capInvWidth)));
-  // Cut surface band-1's solid: its opacity, but every cap is drawn.
+  // The cap cuts surface band-1's solid and has its opacity (the cut of
+  // an invisible surface's solid is invisible too).
   const int j = band - 1;
-  const float a = f.alpha[j] > 0.0f ? f.alpha[j] : 0.0f;
-  return acc.add(glm::vec3(grey), a, s.tEnter, j, capFace, f.opacityThreshold);
+  return acc.add(glm::vec3(grey), f.alpha[j], s.tEnter, j, capFace, f.opacityThreshold);
 }
 
 /// Whether the point at t along ray lies in an active PARC macrocell.

@@ -114,6 +114,27 @@ void screenSpans(const glm::dmat4& indexToClip, const int dims[3], int w,
 
 }  // namespace
 
+namespace {
+
+/// The trilinear field at index-space point p, stored units, in double.
+double storedFieldAt(const Volume& vol, const glm::dvec3& p) {
+  Ray at{};
+  for (int a = 0; a < 3; ++a) at.o[a] = p[a];
+  auto get = [&](auto tag) {
+    using T = decltype(tag);
+    const Sampler<T> S(vol);
+    return fieldAt(S.g, S.cellMax, at, 0.0);
+  };
+  switch (vol.type()) {
+    case ISC_VOXEL_UINT8: return get(uint8_t());
+    case ISC_VOXEL_INT16: return get(int16_t());
+    case ISC_VOXEL_UINT16: return get(uint16_t());
+    default: return get(float());
+  }
+}
+
+}  // namespace
+
 Renderer::Renderer(uint32_t width, uint32_t height) {
   mWidth = mHeight = 0;
   setViewport(width, height);
@@ -798,42 +819,17 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
       n = glm::dvec3(mClipBoxWorldToBox[0][axis], mClipBoxWorldToBox[1][axis],
                      mClipBoxWorldToBox[2][axis]);
     } else {
-      const double eps = 1e-3;
-      auto field = [&](glm::dvec3 q) {
-        Ray ray{};
-        for (int a = 0; a < 3; ++a) {
-          ray.o[a] = q[a];
-          ray.d[a] = 0.0;
-        }
-        switch (vol.type()) {
-          case ISC_VOXEL_UINT8: { const Sampler<uint8_t> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
-          case ISC_VOXEL_INT16: { const Sampler<int16_t> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
-          case ISC_VOXEL_UINT16: { const Sampler<uint16_t> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
-          default: { const Sampler<float> S(vol); return fieldAt(S.g, S.cellMax, ray, 0.0); }
-        }
-      };
+      auto field = [&](glm::dvec3 q) { return storedFieldAt(vol, q); };
       const glm::dvec3 g(
           field(pi + glm::dvec3(1.0, 0, 0)) - field(pi - glm::dvec3(1.0, 0, 0)),
           field(pi + glm::dvec3(0, 1.0, 0)) - field(pi - glm::dvec3(0, 1.0, 0)),
           field(pi + glm::dvec3(0, 0, 1.0)) - field(pi - glm::dvec3(0, 0, 1.0)));
       n = vol.gradientToWorld() * g;
-      (void)eps;
     }
     const double len = glm::length(n);
     n = len > 0.0 && std::isfinite(len) ? n / len : -dirW;
     if (glm::dot(n, dirW) > 0.0) n = -n;
-    Ray at{};
-    for (int a = 0; a < 3; ++a) {
-      at.o[a] = pi[a];
-      at.d[a] = 0.0;
-    }
-    double v;
-    switch (vol.type()) {
-      case ISC_VOXEL_UINT8: { const Sampler<uint8_t> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
-      case ISC_VOXEL_INT16: { const Sampler<int16_t> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
-      case ISC_VOXEL_UINT16: { const Sampler<uint16_t> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
-      default: { const Sampler<float> S(vol); v = fieldAt(S.g, S.cellMax, at, 0.0); break; }
-    }
+    const double v = storedFieldAt(vol, pi);
     // The ray's origin: the eye (perspective) or its near-plane point.
     const glm::dmat4 invView = glm::inverse(mView);
     const bool perspective = mProjection[2][3] != 0.0;
