@@ -42,6 +42,15 @@ for method in brute minmax; do
     run 0 render vol.raw $args --method $method --isect $isect --out o.png --depth-out o.pfm --stats o.json
   done
 done
+# Issue 4's state: several surfaces, clipping with caps, picking; and the
+# polygon methods over a short turntable.
+multi="--dims 24 24 24 --type uint8 --iso 60 --iso 140:1,0.2,0.1,0.4 --size 48x40 --threads 2"
+run 0 render vol.raw $multi --clip-plane 1,0,0,-10 --clip-box 4,4,4,14,14,14 --clip-box-outside \
+  --cap-window 100,200 --isect exact --pick 24,20 --out m.png
+for method in parc isbs-full; do
+  run 0 render vol.raw $multi --clip-plane 0,1,0,-8 --method $method --turntable 3 --turn-step 5 \
+    --out "t_${method}_%02d.png"
+done
 run 2 render short.raw $args --out bad.png
 echo "valgrind_cli: $fails failed"
 [ "$fails" -eq 0 ]
