@@ -272,6 +272,10 @@ struct Composite {
   glm::vec3 rgb{0.0f};  // premultiplied
   float alpha = 0.0f;
   int visible = 0;
+  // The first crossing of any surface, visible or not (what the bounding
+  // surface saves: a narrowed ray must not start past a change of level).
+  bool crossed = false;
+  double tCrossed = 0.0;
   glm::vec3 firstRgb{0.0f};
   float firstAlpha = 0.0f;
   double tFirst = 0.0;
@@ -280,6 +284,10 @@ struct Composite {
   /// Adds a surface behind the ones so far; true once the ray may stop.
   bool add(const glm::vec3& c, float a, double t, int surface, int capFace,
            float threshold) noexcept {
+    if (!crossed) {
+      crossed = true;
+      tCrossed = t;
+    }
     if (!(a > 0.0f)) return false;
     if (visible++ == 0) {
       firstRgb = c;
@@ -299,7 +307,8 @@ struct Composite {
 template <class T, class Smp>
 bool addSurface(const FrameT<T, Smp>& f, const Ray& ray, double t, int j,
                 Composite& acc) noexcept {
-  if (!(f.alpha[j] > 0.0f)) return false;  // crossed, not shown
+  if (!(f.alpha[j] > 0.0f))  // crossed, not shown
+    return acc.add(glm::vec3(0.0f), 0.0f, t, j, -1, f.opacityThreshold);
   const glm::dvec3 p = glm::dvec3(ray.o[0], ray.o[1], ray.o[2]) +
                        t * glm::dvec3(ray.d[0], ray.d[1], ray.d[2]);
   const glm::vec3 pf(p);
@@ -531,16 +540,21 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
   }
   if (depth) depth[x] = d;
   if (f.poly->saveZ) {
-    // A hit at its depth; the host's geometry as a hit (nothing behind it
-    // was seen; at the box's entry if it lies before it); a miss saw its
-    // whole ray empty, which the far end of the box's depth range (1) says
-    // as well as its exit and costs nothing.
+    // The first crossing (visible or not) at its depth; the host's
+    // geometry as a hit (nothing behind it was seen; at the box's entry if
+    // it lies before it); a miss saw its whole ray empty, which the far end
+    // of the box's depth range (1) says as well as its exit and costs
+    // nothing. A crossing whose depth is not a number counts as a miss,
+    // as it does in the outputs.
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
     uint8_t kind = px.ray ? kMiss : kNoBox;
     float z = 1.0f;
-    if (hit) {
-      kind = kHit;
-      z = fittedZ(*f.poly, *px.ray, acc.tFirst);
+    if (acc.crossed && px.ray) {
+      const float zc = fittedZ(*f.poly, *px.ray, acc.tCrossed);
+      if (zc == zc) {
+        kind = kHit;
+        z = zc;
+      }
     } else if (px.ray && px.tHost < px.ray->tExit) {
       kind = kHit;
       z = fittedZ(*f.poly, *px.ray, std::max(px.tHost, px.ray->tEnter));

@@ -251,6 +251,48 @@ TEST(MultiSurface, MethodsAgreeWithSeveralSurfacesAndClipping) {
   }
 }
 
+TEST(MultiSurface, BoundingSurfaceKeepsTheLevelOfInvisibleSurfaces) {
+  // An invisible outer sphere before the visible inner one: the saved
+  // depth is the outer crossing (the first of any surface), so no narrowed
+  // ray starts past a change of its level. Over a turntable, isbs must
+  // show what minmax shows, in exact mode (which takes the level at the
+  // ray's entry) and linear mode (which reads it at the first sample).
+  AnalyticVolume v = radial();
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol);
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  for (int mode : {ISC_INTERSECT_EXACT, ISC_INTERSECT_LINEAR}) {
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(std::string(intersectName(mode)) + " " + methodName(method));
+      RendererPtr a = makeR(frontCamera(), mode), b = makeR(frontCamera(), mode);
+      for (isc_renderer *r : {a.get(), b.get()})
+        ASSERT_EQ(setSurfaces(r, {{-20.0f, {1, 1, 1, 0.0f}}, {-11.0f, {0.9f, 0.5f, 0.2f, 1.0f}}}),
+                  ISC_OK);
+      ASSERT_EQ(isc_renderer_set_int(a.get(), ISC_PARAM_METHOD, method), ISC_OK);
+      int differing = 0, pixels = 0;
+      for (int frame = 0; frame < 6; ++frame) {
+        const isc_camera cam = orbitCamera(lo, hi, 30 + 5.0 * frame, 20, 40, double(kW) / kH, 2.2);
+        ASSERT_EQ(isc_renderer_set_camera(a.get(), &cam), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(b.get(), &cam), ISC_OK);
+        const Frame fa = renderFrame(a.get(), vol.get(), kW, kH);
+        const Frame fb = renderFrame(b.get(), vol.get(), kW, kH);
+        ASSERT_GT(hits(fb), 100);  // the inner sphere covers ~4% of the view
+        if (frame > 0) {
+          EXPECT_EQ(fa.stats.full_frame, 0u);
+        }
+        for (size_t i = 0; i < fa.depth.size(); ++i) {
+          ++pixels;
+          if (std::memcmp(&fa.depth[i], &fb.depth[i], 4) == 0) continue;
+          ++differing;
+          EXPECT_FALSE(fa.depth[i] < fb.depth[i]) << "nearer than minmax at " << i;
+        }
+      }
+      EXPECT_LE(differing, pixels / 1000) << differing << " of " << pixels;
+    }
+  }
+}
+
 // --- clipping and caps ----------------------------------------------------------------
 
 TEST(Clipping, CapWhereTheRayEntersTheSolidAtAPlane) {
