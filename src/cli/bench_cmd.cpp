@@ -73,9 +73,14 @@ const char *const kBenchHelp =
     "  Default volume scenes: bone=83, skin=40 and skin+bone=40+83 (Figure 7(a):\n"
     "  the skin at 30% opacity over the opaque bone, in one pass); with a VOLUME,\n"
     "  --iso-list NAME=V,... (NAME=A+B: several surfaces, all but the last at 30%\n"
-    "  opacity). Each several-surface row is set beside the sum of its surfaces'\n"
-    "  single-surface rows (same case, backend and step, same run): one pass\n"
-    "  against a pass per surface, with the paper's own ratio for skin+bone.\n"
+    "  opacity). Each several-surface row is set beside the same image made one\n"
+    "  surface per pass, timed in the same frame loop: the last surface alone,\n"
+    "  opaque, writing its eye depth, then each other surface alone at its\n"
+    "  opacity with that depth as the host depth, the layers composited over it\n"
+    "  (the composite counted); with the fraction of pixels where the two images\n"
+    "  differ by more than 2/255. Also beside the plain sum of its surfaces'\n"
+    "  single-surface rows, each opaque (not the same image), with the paper's\n"
+    "  own ratio of that kind for skin+bone.\n"
     "  --size 256x256, --threads 2 and --isect linear as above.\n"
     "  --frames N              frames after frame 0 (default 30)\n"
     "  --table1-steps D1,D2    degrees per frame about each axis (default 5,20)\n"
@@ -85,7 +90,8 @@ const char *const kBenchHelp =
     "  --bsurf-block K / --bsurf-margin V / --bsurf-max-angle DEG / --brick MODE\n"
     "                          set on every renderer (library defaults otherwise)\n"
     "  --json FILE             one row per scene x case x backend x step, the\n"
-    "                          one-pass comparisons (pass_comparison), the machine,\n"
+    "                          one-pass against two-pass comparisons with their image\n"
+    "                          checks (pass_comparison), the machine,\n"
     "                          and the paper's figures\n";
 
 namespace {

@@ -7,7 +7,9 @@
 // used 5, and notes about 20% more time at 20). Frame 0 is a full frame:
 // reported apart, left out of the medians.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -66,10 +68,12 @@ const char *const kPaperSetup =
 // ---------------------------------------------------------------------------
 
 // Figure 7(a) renders skin and bone in one pass: the skin at 30% opacity
-// over the opaque bone. Its rows are compared with the skin and bone rows
-// of the same run (compare_passes). A library that refuses several
-// surfaces (ISC_ERROR_UNSUPPORTED) shows those rows as unsupported. A
-// user's --iso-list takes NAME=A+B the same way.
+// over the opaque bone. Each of its rows is compared with the same image
+// made one surface per pass in the same frame loop (TwoPass), and with the
+// plain sum of the opaque skin and bone rows of the same run
+// (compare_passes). A library that refuses several surfaces
+// (ISC_ERROR_UNSUPPORTED) shows those rows as unsupported. A user's
+// --iso-list takes NAME=A+B the same way.
 std::vector<Scene> table1_default_scenes() {
   return {Scene{"bone", 83, {83}}, Scene{"skin", 40, {40}},
           Scene{"skin+bone", 40, {40, 83}}};
@@ -128,6 +132,39 @@ std::vector<Config> make_configs(const BenchOptions &o) {
   return out;
 }
 
+// The same image as a several-surface row without rendering several
+// surfaces in one pass: what a user of a one-surface renderer does. Pass 1
+// renders the last (innermost, opaque) surface alone with an ISC_DEPTH_EYE
+// depth output; each further pass renders one of the other surfaces alone,
+// at its opacity, over a transparent background, with pass 1's depth as
+// the host depth (its rays end at the opaque surface); the layers are then
+// composited front to back in the scene's order (straight-alpha "over",
+// on this thread). For skin+bone: bone, then skin at 30% ending at the
+// bone, skin over bone. Measured in the same frame loop as the one pass,
+// with separate renderers (each keeps its own bounding surface).
+struct TwoPass {
+  bool measured = false;
+  std::vector<size_t> surface;  // per pass, the scene's surface index (pass 0: the last)
+  std::vector<std::vector<double>> pass_ms;  // [pass][frame]: ms_total, frame 0 first
+  std::vector<double> composite_ms;          // per frame, the host-side composite
+  std::vector<double> total_ms;              // per frame: the passes + the composite
+  // Medians over frames 1..N.
+  std::vector<double> pass_median;
+  double composite = NAN, total = NAN;
+  // The image check on the last frame: pixels where the composite and the
+  // one-pass image differ by more than kTolerance in a channel.
+  int check_frame = -1;
+  uint64_t pixels = 0, differing = 0;
+  // Of those, where the translucent layers' opacity reached the renderer's
+  // opacity threshold (the one pass stops there and never adds the opaque
+  // surface; the composite adds it under the remaining opacity).
+  uint64_t differing_at_threshold = 0;
+  uint64_t reached_threshold = 0;  // pixels, differing or not, where it did
+  uint64_t reached_threshold_hit = 0;  // of those, with the opaque surface behind (pass 1 hit)
+  int max_diff = 0;  // the largest channel difference, in 1/255
+};
+constexpr int kTolerance = 2;  // in 1/255
+
 struct Row {
   size_t scene = 0;  // index into o.scenes
   Config config;
@@ -142,6 +179,7 @@ struct Row {
   int full_frames = 0;  // among frames 1..N
   bool parc_best = false;
   double vs_brute = NAN, vs_parc_best = NAN;
+  TwoPass two;  // several-surface rows only
 };
 
 struct Unsupported {};  // thrown inside run_row to stop a refused row
@@ -157,40 +195,151 @@ void call(isc_status st, isc_renderer *r, const std::string &what, Row &row) {
   check(st, r, what);
 }
 
+// A renderer with the row's settings and the given surfaces and background.
+RendererPtr make_renderer(const BenchOptions &o, const Config &c,
+                          const std::vector<isc_isosurface> &surfs, const float bg[4], Row &row) {
+  RendererPtr r(isc_renderer_create(o.width, o.height));
+  if (!r) check(isc_last_status(), "cannot create the renderer", isc_last_error_message());
+  isc_renderer *rr = r.get();
+  call(isc_renderer_set_int(rr, ISC_PARAM_METHOD, c.method), rr,
+       std::string("method ") + method_name(c.method), row);
+  check(isc_renderer_set_int(rr, ISC_PARAM_THREADS, o.threads), rr, "cannot set --threads");
+  check(isc_renderer_set_float(rr, ISC_PARAM_STEP, o.step), rr, "cannot set --step");
+  set_isect(rr, o.isects[0]);
+  if (o.have_node)
+    check(isc_renderer_set_int(rr, ISC_PARAM_MINMAX_NODE, o.node), rr, "cannot set --node");
+  if (o.have_beta)
+    check(isc_renderer_set_float(rr, ISC_PARAM_MINMAX_BETA, o.beta), rr, "cannot set --beta");
+  check(isc_renderer_set_background(rr, bg), rr, "cannot set the background");
+  if (c.has_backend)
+    call(isc_renderer_set_int(rr, ISC_PARAM_POLY_BACKEND, c.backend), rr,
+         std::string("polygon backend ") + poly_backend_name(c.backend), row);
+  if (c.parc_cell)
+    check(isc_renderer_set_int(rr, ISC_PARAM_PARC_CELL, c.parc_cell), rr,
+          "cannot set the PARC macrocell size");
+  if (o.accel.have_brick)
+    call(isc_renderer_set_int(rr, ISC_PARAM_BRICK, o.accel.brick), rr,
+         std::string("--brick ") + brick_mode_name(o.accel.brick), row);
+  AccelOptions rest = o.accel;
+  rest.have_brick = false;
+  apply_accel(rr, rest);
+  call(isc_renderer_set_isosurfaces(rr, surfs.data(), uint32_t(surfs.size())), rr,
+       "isc_renderer_set_isosurfaces (count " + std::to_string(surfs.size()) + ")", row);
+  return r;
+}
+
+// front over back, straight alpha, in place in back (RGBA8).
+void composite_over(const uint8_t *front, uint8_t *back, size_t pixels) {
+  for (size_t i = 0; i < pixels; ++i, front += 4, back += 4) {
+    if (front[3] == 0) continue;
+    const float fa = front[3] * (1.0f / 255.0f), ba = back[3] * (1.0f / 255.0f);
+    const float bw = ba * (1.0f - fa), a = fa + bw;
+    for (int k = 0; k < 3; ++k) {
+      const float v = (front[k] * fa + back[k] * bw) / a;
+      back[k] = uint8_t(std::min(255.0f, v + 0.5f));
+    }
+    back[3] = uint8_t(std::min(255.0f, a * 255.0f + 0.5f));
+  }
+}
+
+// The several-surface pipeline's renderers and buffers for one row.
+struct TwoPassRun {
+  std::vector<RendererPtr> r;               // per pass
+  std::vector<std::vector<uint8_t>> rgba;   // per pass; pass 0 receives the composite
+  std::vector<float> depth;                 // pass 0's eye depth
+  float threshold = 0.95f;
+};
+
+void setup_two_pass(const BenchOptions &o, const std::vector<isc_isosurface> &surfs, Row &row,
+                    TwoPassRun &run) {
+  const size_t n = surfs.size(), pixels = size_t(o.width) * o.height;
+  const float opaque_bg[4] = {0, 0, 0, 1}, clear_bg[4] = {0, 0, 0, 0};
+  row.two.surface.push_back(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k) row.two.surface.push_back(k);
+  for (size_t p = 0; p < n; ++p) {
+    const isc_isosurface s = surfs[row.two.surface[p]];
+    run.r.push_back(make_renderer(o, row.config, {s}, p == 0 ? opaque_bg : clear_bg, row));
+    run.rgba.emplace_back(pixels * 4);
+  }
+  run.depth.resize(pixels);
+  check(isc_renderer_get_float(run.r[1].get(), ISC_PARAM_OPACITY_THRESHOLD, &run.threshold),
+        run.r[1].get(), "cannot read the opacity threshold");
+  row.two.pass_ms.resize(n);
+}
+
+void render_two_pass(const BenchOptions &o, const LoadedVolume &vol, const isc_camera &cam,
+                     Row &row, TwoPassRun &run) {
+  const size_t pixels = size_t(o.width) * o.height;
+  double ms = 0;
+  for (size_t p = 0; p < run.r.size(); ++p) {
+    isc_renderer *rr = run.r[p].get();
+    check(isc_renderer_set_camera(rr, &cam), rr, "cannot set the camera");
+    isc_frame_buffers fb;
+    isc_frame_buffers_init(&fb);
+    fb.rgba = run.rgba[p].data();
+    fb.rgba_pitch = size_t(o.width) * 4;
+    if (p == 0) {
+      fb.depth = run.depth.data();
+      fb.depth_pitch = size_t(o.width) * 4;
+      fb.depth_mode = ISC_DEPTH_EYE;
+    } else {
+      fb.host_depth = run.depth.data();
+      fb.host_depth_pitch = size_t(o.width) * 4;
+      fb.host_depth_mode = ISC_DEPTH_EYE;
+    }
+    isc_frame_stats st;
+    isc_frame_stats_init(&st);
+    call(isc_renderer_render(rr, vol.handle.get(), &fb, &st), rr, "render (two-pass)", row);
+    row.two.pass_ms[p].push_back(st.ms_total);
+    ms += st.ms_total;
+  }
+  // Front to back in the scene's order: the last pass (the scene's
+  // surface n-2) goes over the opaque one first, surface 0 last.
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t p = run.r.size() - 1; p >= 1; --p)
+    composite_over(run.rgba[p].data(), run.rgba[0].data(), pixels);
+  const double c = ms_since(t0);
+  row.two.composite_ms.push_back(c);
+  row.two.total_ms.push_back(ms + c);
+}
+
+// Compares the composite (run.rgba[0]) with the one-pass image.
+void check_two_pass(const BenchOptions &o, const std::vector<uint8_t> &one, int frame, Row &row,
+                    const TwoPassRun &run) {
+  TwoPass &t = row.two;
+  t.check_frame = frame;
+  t.pixels = uint64_t(o.width) * o.height;
+  t.differing = t.differing_at_threshold = t.reached_threshold = t.reached_threshold_hit = 0;
+  t.max_diff = 0;
+  for (size_t i = 0; i < t.pixels; ++i) {
+    int d = 0;
+    for (int k = 0; k < 4; ++k)
+      d = std::max(d, std::abs(int(one[4 * i + k]) - int(run.rgba[0][4 * i + k])));
+    t.max_diff = std::max(t.max_diff, d);
+    float keep = 1;  // transparency left by the translucent layers
+    for (size_t p = 1; p < run.r.size(); ++p) keep *= 1.0f - run.rgba[p][4 * i + 3] / 255.0f;
+    // The layers' alpha is a byte: allow its rounding.
+    const bool full = 1.0f - keep >= run.threshold - 0.5f / 255.0f;
+    t.reached_threshold += full ? 1 : 0;
+    t.reached_threshold_hit += full && std::isfinite(run.depth[i]) ? 1 : 0;
+    if (d <= kTolerance) continue;
+    ++t.differing;
+    t.differing_at_threshold += full ? 1 : 0;
+  }
+}
+
 void run_row(const BenchOptions &o, const LoadedVolume &vol, Row &row,
              std::vector<uint8_t> &rgba) {
   const Scene &scene = o.scenes[row.scene];
   const Config &c = row.config;
-  RendererPtr r(isc_renderer_create(o.width, o.height));
-  if (!r) check(isc_last_status(), "cannot create the renderer", isc_last_error_message());
-  isc_renderer *rr = r.get();
   try {
-    call(isc_renderer_set_int(rr, ISC_PARAM_METHOD, c.method), rr,
-         std::string("method ") + method_name(c.method), row);
-    check(isc_renderer_set_int(rr, ISC_PARAM_THREADS, o.threads), rr, "cannot set --threads");
-    check(isc_renderer_set_float(rr, ISC_PARAM_STEP, o.step), rr, "cannot set --step");
-    set_isect(rr, o.isects[0]);
-    if (o.have_node)
-      check(isc_renderer_set_int(rr, ISC_PARAM_MINMAX_NODE, o.node), rr, "cannot set --node");
-    if (o.have_beta)
-      check(isc_renderer_set_float(rr, ISC_PARAM_MINMAX_BETA, o.beta), rr, "cannot set --beta");
     const float bg[4] = {0, 0, 0, 1};
-    check(isc_renderer_set_background(rr, bg), rr, "cannot set the background");
-    if (c.has_backend)
-      call(isc_renderer_set_int(rr, ISC_PARAM_POLY_BACKEND, c.backend), rr,
-           std::string("polygon backend ") + poly_backend_name(c.backend), row);
-    if (c.parc_cell)
-      check(isc_renderer_set_int(rr, ISC_PARAM_PARC_CELL, c.parc_cell), rr,
-            "cannot set the PARC macrocell size");
-    if (o.accel.have_brick)
-      call(isc_renderer_set_int(rr, ISC_PARAM_BRICK, o.accel.brick), rr,
-           std::string("--brick ") + brick_mode_name(o.accel.brick), row);
-    AccelOptions rest = o.accel;
-    rest.have_brick = false;
-    apply_accel(rr, rest);
     std::vector<isc_isosurface> surfs = scene_surfaces(scene);
-    call(isc_renderer_set_isosurfaces(rr, surfs.data(), uint32_t(surfs.size())), rr,
-         "isc_renderer_set_isosurfaces (count " + std::to_string(surfs.size()) + ")", row);
+    RendererPtr r = make_renderer(o, c, surfs, bg, row);
+    isc_renderer *rr = r.get();
+    TwoPassRun two;
+    const bool several = surfs.size() > 1;
+    if (several) setup_two_pass(o, surfs, row, two);
 
     isc_frame_buffers fb;
     isc_frame_buffers_init(&fb);
@@ -205,14 +354,20 @@ void run_row(const BenchOptions &o, const LoadedVolume &vol, Row &row,
       }
       isc_camera cam;
       check(make_camera(cs, aspect, &cam), "cannot build the camera");
+      // The two pipelines take turns going first (caches, turbo).
+      if (several && f % 2 == 1) render_two_pass(o, vol, cam, row, two);
       check(isc_renderer_set_camera(rr, &cam), rr, "cannot set the camera");
       isc_frame_stats st;
       isc_frame_stats_init(&st);
       call(isc_renderer_render(rr, vol.handle.get(), &fb, &st), rr, "render", row);
       row.frames.push_back(st);
+      if (several && f % 2 == 0) render_two_pass(o, vol, cam, row, two);
+      if (several && f == o.frames) check_two_pass(o, rgba, f, row, two);
     }
+    row.two.measured = several;
   } catch (const Unsupported &) {
     row.frames.clear();
+    row.two = TwoPass();
     return;
   }
   std::vector<double> total, surface, polygon, raycast, polygons, rays, ruled, hits, samples,
@@ -241,6 +396,14 @@ void run_row(const BenchOptions &o, const LoadedVolume &vol, Row &row,
   row.rays_hit = median(hits);
   row.samples = median(samples);
   row.nodes_skipped = median(skipped);
+  TwoPass &t = row.two;
+  if (!t.measured) return;
+  auto later = [](const std::vector<double> &v) {
+    return median(std::vector<double>(v.begin() + 1, v.end()));
+  };
+  for (const std::vector<double> &p : t.pass_ms) t.pass_median.push_back(later(p));
+  t.composite = later(t.composite_ms);
+  t.total = later(t.total_ms);
 }
 
 bool same_group(const Row &a, const Row &b) { return a.scene == b.scene && a.step_deg == b.step_deg; }
@@ -271,15 +434,20 @@ void compute_ratios(std::vector<Row> &rows) {
   }
 }
 
-// A multi-surface row against its surfaces rendered one scene each (same
-// case, backend, macrocell size and step, same run): the paper's claim is
-// that one pass over several surfaces costs less than a pass per surface,
-// whose images a viewer would then blend (a per-pixel cost left out here).
+// A several-surface row against the same image made without several
+// surfaces (its TwoPass: one pass per surface, the inner one's depth
+// ending the others' rays, then composited), and, when the run has them,
+// against the plain sum of its surfaces' single-surface rows (same case,
+// backend, macrocell size and step): each of those renders its surface
+// opaque, so an opaque skin stops at the skin, a cheaper and different
+// image. That is the sum the paper's 7(a) / (7(b) + 7(c)) makes.
 struct PassComparison {
-  size_t row = 0;             // the multi-surface row
-  std::vector<size_t> parts;  // the single-surface row of each isovalue, in the scene's order
-  double sum = NAN;           // of the parts' median totals
-  double ratio = NAN;         // one pass / sum: below 1, the one pass is cheaper
+  size_t row = 0;             // the several-surface row
+  double ratio = NAN;         // one pass / two pass (TwoPass.total): below 1, one pass is cheaper
+  std::vector<size_t> parts;  // the single-surface row of each isovalue, in the scene's
+                              // order; empty when the run has not all of them
+  double opaque_sum = NAN;    // of the parts' median totals
+  double opaque_ratio = NAN;  // one pass / opaque_sum
 };
 
 bool same_config(const Config &a, const Config &b) {
@@ -304,18 +472,22 @@ std::vector<PassComparison> compare_passes(const BenchOptions &o, const std::vec
   for (size_t i = 0; i < rows.size(); ++i) {
     const Row &r = rows[i];
     const Scene &scene = o.scenes[r.scene];
-    if (scene.isos.size() < 2 || !r.supported) continue;
+    if (scene.isos.size() < 2 || !r.supported || !r.two.measured) continue;
     PassComparison c;
     c.row = i;
+    if (r.two.total > 0) c.ratio = r.total / r.two.total;
     for (float v : scene.isos) {
       long k = part_row(o, rows, r, v);
       if (k < 0) break;
       c.parts.push_back(size_t(k));
     }
-    if (c.parts.size() != scene.isos.size()) continue;
-    c.sum = 0;
-    for (size_t k : c.parts) c.sum += rows[k].total;
-    if (c.sum > 0) c.ratio = r.total / c.sum;
+    if (c.parts.size() == scene.isos.size()) {
+      c.opaque_sum = 0;
+      for (size_t k : c.parts) c.opaque_sum += rows[k].total;
+      if (c.opaque_sum > 0) c.opaque_ratio = r.total / c.opaque_sum;
+    } else {
+      c.parts.clear();
+    }
     out.push_back(c);
   }
   return out;
@@ -424,49 +596,122 @@ void print_tables(const BenchOptions &o, const std::vector<Row> &rows) {
               o.table1_steps[0], t.str().c_str());
 }
 
+// The name of the single-surface scene at isovalue v, or "iso V".
+std::string surface_name(const BenchOptions &o, float v) {
+  for (const Scene &q : o.scenes)
+    if (q.isos.size() == 1 && q.isos[0] == v) return q.name;
+  return "iso " + json_number(v);
+}
+
+std::string percent(uint64_t n, uint64_t of) {
+  return of ? format("%.3f%%", 100.0 * double(n) / double(of)) : "-";
+}
+
 void print_pass_comparison(const BenchOptions &o, const std::vector<Row> &rows,
                            const std::vector<PassComparison> &comps) {
   for (size_t si = 0; si < o.scenes.size(); ++si) {
     const Scene &scene = o.scenes[si];
     if (scene.isos.size() < 2) continue;
-    // The paper's figures belong to its scene: skin+bone of the default volume.
-    const bool paper = !o.have_volume && scene.name == "skin+bone";
-    std::vector<std::string> part_names;
-    for (float v : scene.isos) {
-      std::string name;
-      for (const Scene &q : o.scenes)
-        if (q.isos.size() == 1 && q.isos[0] == v) name = q.name;
-      if (name.empty()) {
-        std::printf("\n%s: no single-surface scene at iso %s in this run, so no one-pass "
-                    "comparison (add NAME=%s to --iso-list)\n",
-                    scene.name.c_str(), json_number(v).c_str(), json_number(v).c_str());
-        part_names.clear();
-        break;
-      }
-      part_names.push_back(name);
+    std::vector<const PassComparison *> mine;
+    for (const PassComparison &c : comps)
+      if (rows[c.row].scene == si) mine.push_back(&c);
+    if (mine.empty()) {
+      std::printf("\n%s: no several-surface row was measured, so no one-pass comparison\n",
+                  scene.name.c_str());
+      continue;
     }
-    if (part_names.empty()) continue;
+    const std::vector<isc_isosurface> surfs = scene_surfaces(scene);
+    const size_t n = surfs.size();
+    // The passes in the order rendered: the last surface, then the others.
+    std::vector<size_t> order = {n - 1};
+    for (size_t k = 0; k + 1 < n; ++k) order.push_back(k);
+    auto pass_text = [&](size_t p) {
+      const isc_isosurface &s = surfs[order[p]];
+      return surface_name(o, s.value) + " " + json_number(s.value) +
+             (s.rgba[3] < 1 ? format(" at %g%%", 100.0 * double(s.rgba[3])) : " opaque");
+    };
     std::vector<std::string> header = {"deg", "case", "poly", "one pass"};
-    for (const std::string &n : part_names) header.push_back(n);
-    header.push_back("sum");
-    header.push_back("one pass / sum");
+    for (size_t p = 0; p < n; ++p)
+      header.push_back(format("(%zu) ", p + 1) + surface_name(o, surfs[order[p]].value));
+    for (const char *h :
+         {"composite", "two pass", "one / two", "differing", "reach 0.95", "(1) behind", "differing there",
+          "max"})
+      header.push_back(h);
+    std::vector<bool> right(header.size(), true);
+    right[1] = right[2] = false;
+    TextTable t(header, right);
+    int check_frame = -1;
+    for (const PassComparison *c : mine) {
+      const Row &r = rows[c->row];
+      std::string label = case_label(r.config) + (r.parc_best ? " best" : "");
+      std::vector<std::string> cells = {format("%g", r.step_deg), label,
+                                        r.config.has_backend ? poly_backend_name(r.config.backend)
+                                                             : "-",
+                                        ms(r.total)};
+      for (double v : r.two.pass_median) cells.push_back(ms(v));
+      cells.push_back(ms(r.two.composite));
+      cells.push_back(ms(r.two.total));
+      cells.push_back(std::isnan(c->ratio) ? "-" : format("%.2f", c->ratio));
+      cells.push_back(percent(r.two.differing, r.two.pixels));
+      cells.push_back(format("%llu", (unsigned long long)r.two.reached_threshold));
+      cells.push_back(format("%llu", (unsigned long long)r.two.reached_threshold_hit));
+      cells.push_back(format("%llu", (unsigned long long)r.two.differing_at_threshold));
+      cells.push_back(format("%d", r.two.max_diff));
+      t.add_row(cells);
+      check_frame = r.two.check_frame;
+    }
+    std::string passes;
+    for (size_t p = 0; p < n; ++p)
+      passes += format("%s(%zu) %s", p ? ", " : "", p + 1, pass_text(p).c_str()) +
+                (p == 0 ? " writing its eye depth" : " ending at (1)'s depth (host_depth)");
+    std::printf("\nSeveral surfaces in one pass against one pass per surface for the same image "
+                "(same run, medians in ms): %s (iso %s, all but the last at 30%% opacity) "
+                "against %s, composited front to back\n%s",
+                scene.name.c_str(), iso_text(scene).c_str(), passes.c_str(), t.str().c_str());
+    std::printf("one pass = the %s row's median total; (1)..(%zu) = each pass's median total "
+                "(separate renderers with the row's settings, rendered in the same frame loop "
+                "as the one pass, the two pipelines taking turns going first); composite = "
+                "the layers composited over (1), straight alpha, on this thread; two pass = "
+                "the median of the per-frame sums (1)+...+(%zu)+composite, the composite "
+                "included (so the columns need not add up); one / two below 1: the single "
+                "pass is cheaper. Image check on frame %d: differing = pixels where the "
+                "composite and the one-pass image differ by more than %d/255 in a channel "
+                "(as a fraction of all pixels); reach 0.95 = pixels where the translucent "
+                "layers' opacity reached ISC_PARAM_OPACITY_THRESHOLD (0.95 by default): the "
+                "one pass stops there without the opaque surface, the composite adds it under "
+                "the rest; (1) behind = those of them where (1) has a surface (elsewhere "
+                "both show the background behind); differing there = the differing pixels "
+                "among them; max = the "
+                "largest channel difference of any pixel (/255).\n",
+                scene.name.c_str(), n, n, check_frame, kTolerance);
+
+    // The old comparison, kept: the single-surface rows, each opaque.
+    const bool paper = !o.have_volume && scene.name == "skin+bone";
+    bool any = false;
+    for (const PassComparison *c : mine) any = any || !c->parts.empty();
+    if (!any) continue;
+    header = {"deg", "case", "poly", "one pass"};
+    for (float v : scene.isos) header.push_back(surface_name(o, v) + " opaque");
+    header.push_back("opaque sum");
+    header.push_back("one / opaque sum");
     if (paper) {
       header.push_back("paper SGI");
       header.push_back("paper PC");
     }
-    std::vector<bool> right(header.size(), true);
+    right.assign(header.size(), true);
     right[1] = right[2] = false;
-    TextTable t(header, right);
-    for (const PassComparison &c : comps) {
-      const Row &r = rows[c.row];
-      if (r.scene != si) continue;
-      std::vector<std::string> cells = {format("%g", r.step_deg), case_label(r.config),
+    TextTable u(header, right);
+    for (const PassComparison *c : mine) {
+      if (c->parts.empty()) continue;
+      const Row &r = rows[c->row];
+      std::string label = case_label(r.config) + (r.parc_best ? " best" : "");
+      std::vector<std::string> cells = {format("%g", r.step_deg), label,
                                         r.config.has_backend ? poly_backend_name(r.config.backend)
                                                              : "-",
                                         ms(r.total)};
-      for (size_t k : c.parts) cells.push_back(ms(rows[k].total));
-      cells.push_back(ms(c.sum));
-      cells.push_back(std::isnan(c.ratio) ? "-" : format("%.2f", c.ratio));
+      for (size_t k : c->parts) cells.push_back(ms(rows[k].total));
+      cells.push_back(ms(c->opaque_sum));
+      cells.push_back(std::isnan(c->opaque_ratio) ? "-" : format("%.2f", c->opaque_ratio));
       if (paper) {
         // The paper's PARC is its best macrocell: shown beside ours.
         const bool comparable = r.config.case_no != 2 || r.parc_best;
@@ -475,20 +720,16 @@ void print_pass_comparison(const BenchOptions &o, const std::vector<Row> &rows,
           cells.push_back(std::isnan(pr) ? "-" : format("%.2f", pr));
         }
       }
-      t.add_row(cells);
+      u.add_row(cells);
     }
-    std::string parts;
-    for (size_t k = 0; k < part_names.size(); ++k)
-      parts += (k ? " + " : "") + part_names[k] + " " + json_number(scene.isos[k]);
-    std::printf("\nSeveral surfaces in one pass against one pass per surface (same run, medians "
-                "in ms): %s (iso %s, all but the last at 30%% opacity) against %s (each opaque)\n%s",
-                scene.name.c_str(), iso_text(scene).c_str(), parts.c_str(), t.str().c_str());
-    std::printf("one pass = the %s row's median total; sum = the single-surface rows' median "
-                "totals added (what a pass per surface costs before its images are blended; "
-                "the blend is not counted); one pass / sum below 1: the single pass is cheaper%s\n",
-                scene.name.c_str(),
-                paper ? "; paper = its Table 1's 7(a) / (7(b) + 7(c)), totals (PARC: at our "
-                        "best macrocell only)"
+    std::printf("\nNot the same image, kept for reference: the %s row against the sum of its "
+                "surfaces' single-surface rows, each rendered opaque (an opaque skin stops at "
+                "the skin; no bone is seen), same run, medians in ms\n%s",
+                scene.name.c_str(), u.str().c_str());
+    std::printf("opaque sum = the single-surface rows' median totals added (no composite); "
+                "one / opaque sum = one pass / opaque sum%s\n",
+                paper ? "; paper = its Table 1's 7(a) / (7(b) + 7(c)), totals, the same "
+                        "opaque-sum comparison (PARC: at our best macrocell only)"
                       : "");
   }
 }
@@ -585,14 +826,51 @@ void pass_comparison_json(JsonWriter &j, const BenchOptions &o, const std::vecto
     if (r.config.parc_cell) j.field("parc_cell", r.config.parc_cell);
     else j.key("parc_cell").null();
     j.field("one_pass_ms", r.total);
-    j.key("parts").begin_array();
-    for (size_t k : c.parts) {
-      const Scene &ps = o.scenes[rows[k].scene];
-      j.begin_object().field("scene", ps.name).field("isovalue", double(ps.isos[0]));
-      j.field("ms", rows[k].total).end_object();
+    const TwoPass &t = r.two;
+    const std::vector<isc_isosurface> surfs = scene_surfaces(o.scenes[r.scene]);
+    j.key("two_pass").begin_object();
+    j.field("ms", t.total).field("composite_ms", t.composite);
+    j.field("includes_composite", true);
+    j.key("passes").begin_array();
+    for (size_t p = 0; p < t.surface.size(); ++p) {
+      const isc_isosurface &s = surfs[t.surface[p]];
+      j.begin_object().field("isovalue", double(s.value)).field("opacity", s.rgba[3]);
+      j.field("writes_eye_depth", p == 0).field("host_depth", p != 0);
+      j.field("ms", t.pass_median[p]);
+      j.key("ms_per_frame").inline_array();
+      for (double v : t.pass_ms[p]) j.value(v);
+      j.end_array().end_object();
     }
     j.end_array();
-    j.field("sum_ms", c.sum).field("one_pass_over_sum", c.ratio);
+    j.key("ms_per_frame").inline_array();
+    for (double v : t.total_ms) j.value(v);
+    j.end_array();
+    j.end_object();
+    j.field("one_pass_over_two_pass", c.ratio);
+    j.key("image_check").begin_object();
+    j.field("frame", t.check_frame).field("pixels", t.pixels);
+    j.field("tolerance_255", kTolerance).field("differing", t.differing);
+    j.field("differing_fraction", t.pixels ? double(t.differing) / double(t.pixels) : 0.0);
+    j.field("reached_opacity_threshold", t.reached_threshold);
+    j.field("reached_opacity_threshold_over_opaque", t.reached_threshold_hit);
+    j.field("differing_at_opacity_threshold", t.differing_at_threshold);
+    j.field("max_diff_255", t.max_diff);
+    j.end_object();
+    if (c.parts.empty()) {
+      j.key("opaque_sum").null();
+    } else {
+      j.key("opaque_sum").begin_object();
+      j.field("note", "the single-surface rows, each surface opaque: not the same image");
+      j.key("parts").begin_array();
+      for (size_t k : c.parts) {
+        const Scene &ps = o.scenes[rows[k].scene];
+        j.begin_object().field("scene", ps.name).field("isovalue", double(ps.isos[0]));
+        j.field("ms", rows[k].total).end_object();
+      }
+      j.end_array();
+      j.field("ms", c.opaque_sum).field("one_pass_over_opaque_sum", c.opaque_ratio);
+      j.end_object();
+    }
     j.end_object();
   }
   j.end_array();
@@ -741,10 +1019,15 @@ int run_table1(BenchOptions &o) {
         row.config = c;
         row.step_deg = step;
         run_row(o, vol, row, rgba);
+        std::string two;
+        if (row.two.measured)
+          two = format("; two passes median %.2f ms, %s of the pixels differ", row.two.total,
+                       percent(row.two.differing, row.two.pixels).c_str());
         std::printf("  %g deg  %-10s %-18s %-4s %s\n", step, o.scenes[si].name.c_str(),
                     case_label(c).c_str(), c.has_backend ? poly_backend_name(c.backend) : "-",
-                    row.supported ? format("median %.2f ms, frame 0 %.2f ms", row.total,
-                                           row.frames[0].ms_total)
+                    row.supported ? (format("median %.2f ms, frame 0 %.2f ms", row.total,
+                                            row.frames[0].ms_total) +
+                                     two)
                                         .c_str()
                                   : "unsupported");
         std::fflush(stdout);

@@ -733,32 +733,81 @@ def test_bench_table1(cli):
                 expect(math.isclose(r["vs_brute"], 1.0), "brute vs brute %r" % r["vs_brute"])
             elif r["method"] == "minmax":
                 expect(r["vs_brute"] > 0, "minmax vs brute %r" % r["vs_brute"])
-        # Each several-surface row beside the sum of its surfaces' rows.
+        # Each several-surface row beside the same image made one surface per
+        # pass (the last alone, opaque, with its eye depth; each other alone at
+        # its opacity ending at that depth; composited), and beside the plain
+        # sum of its surfaces' single-surface rows when the run has them.
         def same_config(a, b):
             return all(a[k] == b[k] for k in ("case", "method", "backend", "parc_cell", "step_deg"))
+
+        def median(v):
+            v = sorted(v)
+            n = len(v)
+            return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
         comps = doc["pass_comparison"]
-        want = 0
+        want = opaque = 0
+        w, h = doc["size"]
         for r in rows:
             if len(r["isovalues"]) < 2 or r["status"] != "ok":
                 continue
-            parts = [[q for q in rows if q["isovalues"] == [v] and q["status"] == "ok" and
-                      same_config(q, r)] for v in r["isovalues"]]
-            if not all(parts):
-                continue
             want += 1
+            name = "%s %s %g deg" % (r["scene"], r["case_name"], r["step_deg"])
             c = [c for c in comps if c["scene"] == r["scene"] and same_config(c, r)]
-            expect(len(c) == 1, "%s %s %g deg: %d comparisons" % (r["scene"], r["case_name"],
-                                                                  r["step_deg"], len(c)))
+            expect(len(c) == 1, "%s: %d comparisons" % (name, len(c)))
             c = c[0]
+            expect(c["one_pass_ms"] == r["median_ms"]["total"], "%s: one pass %r" % (name, c))
+            two = c["two_pass"]
+            isos = r["isovalues"]
+            passes = two["passes"]
+            expect([p["isovalue"] for p in passes] == [isos[-1]] + isos[:-1] and
+                   passes[0]["opacity"] == 1 and passes[0]["writes_eye_depth"] and
+                   not passes[0]["host_depth"] and
+                   all(p["opacity"] == 0.3 and p["host_depth"] and not p["writes_eye_depth"]
+                       for p in passes[1:]),
+                   "%s: passes %r" % (name, passes))
+            expect(two["includes_composite"] is True and two["composite_ms"] >= 0,
+                   "%s: two pass %r" % (name, two))
+            for p in passes + [two]:
+                expect(len(p["ms_per_frame"]) == 4 and
+                       math.isclose(p["ms"], median(p["ms_per_frame"][1:])),
+                       "%s: the median of %r" % (name, p))
+            for f in range(4):
+                renders = sum(p["ms_per_frame"][f] for p in passes)
+                expect(two["ms_per_frame"][f] >= renders - 1e-9,
+                       "%s frame %d: two pass %r < its renders %r" % (name, f,
+                                                                    two["ms_per_frame"][f], renders))
+            expect(math.isclose(c["one_pass_over_two_pass"], c["one_pass_ms"] / two["ms"]),
+                   "%s: one pass / two pass %r" % (name, c["one_pass_over_two_pass"]))
+            im = c["image_check"]
+            expect(im["frame"] == 3 and im["pixels"] == w * h and im["tolerance_255"] == 2 and
+                   0 <= im["differing_at_opacity_threshold"] <= im["differing"] <= im["pixels"] and
+                   im["differing_at_opacity_threshold"] <= im["reached_opacity_threshold_over_opaque"]
+                   <= im["reached_opacity_threshold"] <= im["pixels"] and
+                   math.isclose(im["differing_fraction"], im["differing"] / im["pixels"]) and
+                   0 <= im["max_diff_255"] <= 255, "%s: image check %r" % (name, im))
+            # The two pipelines draw the same image but where the one pass
+            # stopped at the opacity threshold before the opaque surface.
+            expect(im["differing"] - im["differing_at_opacity_threshold"] <= 0.01 * im["pixels"],
+                   "%s: the two-pass image differs on %d of %d pixels" % (name, im["differing"],
+                                                                          im["pixels"]))
+            parts = [[q for q in rows if q["isovalues"] == [v] and q["status"] == "ok" and
+                      same_config(q, r)] for v in isos]
+            if not all(parts):
+                expect(c["opaque_sum"] is None, "%s: opaque sum %r" % (name, c["opaque_sum"]))
+                continue
+            opaque += 1
+            o = c["opaque_sum"]
             total = sum(p[0]["median_ms"]["total"] for p in parts)
-            expect(c["one_pass_ms"] == r["median_ms"]["total"] and
-                   [p["ms"] for p in c["parts"]] == [p[0]["median_ms"]["total"] for p in parts] and
-                   math.isclose(c["sum_ms"], total) and
-                   math.isclose(c["one_pass_over_sum"], r["median_ms"]["total"] / total),
-                   "comparison %r against rows %r" % (c, [r] + [p[0] for p in parts]))
+            expect([p["ms"] for p in o["parts"]] == [p[0]["median_ms"]["total"] for p in parts] and
+                   [p["isovalue"] for p in o["parts"]] == isos and
+                   math.isclose(o["ms"], total) and
+                   math.isclose(o["one_pass_over_opaque_sum"], r["median_ms"]["total"] / total),
+                   "%s: opaque sum %r against rows %r" % (name, o, [p[0] for p in parts]))
         expect(len(comps) == want, "%d comparisons, want %d" % (len(comps), want))
-        expect(not want or "Several surfaces in one pass against one pass per surface" in out,
-               "the one-pass comparison is not printed")
+        expect(not want or "Several surfaces in one pass against one pass per surface for the "
+               "same image" in out, "the one-pass comparison is not printed")
+        expect(not opaque or "Not the same image, kept for reference" in out,
+               "the opaque-sum comparison is not printed")
         ratios = doc["paper_table1"]["skin_bone_one_pass_over_sum"]
         expect(math.isclose(ratios["PC"]["brute"], 21.19 / (18.40 + 21.24)) and
                math.isclose(ratios["SGI"]["isbs_full"], 1.60 / (0.74 + 0.58)),
