@@ -449,14 +449,18 @@ bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
     return exact(ExactRay<T, Smp, false>(f.sampler, s, f.levelsOrNull, f.params));
   }
   if (f.levelsOrNull) {
-    SkipRay<T, Smp, true> r(f.sampler, f.levels, f.params, s);
-    for (;;) {
-      while (r.step(c)) {
+    auto skip = [&](auto&& r) {
+      for (;;) {
+        while (r.step(c)) {
+        }
+        if (!r.hit) return false;
+        if (addCrossing(f, s, &r.lat, r.crossing, acc, c)) return true;
+        r.resume();
       }
-      if (!r.hit) return false;
-      if (addCrossing(f, s, &r.lat, r.crossing, acc, c)) return true;
-      r.resume();
-    }
+    };
+    if (f.params.count == 1) return skip(SkipRay<T, Smp, 1>(f.sampler, f.levels, f.params, s));
+    if (f.params.count == 2) return skip(SkipRay<T, Smp, 2>(f.sampler, f.levels, f.params, s));
+    return skip(SkipRay<T, Smp, 0>(f.sampler, f.levels, f.params, s));
   }
   auto brute = [&](auto&& r) {
     for (;;) {
@@ -466,8 +470,9 @@ bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
       r.resume();
     }
   };
-  if (f.params.count > 1) return brute(StepRay<Smp, true>(f.sampler, f.params, s));
-  return brute(StepRay<Smp, false>(f.sampler, f.params, s));
+  if (f.params.count == 1) return brute(StepRay<Smp, 1>(f.sampler, f.params, s));
+  if (f.params.count == 2) return brute(StepRay<Smp, 2>(f.sampler, f.params, s));
+  return brute(StepRay<Smp, 0>(f.sampler, f.params, s));
 }
 
 /// Window z of the fitted projection at t along ray.
@@ -637,17 +642,20 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
   int batchX[kBatch];
   Composite acc[kBatch];
   int queued = 0;
-  const bool multi = f.params.count > 1;
+  const int surfaces = f.params.count;
   auto flush = [&] {
     auto onCrossing = [&](int i, const auto& r) {
       return !addCrossing(f, batch[i], &r.lat, r.crossing, acc[i], st.trace);
     };
-    if (multi)
-      traceSampledBatch<T, Smp, true>(f.sampler, batch, queued, f.levels, f.params, st.trace,
-                                      onCrossing);
+    if (surfaces == 1)
+      traceSampledBatch<T, Smp, 1>(f.sampler, batch, queued, f.levels, f.params, st.trace,
+                                   onCrossing);
+    else if (surfaces == 2)
+      traceSampledBatch<T, Smp, 2>(f.sampler, batch, queued, f.levels, f.params, st.trace,
+                                   onCrossing);
     else
-      traceSampledBatch<T, Smp, false>(f.sampler, batch, queued, f.levels, f.params,
-                                       st.trace, onCrossing);
+      traceSampledBatch<T, Smp, 0>(f.sampler, batch, queued, f.levels, f.params, st.trace,
+                                   onCrossing);
     for (int i = 0; i < queued; ++i) {
       PixelOut px;
       px.ray = &batch[i];

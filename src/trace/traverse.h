@@ -156,17 +156,14 @@ struct TraceParams {
       while (l < count && v >= iso[l]) ++l;
     return l;
   }
-  /// The same, for one isovalue when !Multi (the hot loops are
-  /// instantiated for both, so that one surface costs what it did).
-  template <bool Multi>
+  /// The same with the count known at compile time when K is 1 or 2 (the
+  /// hot loops are instantiated for 1, 2 and any count, so that one or two
+  /// surfaces pay no loop); K = 0: any count.
+  template <int K>
   int levelOf(float v) const noexcept {
-    if constexpr (Multi) return levelOf(v);
-    else return v >= iso[0] ? 1 : 0;
-  }
-  int levelOf(double v) const noexcept {
-    int l = 0;
-    while (l < count && v >= double(iso[l])) ++l;
-    return l;
+    if constexpr (K == 1) return v >= iso[0] ? 1 : 0;
+    else if constexpr (K == 2) return int(v >= iso[0]) + int(v >= iso[1]);
+    else return levelOf(v);
   }
 };
 
@@ -275,15 +272,20 @@ inline float exitDistance(const LevelView<T>& lv, const RayLanes& r, v4f p,
 /// Whether a node's range holds none of the isovalues (so no sample or
 /// cell inside it changes the ray's level). The isovalues are sorted: only
 /// the first one not below the range can lie in it.
-template <class T, bool Multi = true>
+template <class T, int K = 0>
 inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
   if constexpr (std::is_integral_v<T>) {
     const int32_t lo = int32_t(r.lo), hi = int32_t(r.hi);
-    if constexpr (!Multi) return hi < p.isoLoInt[0] || lo > p.isoHiInt[0];
+    if constexpr (K == 1) return hi < p.isoLoInt[0] || lo > p.isoHiInt[0];
+    if constexpr (K == 2)
+      return (hi < p.isoLoInt[0] || lo > p.isoHiInt[0]) &
+             (hi < p.isoLoInt[1] || lo > p.isoHiInt[1]);
     for (int j = 0; j < p.count; ++j)
       if (!(lo > p.isoHiInt[j])) return hi < p.isoLoInt[j];
   } else {
-    if constexpr (!Multi) return r.hi < p.isoLo[0] || r.lo > p.isoHi[0];
+    if constexpr (K == 1) return r.hi < p.isoLo[0] || r.lo > p.isoHi[0];
+    if constexpr (K == 2)
+      return (r.hi < p.isoLo[0] || r.lo > p.isoHi[0]) & (r.hi < p.isoLo[1] || r.lo > p.isoHi[1]);
     for (int j = 0; j < p.count; ++j)
       if (!(r.lo > p.isoHi[j])) return r.hi < p.isoLo[j];
   }
@@ -375,7 +377,7 @@ struct Lattice {
 ///
 /// step() returns false at a crossing (hit, with `crossing` set) or at the
 /// end of the ray; resume() continues past a crossing on the same lattice.
-template <class T, class Smp = Sampler<T>, bool Multi = true>
+template <class T, class Smp = Sampler<T>, int K = 0>
 struct SkipRay {
   const Smp& S;
   const LevelStack<T>& L;
@@ -419,7 +421,7 @@ struct SkipRay {
       const v4f pm = lanes.o + tm * lanes.d;
       v4i n;
       const MinMaxRange<T>& range = nodeAt(lv, pm, n);
-      if (excludes<T, Multi>(range, p)) {
+      if (excludes<T, K>(range, p)) {
         if (band < 0) band = rangeLevel(range, p);
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
@@ -438,11 +440,11 @@ struct SkipRay {
       return true;
     }
     if (!haveValue) vPrev = valueAt(lat.tAt(k), c);  // band as before a skip
-    if (band < 0) band = p.levelOf<Multi>(vPrev);
+    if (band < 0) band = p.levelOf<K>(vPrev);
     const int32_t kEnd = std::min(k + L.level[0].q, lat.kLast);
     for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
       const float v = valueAt(lat.tAt(kk), c);
-      const int b = p.levelOf<Multi>(v);
+      const int b = p.levelOf<K>(v);
       if (b != band) {
         crossing = {lat.tAt(kk - 1), vPrev, lat.tAt(kk), v, 0.0, band, b};
         kHit = kk;
@@ -470,7 +472,7 @@ struct SkipRay {
 
 /// Brute force in the sampled modes: every lattice point, with the same
 /// interface as SkipRay.
-template <class Smp, bool Multi = true>
+template <class Smp, int K = 0>
 struct StepRay {
   const Smp& S;
   const TraceParams& p;
@@ -489,12 +491,12 @@ struct StepRay {
     if (band < 0) {
       ++c.samples;
       vPrev = S.at(lanes.o + lat.tAt(k) * lanes.d);
-      band = p.levelOf<Multi>(vPrev);
+      band = p.levelOf<K>(vPrev);
     }
     for (; k < lat.kLast; ++k) {
       ++c.samples;
       const float v = S.at(lanes.o + lat.tAt(k + 1) * lanes.d);
-      const int b = p.levelOf<Multi>(v);
+      const int b = p.levelOf<K>(v);
       if (b != band) {
         crossing = {lat.tAt(k), vPrev, lat.tAt(k + 1), v, 0.0, band, b};
         ++k;
@@ -548,11 +550,11 @@ bool traceSampled(const Smp& S, const Ray& ray,
 /// returns true the ray resumes past it, else it is done.
 constexpr int kBatch = 4;
 
-template <class T, class Smp, bool Multi, class OnCrossing>
+template <class T, class Smp, int K, class OnCrossing>
 void traceSampledBatch(const Smp& S, const Ray* rays, int n,
                        const LevelStack<T>& levels, const TraceParams& p,
                        TraceCounters& c, OnCrossing&& onCrossing) noexcept {
-  using R = SkipRay<T, Smp, Multi>;
+  using R = SkipRay<T, Smp, K>;
   // SkipRay holds references, so it is built in place; it is trivially
   // destructible, so nothing is torn down.
   static_assert(std::is_trivially_destructible_v<R>);
@@ -779,7 +781,7 @@ struct ExactRay {
         const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
                         float(r.o[2] + tm * r.d[2]), 0.0f};
         v4i n;
-        if (excludes<T, Multi>(nodeAt(lv, pm, n), p)) {
+        if (excludes<T, Multi ? 0 : 1>(nodeAt(lv, pm, n), p)) {
           const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
           a = std::max(a + lv.s, tx);
           ++c.skipped;
