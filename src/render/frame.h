@@ -569,6 +569,21 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
   }
 }
 
+/// A pixel with nothing on it and no host depth: the background, no
+/// depth, and `kind` (kMiss or kNoBox) for the next frame. What most pixels
+/// of a bounding-surface frame get, so it is kept apart from writePixel.
+template <class T, class Smp>
+inline void writeEmpty(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int y,
+                       uint8_t kind) noexcept {
+  if (rgba) std::memcpy(rgba + size_t(x) * 4, f.backgroundBytes, 4);
+  if (depth) depth[x] = f.noDepth;
+  if (f.poly->saveZ) {
+    const size_t i = size_t(y) * size_t(f.width) + size_t(x);
+    f.poly->saveKind[i] = kind;
+    f.poly->saveZ[i] = 1.0f;
+  }
+}
+
 /// Everything about pixel (x, y) but the batched fast path: segments,
 /// host depth, narrowing, caps and every segment's traversal.
 template <class T, class Smp>
@@ -668,16 +683,16 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
   for (int x = x0; x < x1; ++x) {
     if (start && x >= sx0 && x < sx1 &&
         start->quickRuledOut(size_t(y) * size_t(f.width) + size_t(x))) {
-      PixelOut px;
-      Ray none;  // counted as a ray that met the box, with nothing on it
-      none.tEnter = none.tExit = 0.0;
-      px.ray = &none;
-      writePixel(f, rgba, depth, x, y, px, Composite(), st);
+      writeEmpty(f, rgba, depth, x, y, kMiss);  // met the box, nothing on it
       continue;
     }
     if (x < sx0 || x >= sx1) {  // misses the box: the host's depth, if any
+      if (!f.host) {
+        writeEmpty(f, rgba, depth, x, y, kNoBox);
+        continue;
+      }
       PixelOut px;
-      if (f.host) px.hostNdcZ = hostNdcZ(f, x, y);
+      px.hostNdcZ = hostNdcZ(f, x, y);
       writePixel(f, rgba, depth, x, y, px, Composite(), st);
       continue;
     }
@@ -687,17 +702,23 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
     }
     Ray& ray = batch[queued];
     if (!setupRay(f, x, y, ray)) {
-      writePixel(f, rgba, depth, x, y, PixelOut(), Composite(), st);
+      writeEmpty(f, rgba, depth, x, y, kNoBox);
       continue;
     }
-    if (f.poly->start || f.poly->parc) {
+    if (start) {  // one segment: the bounding surface's start directly
+      double t;
+      const bool live = start->startT(x, y, ray, t);
+      ray.tStart = std::max(ray.tEnter, t);
+      if (!live || !(ray.tStart < ray.tExit)) {  // ruled out
+        writeEmpty(f, rgba, depth, x, y, kMiss);
+        continue;
+      }
+    } else if (f.poly->parc) {
       Segments sg;
       sg.n = 1;
       sg.seg[0] = ray;
       if (!narrowSegments(f, x, y, sg) || !sg.live[0]) {  // ruled out
-        PixelOut px;
-        px.ray = &ray;
-        writePixel(f, rgba, depth, x, y, px, Composite(), st);
+        writeEmpty(f, rgba, depth, x, y, kMiss);
         continue;
       }
       ray = sg.seg[0];
