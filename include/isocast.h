@@ -593,7 +593,8 @@ ISC_API isc_status isc_renderer_set_background(isc_renderer *renderer,
  *        Changing the clip state makes the next ISC_METHOD_ISBS* frame a
  *        full frame.
  * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, planes NULL with
- *   count > 0, count too large, a non-finite or zero-normal plane; the
+ *   count > 0, count too large, a non-finite or zero-normal plane, or one
+ *   whose d is so large against (a, b, c) that it lies at infinity; the
  *   renderer keeps its planes). Since v0.3.
  */
 ISC_API isc_status isc_renderer_set_clip_planes(isc_renderer *renderer,
@@ -731,7 +732,9 @@ typedef struct isc_frame_buffers {
    *  ray ends at the host's opaque geometry there, and the depth output is
    *  the nearer of the two. Read only; rows host_depth_pitch bytes apart,
    *  in the order the flags give the outputs. Values in host_depth_mode's
-   *  convention under this frame's camera; a NaN is no geometry. */
+   *  convention under this frame's camera; a NaN is no geometry, and so is
+   *  an eye depth at or behind a perspective eye. Window z outside [0, 1]
+   *  is clamped to it. */
   const float *host_depth;
   /** Bytes between rows, >= 4*width (when host_depth is set). */
   size_t host_depth_pitch;

@@ -238,6 +238,8 @@ double hostNdcZ(const FrameT<T, Smp>& f, int x, int y) noexcept {
   const glm::dvec3 pn = glm::dvec3(en) / en.w, pf = glm::dvec3(ef) / ef.w;
   const double s = (-double(v) - pn.z) / (pf.z - pn.z);
   const glm::dvec4 c = f.projection * glm::dvec4(pn + s * (pf - pn), 1.0);
+  // Geometry at or behind a perspective eye hides nothing: none.
+  if (!(c.w > 0.0)) return std::numeric_limits<double>::quiet_NaN();
   return c.z / c.w;
 }
 
@@ -524,10 +526,13 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
     // The nearer of the two is the host's: its own value when the
     // conventions agree, else converted.
     const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
-    d = f.hostEye == f.depthEye
-            ? reinterpret_cast<const float*>(
-                  reinterpret_cast<const uint8_t*>(f.host) + row * f.hostPitch)[x]
-            : hostOutputDepth(f, x, y, px.hostNdcZ);
+    if (f.hostEye == f.depthEye) {
+      d = reinterpret_cast<const float*>(
+          reinterpret_cast<const uint8_t*>(f.host) + row * f.hostPitch)[x];
+      if (!f.depthEye) d = std::min(1.0f, std::max(0.0f, d));  // window z is in [0, 1]
+    } else {
+      d = hostOutputDepth(f, x, y, px.hostNdcZ);
+    }
   }
   if (hit) ++st.raysHit;
   if (rgba) {
@@ -617,7 +622,11 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
     }
     sg.n = kept;
   }
-  if (sg.n > 0 && !narrowSegments(f, x, y, sg)) sg.n = 0;
+  // Ruled out: nothing to search, but caps lie at segment starts whatever
+  // the polygon pass says (PARC's macrocells inside the solid are
+  // inactive, yet a clip through them shows a cap).
+  if (sg.n > 0 && !narrowSegments(f, x, y, sg))
+    for (int i = 0; i < sg.n; ++i) sg.live[i] = false;
   bool cast = false;
   for (int i = 0; i < sg.n; ++i) cast |= sg.live[i];
   if (cast) ++st.raysCast;

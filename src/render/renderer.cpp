@@ -213,10 +213,18 @@ void Renderer::setClipPlanes(const double* planes, uint32_t count) {
       if (!std::isfinite(q[c]))
         fail(ISC_ERROR_INVALID_ARGUMENT, "clip plane %u: component %d is not finite",
              i, c);
-    const double n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
-    if (!(n > 0.0) || !std::isfinite(n))
+    // Scaled by the largest component first, so that no square over- or
+    // underflows for finite planes (1e300 or 1e-200 components).
+    const double big = std::max({std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)});
+    if (!(big > 0.0))
       fail(ISC_ERROR_INVALID_ARGUMENT, "clip plane %u: (a, b, c) is zero", i);
-    next.push_back(q / n);  // unit normal: distances in world units
+    const glm::dvec4 u = q / big;
+    const double n = std::sqrt(u.x * u.x + u.y * u.y + u.z * u.z);
+    const glm::dvec4 unit = u / n;  // unit normal: distances in world units
+    if (!std::isfinite(unit.w))
+      fail(ISC_ERROR_INVALID_ARGUMENT,
+           "clip plane %u: d / |(a, b, c)| is not finite (the plane lies at infinity)", i);
+    next.push_back(unit);
   }
   mClipPlanes.swap(next);
   ++mClipVersion;

@@ -393,6 +393,50 @@ TEST(Clipping, BoxKeptInsideAndOutside) {
   EXPECT_NEAR(f.depth[centrePixel()], 86.0, 0.05);  // 0.6 voxel off the axis
 }
 
+TEST(Clipping, CapsInsideTheSolidWithEveryMethod) {
+  // All 200 but one voxel, isovalue 100, cut by the plane x = 8 (the part
+  // x <= 8 kept), seen from +x: every ray enters the solid at the plane,
+  // inside PARC's inactive macrocells (fuzz_capi_sequence found PARC
+  // dropping such caps).
+  std::vector<uint8_t> vox(16 * 16 * 16, 200);
+  vox[0] = 0;
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = ISC_VOXEL_UINT8;
+  d.data = vox.data();
+  d.dims[0] = d.dims[1] = d.dims[2] = 16;
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const isc_camera cam = lookAt({80, 7.5, 7.5}, {7.5, 7.5, 7.5}, {0, 0, 1}, 10, 1.0, 1, 200);
+  const double plane[4] = {-1, 0, 0, 8};
+  for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX, ISC_METHOD_PARC, ISC_METHOD_ISBS,
+                     ISC_METHOD_ISBS_FULL}) {
+    SCOPED_TRACE(methodName(method));
+    RendererPtr r(isc_renderer_create(8, 8));
+    ASSERT_TRUE(r);
+    ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+    ASSERT_EQ(setSurface(r.get(), 100.0), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_clip_planes(r.get(), plane, 1), ISC_OK);
+    for (int frame = 0; frame < 2; ++frame) {
+      const Frame f = renderFrame(r.get(), vol.get(), 8, 8);
+      ASSERT_EQ(f.status, ISC_OK) << f.message;
+      EXPECT_EQ(f.stats.rays_hit, 64u);
+      for (float z : f.depth) EXPECT_NEAR(z, 72.0, 1e-3);
+    }
+  }
+}
+
+TEST(Clipping, PlanesOfAnyFiniteScale) {
+  RendererPtr r(isc_renderer_create(8, 8));
+  ASSERT_TRUE(r);
+  const double planes[12] = {1e300, 1e300, 0, 0, 1e-200, 1e-200, 0, 0, 0.785, 0.933, -1e300, 58.3};
+  EXPECT_EQ(isc_renderer_set_clip_planes(r.get(), planes, 3), ISC_OK)
+      << isc_renderer_error_message(r.get());
+  const double far[4] = {1e-300, 0, 0, 1e300};  // d / |n| = 1e600: at infinity
+  EXPECT_EQ(isc_renderer_set_clip_planes(r.get(), far, 1), ISC_ERROR_INVALID_ARGUMENT);
+}
+
 TEST(Clipping, BadClipStateIsRefusedAndKeepsTheOld) {
   RendererPtr r(isc_renderer_create(8, 8));
   ASSERT_TRUE(r);
@@ -513,6 +557,29 @@ TEST(HostDepth, EndsRaysAndGivesTheNearerDepth) {
   f = renderFrameWithHost(r.get(), vol.get(), kW, kH, std::vector<float>(pixels, NAN),
                           ISC_DEPTH_EYE);
   EXPECT_TRUE(sameBits(f, plain));
+}
+
+TEST(HostDepth, ValuesWithoutMeaningAreDocumented) {
+  // Window z past [0, 1] is clamped; an eye depth at or behind a
+  // perspective eye is no geometry (found by fuzz_capi_sequence).
+  AnalyticVolume v = radial(32);
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol);
+  RendererPtr r = makeR(frontCamera(), ISC_INTERSECT_LINEAR);
+  ASSERT_EQ(setSurface(r.get(), -9.0), ISC_OK);
+  const size_t pixels = size_t(kW) * kH;
+  const Frame plainZ = renderFrame(r.get(), vol.get(), kW, kH, ISC_DEPTH_WINDOW_Z);
+  const Frame past = renderFrameWithHost(r.get(), vol.get(), kW, kH,
+                                         std::vector<float>(pixels, 1.5f), ISC_DEPTH_WINDOW_Z,
+                                         ISC_DEPTH_WINDOW_Z);
+  EXPECT_TRUE(sameBits(past, plainZ)) << "1.5 is past the far plane: no geometry, output 1";
+  const Frame plain = renderFrame(r.get(), vol.get(), kW, kH);
+  for (float behind : {-15.0f, 0.0f}) {
+    SCOPED_TRACE(behind);
+    const Frame f = renderFrameWithHost(r.get(), vol.get(), kW, kH,
+                                        std::vector<float>(pixels, behind), ISC_DEPTH_EYE);
+    EXPECT_TRUE(sameBits(f, plain));
+  }
 }
 
 TEST(HostDepth, BoundingSurfaceStaysConservativeWhenTheHostMoves) {
