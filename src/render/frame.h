@@ -266,9 +266,10 @@ float hostOutputDepth(const FrameT<T, Smp>& f, int x, int y, double nz) noexcept
   const double nx = (x + 0.5) * 2.0 / f.width - 1.0;
   const double ny = (y + 0.5) * 2.0 / f.height - 1.0;
   const glm::dvec4 e = f.invProjection * glm::dvec4(nx, ny, std::max(nz, -1.0), 1.0);
-  // A projection may send the point to infinity (e.w = 0): as far as it goes.
+  // A projection may send the point to infinity (e.w = 0, either sign):
+  // as far as it goes.
   const double d = -e.z / e.w;
-  return d == d ? float(d) : std::numeric_limits<float>::infinity();
+  return std::isfinite(d) ? float(d) : std::numeric_limits<float>::infinity();
 }
 
 /// Front-to-back compositing of one pixel's surfaces.
