@@ -329,6 +329,25 @@ inline bool orbitCamera(const isc_volume_desc &d, const Orbit &o, double aspect,
   return isc_camera_look_at(cam, eye, c, up, fov, aspect, zn, zf) == ISC_OK;
 }
 
+/** A camera from isc_camera_* projects with perspective (w from z). */
+inline bool isPerspective(const isc_camera &cam) {
+  return cam.projection[11] != 0.0;
+}
+
+/** The near and far eye depths of a camera built by isc_camera_* (0 and
+ *  10 when its projection is not one). */
+inline void nearFar(const isc_camera &cam, double *zn, double *zf) {
+  const double a = cam.projection[10], b = cam.projection[14];
+  if (isPerspective(cam)) {
+    *zn = b / (a - 1.0);
+    *zf = b / (a + 1.0);
+  } else {
+    *zn = (b + 1.0) / a;
+    *zf = (b - 1.0) / a;
+  }
+  if (!(std::isfinite(*zn) && std::isfinite(*zf) && *zn < *zf)) *zn = 0.0, *zf = 10.0;
+}
+
 inline Orbit makeOrbit(Data &in) {
   Orbit o;
   // Axis-aligned views are common (rays exactly along the axes).

@@ -3,7 +3,10 @@
 
 capi_sequence and traverse_diff read structured values from the front of
 the input (fuzz/fuzz_data.h), so seeds are bytes from a fixed-seed PRNG of
-a few lengths: each is a valid program. file_readers seeds are real small
+a few lengths: each is a valid program. The seed-v3-* ones of
+capi_sequence begin with its v0.3 marker "v3" (several isosurfaces,
+clipping, host depth, picks); traverse_diff reads its v0.3 state from the
+bytes after the older ones, which the longer seeds have. file_readers seeds are real small
 files behind their selector byte (fuzz_file_readers.cpp): a raw and a
 gzip volume, gzip in memory, PNGs of several colour types, PFMs, type
 names, round trips; plus truncated and corrupted copies.
@@ -55,6 +58,12 @@ def main():
             for _ in range(4):
                 write(target, "seed-%02d" % n, bytes(rng.randrange(256) for _ in range(length)))
                 n += 1
+
+    # v0.3 programs (their own generator, so the seeds above stay as they are).
+    v3 = random.Random(20261214)
+    for n, length in enumerate((64, 160, 300, 500, 700, 1000, 1400, 2000)):
+        write("capi_sequence", "seed-v3-%02d" % n,
+              b"v3" + bytes(v3.randrange(256) for _ in range(length)))
 
     t = "file_readers"
     vol = bytes(rng.randrange(256) for _ in range(4 * 3 * 2))
