@@ -28,7 +28,21 @@
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
  *     same hit mask, except on rays the reference measures as grazing the
  *     surface within kGrazeEps, and rays that enter the box inside the
- *     solid (the same rules as tests/analytic/analytic_util.h).
+ *     solid (the same rules as tests/analytic/analytic_util.h). With
+ *     several surfaces the depth is that of the first crossing of any
+ *     surface of non-zero opacity (the header's depth output), so the
+ *     reference traces each such surface and takes the nearest; rays that
+ *     start inside one of them or graze one are excused. Not with clipping
+ *     or a host depth: the reference has neither.
+ *
+ * The state all three compare (read after everything older inputs hold,
+ * so that zeros, and the regress-* inputs, mean one opaque surface, no
+ * clipping and no host depth): 1 to 4 surfaces of distinct values (given
+ * unsorted, some of opacity 0 or partial), the opacity threshold, up to 3
+ * clip planes and a clip box (inside or outside, aligned or rotated) with
+ * caps on or off and their grey map, and a host depth buffer (eye depth
+ * or window z across the view, NaN holes, +inf). Every frame is also held
+ * to the host depth: no output depth behind it (kHostDepthRel).
  */
 #include <algorithm>
 #include <cmath>
@@ -55,13 +69,58 @@ constexpr double kExactDepthTol = 1e-3;  // voxels along the ray
 // 5-minute run found one at 3e-3 where the cubic dips across and the
 // reference sees no sign change).
 constexpr double kGrazeEps = 1e-2;
+// An output eye depth against the host's depth where the ray ends: the
+// same point reached by two ways, rounded to float (a few ulps).
+constexpr double kHostDepthRel = 1e-6;
+constexpr int kMaxSurfaces = 4;
+// One colour per surface: a method that shows another surface differs.
+const float kColors[kMaxSurfaces][3] = {
+    {0.9f, 0.8f, 0.7f}, {0.2f, 0.6f, 0.9f}, {0.9f, 0.3f, 0.2f}, {0.4f, 0.9f, 0.3f}};
 
 struct Image {
   std::vector<uint8_t> rgba;
   std::vector<float> depth;
 };
 
-Image render(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h) {
+/** A host depth buffer (rows top-down, pitch 4 * width); empty: none. */
+struct HostDepth {
+  std::vector<float> values;
+  int32_t mode = ISC_DEPTH_EYE;
+};
+
+/** What the comparisons share beyond the first isovalue (v0.3 state). */
+struct Extras {
+  std::vector<isc_isosurface> surfaces;  // as given (distinct values)
+  float threshold = 0.95f;
+  std::vector<double> planes;  // 4 per plane
+  isc_clip_box box;
+  int32_t cap = 1;
+  float capLevel = 0.0f, capWidth = 0.0f;
+  HostDepth host;
+  bool clipping() const { return !planes.empty() || box.mode != ISC_CLIP_BOX_OFF; }
+};
+
+/** Sets the shared state on a renderer (every call must succeed). */
+void applyExtras(isc_renderer *r, const Extras &x) {
+  ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(r, x.surfaces.data(),
+                                              uint32_t(x.surfaces.size())) == ISC_OK,
+                 "isosurfaces");
+  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_OPACITY_THRESHOLD, x.threshold) ==
+                     ISC_OK,
+                 "opacity threshold");
+  ISC_FUZZ_CHECK(isc_renderer_set_clip_planes(r, x.planes.empty() ? nullptr : x.planes.data(),
+                                              uint32_t(x.planes.size() / 4)) == ISC_OK,
+                 "clip planes");
+  ISC_FUZZ_CHECK(isc_renderer_set_clip_box(r, &x.box) == ISC_OK, "clip box");
+  ISC_FUZZ_CHECK(isc_renderer_set_int(r, ISC_PARAM_CAP, x.cap) == ISC_OK, "cap");
+  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_CAP_LEVEL, x.capLevel) == ISC_OK,
+                 "cap level");
+  ISC_FUZZ_CHECK(isc_renderer_set_float(r, ISC_PARAM_CAP_WIDTH, x.capWidth) == ISC_OK,
+                 "cap width");
+}
+
+Image render(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h,
+             const HostDepth &host) {
   Image im;
   im.rgba.assign(size_t(w) * h * 4, 0);
   im.depth.assign(size_t(w) * h, 0.0f);
@@ -72,6 +131,11 @@ Image render(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t h) {
   fb.depth = im.depth.data();
   fb.depth_pitch = size_t(w) * 4;
   fb.depth_mode = ISC_DEPTH_EYE;
+  if (!host.values.empty()) {
+    fb.host_depth = host.values.data();
+    fb.host_depth_pitch = size_t(w) * 4;
+    fb.host_depth_mode = host.mode;
+  }
   const isc_status st = isc_renderer_render(r, vol, &fb, nullptr);
   if (st != ISC_OK) fail("render failed:", isc_renderer_error_message(r));
   return im;
@@ -232,8 +296,8 @@ void setCommon(isc_renderer *r, int method, int mode, float step, int secant,
 }
 
 void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
-                           float iso, const Image &lib, uint32_t w,
-                           uint32_t h) {
+                           const std::vector<isc_isosurface> &surfaces,
+                           const Image &lib, uint32_t w, uint32_t h) {
   const isc_volume_desc &d = fv.desc;
   // An axis of one voxel makes the box flat: only rays lying exactly in
   // its plane meet it, and whether they do is rounding (not compared).
@@ -249,33 +313,34 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
         if (!std::isfinite(v)) return;  // the reference assumes finite voxels
         rv.values[n++] = v;
       }
-  isct::Mat4 m = isct::Mat4::identity();
-  if (d.flags & ISC_VOLUME_MATRIX) {
-    m = isct::Mat4::fromArray(d.index_to_world);
-  } else {
-    for (int a = 0; a < 3; ++a) {
-      m(a, a) = d.spacing[a];
-      m(a, 3) = d.origin[a];
-    }
-  }
-  rv.index_to_world = m;
-  // The reference works in stored units, as the library does.
-  const double isoStored =
-      (double(iso) - d.rescale_intercept) / d.rescale_slope;
+  rv.index_to_world = indexToWorld(d);
+  // The reference works in stored units, as the library does. Surfaces of
+  // opacity 0 are crossed but never shown: only the others set the depth.
+  std::vector<double> isoStored;
+  for (const isc_isosurface &s : surfaces)
+    if (s.rgba[3] > 0.0f)
+      isoStored.push_back((double(s.value) - d.rescale_intercept) / d.rescale_slope);
   isct::ReferenceTracer tracer(rv);
   isct::RefCamera rc;
   rc.view = isct::Mat4::fromArray(cam.view);
   rc.proj = isct::Mat4::fromArray(cam.projection);
   rc.width = int(w);
   rc.height = int(h);
-  // At most ~128 pixels (a regular subset): the reference is slow.
-  const uint32_t stride = uint32_t(std::ceil(std::sqrt(double(w) * h / 128.0)));
+  // At most ~128 traces (a regular subset of pixels): the reference is slow.
+  const double budget = 128.0 / double(std::max<size_t>(1, isoStored.size()));
+  const uint32_t stride = uint32_t(std::ceil(std::sqrt(double(w) * h / budget)));
   for (uint32_t row = 0; row < h; row += stride)
     for (uint32_t x = 0; x < w; x += stride) {
       const isct::RefRay ray = tracer.pixelRay(rc, int(x), int(row));
-      const isct::RefHit ref = tracer.trace(rc, ray, isoStored);
-      if (ref.box_hit && ref.starts_inside) continue;
-      if (ref.clearance < kGrazeEps) continue;
+      isct::RefHit ref;  // the nearest crossing of a shown surface
+      bool excused = false;
+      for (const double iso : isoStored) {
+        const isct::RefHit hit = tracer.trace(rc, ray, iso);
+        excused = excused || (hit.box_hit && hit.starts_inside) ||
+                  hit.clearance < kGrazeEps;
+        if (hit.hit && (!ref.hit || hit.t < ref.t)) ref = hit;
+      }
+      if (excused) continue;
       const float dl = lib.depth[size_t(row) * w + x];
       const bool hit = std::isfinite(dl);
       char detail[256];
@@ -296,9 +361,189 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
     }
 }
 
+/** The host's eye depth at pixel i (NaN: no geometry; +inf: none before
+ *  the far plane): window z converted under the camera. */
+double hostEyeDepth(const isc_camera &cam, const HostDepth &host, size_t i) {
+  const float v = host.values[i];
+  if (host.mode == ISC_DEPTH_EYE || !(v == v)) return v;
+  if (!(v < 1.0f)) return HUGE_VAL;
+  const double ndc = 2.0 * v - 1.0, a = cam.projection[10], b = cam.projection[14];
+  return isPerspective(cam) ? b / (ndc + a) : (b - ndc) / a;
+}
+
+/** Rays end at the host's geometry: no depth output lies behind it. */
+void checkAgainstHost(const Image &im, const HostDepth &host, const isc_camera &cam,
+                      uint32_t w, const char *what) {
+  if (host.values.empty()) return;
+  for (size_t i = 0; i < im.depth.size(); ++i) {
+    const double e = hostEyeDepth(cam, host, i);
+    if (!std::isfinite(e)) continue;
+    if (!(im.depth[i] <= e + kHostDepthRel * std::fabs(e))) {
+      std::fprintf(stderr, "%s: pixel (%d,%d): depth %.9g, host %.9g (mode %d, eye %.9g)\n",
+                   what, int(i % w), int(i / w), double(im.depth[i]),
+                   double(host.values[i]), host.mode, e);
+      fail("a depth behind the host's depth:", what);
+    }
+  }
+}
+
+/** An isovalue in the volume's range: a stored value, an end, or any. */
+float pickIsovalue(Data &in, double lo, double hi) {
+  double v;
+  switch (in.range(0, 3)) {
+    case 0:
+      v = std::round(in.unit(lo, hi));
+      break;  // a stored value, often
+    case 1:
+      v = in.flag() ? lo : hi;
+      break;
+    default:
+      v = in.unit(lo, hi);
+      break;
+  }
+  // Rescaled ranges of float volumes may exceed float: clamp to finite.
+  const double fmax = std::numeric_limits<float>::max();
+  return float(std::max(-fmax, std::min(fmax, v)));
+}
+
+/** A world point of the volume's box at fractions u of its extent. */
+void boxPoint(const isc_volume_desc &d, const double u[3], double p[3]) {
+  double lo[3], hi[3];
+  worldBox(d, lo, hi);
+  for (int a = 0; a < 3; ++a) p[a] = lo[a] + u[a] * (hi[a] - lo[a]);
+}
+
+/** Surfaces, threshold, clipping, caps and host depth from the input;
+ *  zeros give one opaque surface at iso and nothing else. */
+Extras makeExtras(Data &in, const FuzzVolume &fv, const isc_camera &cam, float iso,
+                  double lo, double hi, int mode, uint32_t w, uint32_t h) {
+  Extras x;
+  isc_clip_box_init(&x.box);
+  const isc_volume_desc &d = fv.desc;
+  auto alpha = [&] {
+    switch (in.range(0, 3)) {
+      case 1:
+        return 0.0f;  // crossed, never shown
+      case 2:
+        return float(in.unit(0.05, 1));
+      default:
+        return 1.0f;
+    }
+  };
+  auto stored = [&](float v) { return (double(v) - d.rescale_intercept) / d.rescale_slope; };
+  const int more = int(in.range(0, kMaxSurfaces - 1));
+  x.surfaces.push_back({iso, {kColors[0][0], kColors[0][1], kColors[0][2], alpha()}});
+  for (int k = 1; k <= more; ++k) {
+    float v = pickIsovalue(in, lo, hi);
+    // As for the first (the KNOWN ISSUE below): clear of stored values.
+    if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES"))
+      v = awayFromStoredValues(fv, v);
+    const float a = alpha();
+    // Distinct values, also once rounded to stored floats: equal ones are
+    // one surface, which capi_sequence covers; here the reference needs
+    // each surface to be there.
+    bool distinct = true;
+    for (const isc_isosurface &s : x.surfaces)
+      distinct = distinct && !(std::fabs(stored(v) - stored(s.value)) <=
+                               1e-4 * std::max(1.0, std::fabs(stored(s.value))));
+    if (distinct)
+      x.surfaces.push_back({v, {kColors[k][0], kColors[k][1], kColors[k][2], a}});
+  }
+  // Given unsorted: the renderer sorts them.
+  std::rotate(x.surfaces.begin(),
+              x.surfaces.begin() + in.range(0, int64_t(x.surfaces.size()) - 1),
+              x.surfaces.end());
+  switch (in.range(0, 3)) {
+    case 1:
+      x.threshold = 0.0f;  // the first visible surface only
+      break;
+    case 2:
+      x.threshold = 1.0f;
+      break;
+    case 3:
+      x.threshold = float(in.unit(0, 1));
+      break;
+  }
+  const int planes = int(in.range(0, 3));
+  for (int i = 0; i < planes; ++i) {
+    double n[3] = {in.unit(-1, 1), in.unit(-1, 1), in.unit(-1, 1)};
+    if (in.range(0, 3) == 0) {  // along an axis: rays parallel to it
+      const int64_t a = in.range(0, 2);
+      n[0] = n[1] = n[2] = 0.0;
+      n[a] = in.flag() ? 1.0 : -1.0;
+    }
+    if (!(std::fabs(n[0]) + std::fabs(n[1]) + std::fabs(n[2]) > 1e-3)) n[0] = 1.0;
+    const double u[3] = {in.unit(-0.1, 1.1), in.unit(-0.1, 1.1), in.unit(-0.1, 1.1)};
+    double p[3];
+    boxPoint(d, u, p);
+    x.planes.insert(x.planes.end(),
+                    {n[0], n[1], n[2], -(n[0] * p[0] + n[1] * p[1] + n[2] * p[2])});
+  }
+  x.box.mode = int32_t(in.range(0, 2));
+  if (x.box.mode != ISC_CLIP_BOX_OFF) {
+    double wlo[3], whi[3], radius = 0.0;
+    worldBox(d, wlo, whi);
+    for (int a = 0; a < 3; ++a) radius = std::max(radius, 0.5 * (whi[a] - wlo[a]));
+    const double u[3] = {in.unit(0, 1), in.unit(0, 1), in.unit(0, 1)};
+    double c[3];
+    boxPoint(d, u, c);
+    for (int a = 0; a < 3; ++a) {
+      x.box.hi[a] = std::max(1e-3, radius * in.unit(0.05, 1.0));
+      x.box.lo[a] = -x.box.hi[a];
+    }
+    // box_to_world = translate(c) * rotate(axis, angle); aligned with the
+    // world axes half of the time (faces along the rays of axis views).
+    double axis[3] = {in.unit(-1, 1), in.unit(-1, 1), in.unit(-1, 1)};
+    const double len = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+    const double angle = in.flag() && len > 1e-3 ? in.unit(-M_PI, M_PI) : 0.0;
+    if (len > 1e-3)
+      for (double &v : axis) v /= len;
+    const double co = std::cos(angle), si = std::sin(angle), t = 1 - co;
+    const double r[3][3] = {
+        {t * axis[0] * axis[0] + co, t * axis[0] * axis[1] - si * axis[2],
+         t * axis[0] * axis[2] + si * axis[1]},
+        {t * axis[0] * axis[1] + si * axis[2], t * axis[1] * axis[1] + co,
+         t * axis[1] * axis[2] - si * axis[0]},
+        {t * axis[0] * axis[2] - si * axis[1], t * axis[1] * axis[2] + si * axis[0],
+         t * axis[2] * axis[2] + co}};
+    for (int col = 0; col < 3; ++col)
+      for (int row = 0; row < 3; ++row)
+        x.box.box_to_world[4 * col + row] = angle == 0.0 ? double(col == row) : r[row][col];
+    for (int row = 0; row < 3; ++row) x.box.box_to_world[12 + row] = c[row];
+  }
+  if (in.range(0, 3) == 1) x.cap = 0;
+  if (in.range(0, 3) == 1) {
+    const double span = std::min(1e30, hi - lo);
+    x.capLevel = float(std::max(-1e30, std::min(1e30, in.unit(lo, hi))));
+    x.capWidth = float(in.unit(0, span));
+  }
+  const int host = int(in.range(0, 3));
+  if (host != 0) {
+    x.host.mode = host == 2 ? ISC_DEPTH_WINDOW_Z : ISC_DEPTH_EYE;
+    double zn = 0.0, zf = 1.0;
+    if (x.host.mode == ISC_DEPTH_EYE) nearFar(cam, &zn, &zf);
+    const double a = in.unit(-0.2, 1.2), bx = in.unit(-1, 1), by = in.unit(-1, 1);
+    const int holes = int(in.range(0, 64));
+    const uint32_t seed = in.u32();
+    x.host.values.resize(size_t(w) * h);
+    for (uint32_t y = 0; y < h; ++y)
+      for (uint32_t xx = 0; xx < w; ++xx) {
+        const uint32_t hash = (xx * 73856093u) ^ (y * 19349663u) ^ seed;
+        double f = a + bx * xx / w + by * y / h;
+        if (host == 3) f += ((hash >> 8) & 255) / 255.0 - 0.5;  // noise
+        f = std::max(0.0, std::min(1.0, f));
+        float v = float(zn + (zf - zn) * f);
+        if (int(hash & 255) < holes) v = NAN;  // no geometry there
+        else if ((hash & 255) == 255 && x.host.mode == ISC_DEPTH_EYE) v = HUGE_VALF;
+        x.host.values[size_t(y) * w + xx] = v;
+      }
+  }
+  return x;
+}
+
 /** ISC_FUZZ_VERBOSE=1: the case in words, to turn a finding into a test. */
 void describe(const FuzzVolume &fv, uint32_t w, uint32_t h, const Orbit &o,
-              float iso, int mode, float step, int secant, int node,
+              const Extras &x, int mode, float step, int secant, int node,
               float beta) {
   const isc_volume_desc &d = fv.desc;
   std::fprintf(stderr,
@@ -328,10 +573,29 @@ void describe(const FuzzVolume &fv, uint32_t w, uint32_t h, const Orbit &o,
       stderr,
       "\n  viewport %ux%u orbit az %.9g el %.9g dist %.9g fovy %.9g ortho %d "
       "near %.9g "
-      "far %.9g\n  iso %.9g mode %d step %.9g secant %d node %d beta %.9g\n",
+      "far %.9g\n  mode %d step %.9g secant %d node %d beta %.9g\n",
       w, h, o.azimuth, o.elevation, o.distance, o.fovy, int(o.ortho),
-      o.nearFactor, o.farFactor, double(iso), mode, double(step), secant, node,
+      o.nearFactor, o.farFactor, mode, double(step), secant, node,
       double(beta));
+  for (const isc_isosurface &s : x.surfaces)
+    std::fprintf(stderr, "  iso %.9g opacity %.9g\n", double(s.value), double(s.rgba[3]));
+  std::fprintf(stderr, "  opacity threshold %.9g cap %d level %.9g width %.9g\n",
+               double(x.threshold), x.cap, double(x.capLevel), double(x.capWidth));
+  for (size_t i = 0; i < x.planes.size(); i += 4)
+    std::fprintf(stderr, "  clip plane %.17g %.17g %.17g %.17g\n", x.planes[i],
+                 x.planes[i + 1], x.planes[i + 2], x.planes[i + 3]);
+  if (x.box.mode != ISC_CLIP_BOX_OFF) {
+    std::fprintf(stderr, "  clip box mode %d lo %.17g %.17g %.17g hi %.17g %.17g %.17g\n  box_to_world",
+                 x.box.mode, x.box.lo[0], x.box.lo[1], x.box.lo[2], x.box.hi[0],
+                 x.box.hi[1], x.box.hi[2]);
+    for (double m : x.box.box_to_world) std::fprintf(stderr, " %.17g", m);
+    std::fprintf(stderr, "\n");
+  }
+  if (!x.host.values.empty()) {
+    std::fprintf(stderr, "  host depth (mode %d, rows top-down):", x.host.mode);
+    for (float v : x.host.values) std::fprintf(stderr, " %.9g", double(v));
+    std::fprintf(stderr, "\n");
+  }
 }
 
 }  // namespace
@@ -351,21 +615,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   }
   double lo, hi;
   isc_volume_value_range(vol, &lo, &hi);
-  double isoD;
-  switch (in.range(0, 3)) {
-    case 0:
-      isoD = std::round(in.unit(lo, hi));
-      break;  // a stored value, often
-    case 1:
-      isoD = in.flag() ? lo : hi;
-      break;
-    default:
-      isoD = in.unit(lo, hi);
-      break;
-  }
-  // Rescaled ranges of float volumes may exceed float: clamp to finite.
-  const double fmax = std::numeric_limits<float>::max();
-  float iso = float(std::max(-fmax, std::min(fmax, isoD)));
+  float iso = pickIsovalue(in, lo, hi);
   const int mode = int(in.range(0, 3));
   // KNOWN ISSUE (fuzz/crashes/README.md, "exact-touch-at-isovalue-
   // rescaled"): the library compares in float the isovalue the reference
@@ -381,41 +631,44 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   const int secant = int(in.range(1, 16));
   const int node = int(in.range(2, 16));
   const float beta = in.flag() ? 0.0f : float(in.unit(0.5, 8));
+  const double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
+  const Extras x = makeExtras(in, fv, cam, iso, lo, hi, mode, w, h);
 
   if (std::getenv("ISC_FUZZ_VERBOSE"))
-    describe(fv, w, h, orbit, iso, mode, step, secant, node, beta);
+    describe(fv, w, h, orbit, x, mode, step, secant, node, beta);
   isc_renderer *r = isc_renderer_create(w, h);
   ISC_FUZZ_CHECK(r, "renderer");
-  isc_isosurface surf = {iso, {0.9f, 0.8f, 0.7f, 1.0f}};
-  ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(r, &surf, 1) == ISC_OK,
-                 "isosurface");
+  applyExtras(r, x);
   ISC_FUZZ_CHECK(isc_renderer_set_camera(r, &cam) == ISC_OK, "camera");
 
   // 1. minmax == brute.
   setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
-  const Image minmax = render(r, vol, w, h);
+  const Image minmax = render(r, vol, w, h, x.host);
+  checkAgainstHost(minmax, x.host, cam, w, "minmax");
   setCommon(r, ISC_METHOD_BRUTE, mode, step, secant, node, beta);
-  const Image brute = render(r, vol, w, h);
+  const Image brute = render(r, vol, w, h, x.host);
+  checkAgainstHost(brute, x.host, cam, w, "brute");
   int first;
   // Float volumes whose voxel differences overflow a float (range of 1e38
   // or more, infinities): a sample's lerp a + f (b - a) can be infinite
   // outside its corners' range, so range-based skipping and bounds and the
   // sampled field disagree, differently in Debug and Release builds.
   // Skipping and the accelerated methods are not compared there
-  // (docs/reliability.md); the other checks still run.
-  const bool overflowingRange = !(std::fabs(hi - lo) < 1e38);
+  // (docs/reliability.md); the other checks still run. The differences
+  // are those of stored values (a rescale slope below 1 hides them).
+  const bool overflowingRange =
+      !(std::fabs(hi - lo) / fv.desc.rescale_slope < 1e38);
   if (!overflowingRange && differingPixels(minmax, brute, &first) != 0) {
     reportDiff("minmax vs brute", minmax, brute, first, w);
     fail("minmax and brute differ");
   }
 
   // 3. exact vs the reference.
-  if (mode == ISC_INTERSECT_EXACT)
-    exactAgainstReference(fv, cam, iso, minmax, w, h);
+  if (mode == ISC_INTERSECT_EXACT && !x.clipping() && x.host.values.empty())
+    exactAgainstReference(fv, cam, x.surfaces, minmax, w, h);
 
   // 2. accelerated methods on a turntable, when this build has them (not
   // on overflowing ranges, above).
-  const double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
   for (int method : {ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
     if (overflowingRange) break;
     isc_renderer *acc = isc_renderer_create(w, h);
@@ -428,15 +681,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     ISC_FUZZ_CHECK(st == ISC_OK, "set method");
     setCommon(acc, method, mode, step, secant, node, beta);
     setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
-    ISC_FUZZ_CHECK(isc_renderer_set_isosurfaces(acc, &surf, 1) == ISC_OK,
-                   "isosurface");
+    applyExtras(acc, x);
     Orbit o = orbit;
     for (int frame = 0; frame < 4; ++frame) {
       isc_camera c;
       if (!orbitCamera(fv.desc, o, double(w) / h, &c)) break;
       ISC_FUZZ_CHECK(isc_renderer_set_camera(acc, &c) == ISC_OK, "camera");
       ISC_FUZZ_CHECK(isc_renderer_set_camera(r, &c) == ISC_OK, "camera");
-      const Image a = render(acc, vol, w, h), b = render(r, vol, w, h);
+      const Image a = render(acc, vol, w, h, x.host), b = render(r, vol, w, h, x.host);
+      char name[48];
+      std::snprintf(name, sizeof name, "method %d, turntable frame %d", method, frame);
+      checkAgainstHost(a, x.host, c, w, name);
+      checkAgainstHost(b, x.host, c, w, "minmax, turntable");
       if (method != ISC_METHOD_PARC) {
         int violation;
         const int late = bsurfLatePixels(a, b, &violation, &first);
