@@ -223,6 +223,13 @@ void opCamera(Data &in, State &s, int kind) {
   }
   note("set_camera %s: %s", kind == 1 ? "helper" : "raw matrices",
        isc_status_string(st));
+  if (st == ISC_OK && verbose()) {
+    std::fprintf(stderr, "  view");
+    for (double v : cam.view) std::fprintf(stderr, " %.17g", v);
+    std::fprintf(stderr, "\n  projection");
+    for (double v : cam.projection) std::fprintf(stderr, " %.17g", v);
+    std::fprintf(stderr, "\n");
+  }
 }
 
 /** What a pick reports at a few pixels: for state without a getter, a
