@@ -395,6 +395,9 @@ void opSetInt(Data &in, State &s, size_t tableSize) {
   double lo = 0, hi = 0;
   int isFloat = 0;
   const bool known = isc_param_bounds(p, &lo, &hi, nullptr, &isFloat) == ISC_OK;
+  // A float parameter's bounds (up to 1e30) as int32 ones.
+  lo = std::max(lo, double(INT32_MIN));
+  hi = std::min(hi, double(INT32_MAX));
   int32_t v = in.range(0, 7) ? int32_t(in.range(int64_t(lo), int64_t(hi)))
                              : int32_t(in.u32());
   // Thread counts above 2 only cost time on a 2-core machine.
