@@ -65,9 +65,11 @@ constexpr int kOpsV02 = 12, kOpsV03 = 17;
 constexpr uint32_t kPickGrid = 8;
 /** A pick's depth (double) against the frame's eye depth (float): the
  *  float's rounding (2^-24 relative; 1e-6 leaves room for a few ulps) and
- *  the double arithmetic of the two ways to the same point, bounded by
- *  1e-9 of the magnitude of the terms summed for z_eye (far above its
- *  1e-16 rounding, far below any real difference of surface). */
+ *  the double arithmetic of the two ways to the same point (the frame
+ *  multiplies view and index_to_world first, the pick the world point),
+ *  bounded by 1e-9 of the largest terms either may sum for z_eye over the
+ *  box (zEyeTerms; far above their 1e-16 rounding, far below any real
+ *  difference of surface with sane matrices). */
 constexpr double kPickDepthRel = 1e-6, kPickDepthTermRel = 1e-9;
 /** An output depth against the host's depth it must not pass: float
  *  rounding of the same point reached by two ways (a few ulps). */
@@ -868,6 +870,24 @@ void makeHostDepth(Data &in, const State &s, HostDepth &hd) {
     }
 }
 
+/** The largest sum of magnitudes z_eye = view row 2 . (index_to_world p)
+ *  may add up over the volume's box, either way it is associated. */
+double zEyeTerms(const State &s) {
+  const isc_volume_desc &d = s.fv->desc;
+  const bool matrix = (d.flags & ISC_VOLUME_MATRIX) != 0;
+  const double *v = s.camera.view;
+  double terms = std::fabs(v[14]);
+  for (int r = 0; r < 3; ++r) {  // world coordinate r: sum_c |M[r][c] p_c| + |t_r|
+    double world = matrix ? std::fabs(d.index_to_world[12 + r]) : std::fabs(d.origin[r]);
+    for (int c = 0; c < 3; ++c) {
+      const double m = matrix ? d.index_to_world[4 * c + r] : (c == r ? d.spacing[r] : 0.0);
+      world += std::fabs(m) * double(d.dims[c] - 1);
+    }
+    terms += (s.cameraKnown ? std::fabs(v[4 * r + 2]) : 1.0) * world;
+  }
+  return terms;
+}
+
 /** After a successful render of a method that shows what minmax shows,
  *  with eye depth out: a pick at each pixel of a grid must agree with the
  *  frame. A miss: the frame shows no surface (+inf, or the host's own eye
@@ -894,12 +914,7 @@ void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
       bool ok;
       double tol = 0.0;
       if (p.hit) {
-        const double *v = s.camera.view;
-        double terms = std::fabs(v[14]);
-        for (int a = 0; a < 3; ++a)
-          terms += s.cameraKnown ? std::fabs(v[4 * a + 2] * p.position[a])
-                                 : std::fabs(p.position[a]);
-        tol = kPickDepthRel * std::fabs(d) + kPickDepthTermRel * terms;
+        tol = kPickDepthRel * std::fabs(d) + kPickDepthTermRel * zEyeTerms(s);
         ok = std::isfinite(d) &&
              (std::fabs(p.depth) <= std::numeric_limits<float>::max()
                   ? std::fabs(p.depth - double(d)) <= tol
