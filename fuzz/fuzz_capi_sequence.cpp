@@ -24,7 +24,8 @@
  *
  * Checked on every call: the status is one the header documents for it
  * (exactly the one it promises for isosurfaces, clip planes, clip boxes,
- * host depth and picks), a failure leaves a non-empty message, a failed
+ * host depth and picks; either for a box whose invertibility is a matter
+ * of rounding), a failure leaves a non-empty message, a failed
  * setter keeps the old value (read back, or for state without a getter
  * by picks before and after), a failed render writes nothing and changes
  * no pick, a successful one writes only inside the rows (pitch padding and
@@ -36,7 +37,7 @@
  * values), a cap only under clipping with caps on, finite position and
  * unit normal (facing the eye), and after a render that shows what minmax
  * shows (minmax; brute and parc unless the value range overflows) every
- * pick of a pixel grid agrees with the frame's eye depth (checkPickAgainstFrame).
+ * pick of a pixel grid agrees with the frame (checkPicksAgainstFrame).
  */
 #include <cmath>
 #include <cstdarg>
@@ -60,7 +61,7 @@ constexpr size_t kGuardBytes = 64;
 /** The first bytes of a v0.3 program (no committed older input starts so). */
 constexpr uint8_t kV03Marker[2] = {'v', '3'};
 constexpr int kOpsV02 = 12, kOpsV03 = 17;
-/** Pixels per side of the grid checkPickAgainstFrame picks (all pixels of
+/** Pixels per side of the grid checkPicksAgainstFrame picks (all pixels of
  *  views up to this size squared). */
 constexpr uint32_t kPickGrid = 8;
 /** A pick's depth (double) against the frame's eye depth (float): the
