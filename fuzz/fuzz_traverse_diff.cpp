@@ -154,8 +154,9 @@ int differingPixels(const Image &a, const Image &b, int *first) {
 }
 
 /// isbs against minmax: pixels where isbs shows a later surface or none
-/// (allowed, counted), and the first where it shows an earlier one or one
-/// minmax does not (a violation), else -1.
+/// (allowed, counted), and the first where it shows an earlier one, one
+/// minmax does not, or where neither shows one but their outputs differ
+/// (a violation), else -1.
 int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first) {
   int late = 0;
   *violation = *first = -1;
@@ -163,8 +164,12 @@ int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first) 
     const bool same = std::memcmp(&a.depth[i], &b.depth[i], 4) == 0 &&
                       std::memcmp(&a.rgba[4 * i], &b.rgba[4 * i], 4) == 0;
     if (same) continue;
-    const bool aHit = std::isfinite(a.depth[i]), bHit = std::isfinite(b.depth[i]);
-    if ((aHit && !bHit) || (aHit && bHit && !(a.depth[i] > b.depth[i]))) {
+    // A pixel shows a surface or cap when its alpha is not 0: the
+    // background is transparent and every surface shown has an opacity of
+    // at least 0.05 (its depth alone cannot tell: without a surface it is
+    // the host's, which a surface at the ray's end may equal).
+    const bool aHit = a.rgba[4 * i + 3] != 0, bHit = b.rgba[4 * i + 3] != 0;
+    if (!bHit || (aHit && !(a.depth[i] > b.depth[i]))) {
       if (*violation < 0) *violation = int(i);
       continue;
     }
@@ -424,7 +429,7 @@ Extras makeExtras(Data &in, const FuzzVolume &fv, const isc_camera &cam, float i
     switch (in.range(0, 3)) {
       case 1:
         return 0.0f;  // crossed, never shown
-      case 2:
+      case 2:  // at least 0.05: shown surfaces never have alpha 0 (bsurfLatePixels)
         return float(in.unit(0.05, 1));
       default:
         return 1.0f;
@@ -701,7 +706,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
           std::snprintf(what, sizeof what,
                         "method %d vs minmax, turntable frame %d", method, frame);
           reportDiff(what, a, b, violation, w);
-          fail("the bounding surface shows a surface nearer than minmax:", what);
+          fail("the bounding surface shows a surface nearer than minmax's, one "
+               "minmax lacks, or an empty pixel minmax shows otherwise:", what);
         }
         // Only a frame that resolves the voxels bounds the late pixels: a
         // feature between the previous frame's rays or samples is unseen.
