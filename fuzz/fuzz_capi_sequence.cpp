@@ -892,7 +892,8 @@ double zEyeTerms(const State &s) {
 /** After a successful render of a method that shows what minmax shows,
  *  with eye depth out: a pick at each pixel of a grid must agree with the
  *  frame. A miss: the frame shows no surface (+inf, or the host's own eye
- *  depth there; a window z host is converted, so not compared). A hit:
+ *  depth there, or +inf where that depth lies at or behind a perspective
+ *  eye; a window z host is converted, so not compared). A hit:
  *  the frame's eye depth, within kPickDepthRel / kPickDepthTermRel (a
  *  depth past float's range is written as the largest float). */
 void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
@@ -923,7 +924,12 @@ void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
       } else if (!hostThere) {
         ok = d == HUGE_VALF;
       } else {
-        ok = host->mode != ISC_DEPTH_EYE || std::memcmp(&d, &hv, 4) == 0;
+        // The header: an eye depth at or behind a perspective eye is no
+        // geometry, so the frame shows none there (+inf).
+        const bool behindEye = host->mode == ISC_DEPTH_EYE && s.cameraKnown &&
+                               perspective(s) && !(hv > 0.0f);
+        ok = host->mode != ISC_DEPTH_EYE || std::memcmp(&d, &hv, 4) == 0 ||
+             (behindEye && d == HUGE_VALF);
       }
       if (!ok) {
         std::fprintf(stderr,

@@ -268,8 +268,12 @@ float hostOutputDepth(const FrameT<T, Smp>& f, int x, int y, double nz) noexcept
   const glm::dvec4 e = f.invProjection * glm::dvec4(nx, ny, std::max(nz, -1.0), 1.0);
   // A projection may send the point to infinity (e.w = 0, either sign):
   // as far as it goes.
+  // A finite depth past float's range is the largest float, as for
+  // surfaces.
   const double d = -e.z / e.w;
-  return std::isfinite(d) ? float(d) : std::numeric_limits<float>::infinity();
+  if (!std::isfinite(d)) return std::numeric_limits<float>::infinity();
+  const double big = std::numeric_limits<float>::max();
+  return float(std::max(-big, std::min(big, d)));
 }
 
 /// Front-to-back compositing of one pixel's surfaces.
