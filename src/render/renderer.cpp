@@ -839,13 +839,14 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
     if (glm::dot(n, dirW) > 0.0) n = -n;
     const double v = storedFieldAt(vol, pi);
     // The ray's origin: the eye (perspective) or its near-plane point.
-    const glm::dmat4 invView = glm::inverse(mView);
-    const bool perspective = mProjection[2][3] != 0.0;
-    glm::dvec3 origin;
-    if (perspective) {
-      origin = glm::dvec3(invView * glm::dvec4(0.0, 0.0, 0.0, 1.0));
-    } else {
-      origin = glm::dvec3(m * glm::dvec4(rec.o, 1.0));
+    // (A raw view need not be affine: the eye is the homogeneous point,
+    // divided; where that is not a point, the near-plane point.)
+    const glm::dvec3 nearPoint = glm::dvec3(m * glm::dvec4(rec.o, 1.0));
+    glm::dvec3 origin = nearPoint;
+    if (mProjection[2][3] != 0.0) {
+      const glm::dvec4 e = glm::inverse(mView) * glm::dvec4(0.0, 0.0, 0.0, 1.0);
+      const glm::dvec3 eye = glm::dvec3(e) / e.w;
+      if (std::isfinite(eye.x) && std::isfinite(eye.y) && std::isfinite(eye.z)) origin = eye;
     }
     r.hit = 1;
     r.surface = mLevels[size_t(in.sorted[rec.surface])].callerIndex;
@@ -856,6 +857,7 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
     }
     r.value = v * vol.slope() + vol.intercept();
     r.t = glm::length(pw - origin);
+    if (!std::isfinite(r.t)) r.t = glm::length(pw - nearPoint);
     r.depth = -(mView * glm::dvec4(pw, 1.0)).z;
   }
   std::memcpy(&result, &r, std::min<size_t>(result.struct_size, sizeof r));
