@@ -925,9 +925,11 @@ void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
         ok = d == HUGE_VALF;
       } else {
         // The header: an eye depth at or behind a perspective eye is no
-        // geometry, so the frame shows none there (+inf).
+        // geometry, so the frame shows none there (+inf). Under raw
+        // matrices "behind" is the projected w's sign, which rounding
+        // decides differently per build near 0: not compared there.
         const bool behindEye = host->mode == ISC_DEPTH_EYE && s.cameraKnown &&
-                               perspective(s) && !(hv > 0.0f);
+                               perspective(s) && (!(hv > 0.0f) || !s.saneCamera);
         ok = host->mode != ISC_DEPTH_EYE || std::memcmp(&d, &hv, 4) == 0 ||
              (behindEye && d == HUGE_VALF);
       }
