@@ -238,8 +238,10 @@ double hostNdcZ(const FrameT<T, Smp>& f, int x, int y) noexcept {
   const glm::dvec3 pn = glm::dvec3(en) / en.w, pf = glm::dvec3(ef) / ef.w;
   const double s = (-double(v) - pn.z) / (pf.z - pn.z);
   const glm::dvec4 c = f.projection * glm::dvec4(pn + s * (pf - pn), 1.0);
-  // Geometry at or behind a perspective eye hides nothing: none.
-  if (!(c.w > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  // Geometry at or behind a perspective eye hides nothing: none. A
+  // positive depth whose projected w rounds to 0 or below (1e-40) lies
+  // before the near plane: it hides everything.
+  if (!(c.w > 0.0)) return v > 0.0f ? -HUGE_VAL : std::numeric_limits<double>::quiet_NaN();
   return c.z / c.w;
 }
 
