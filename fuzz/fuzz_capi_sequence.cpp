@@ -929,7 +929,7 @@ void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
         // matrices "behind" is the projected w's sign, which rounding
         // decides differently per build near 0: not compared there.
         const bool behindEye = host->mode == ISC_DEPTH_EYE && s.cameraKnown &&
-                               perspective(s) && (!(hv > 0.0f) || !s.saneCamera);
+                               (!s.saneCamera || (perspective(s) && !(hv > 0.0f)));
         ok = host->mode != ISC_DEPTH_EYE || std::memcmp(&d, &hv, 4) == 0 ||
              (behindEye && d == HUGE_VALF);
       }
@@ -1085,7 +1085,9 @@ void opRender(Data &in, State &s, bool plain = false) {
                                         hv == -HUGE_VALF),
                 "eye depth -inf without a host depth of -inf");
           finite += std::isfinite(d);
-          if (sameMode && std::isfinite(hv) && (hv > 0.0f || !perspective(s)))
+          // Under raw matrices whether a host point lies in front of the
+          // eye is the projected w's sign (rounding, per build): not held.
+          if (sameMode && std::isfinite(hv) && s.saneCamera && (hv > 0.0f || !perspective(s)))
             check(d <= hv + kHostDepthRel * std::fabs(hv),
                   "eye depth behind the host's depth");
         }
