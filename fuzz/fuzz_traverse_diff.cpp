@@ -18,7 +18,8 @@
  *     come from the voxels, so its frames must be identical. The bounding
  *     surface trusts the previous frame's samples: a feature they stepped
  *     over (thinner than a step or a pixel) may be skipped, so an isbs
- *     pixel may show a later surface or none where minmax shows one, but
+ *     pixel may show a later surface or none where minmax shows one (or,
+ *     at the same first depth, miss a translucent layer behind it), but
  *     never an earlier one or one minmax does not see (docs/bsurf.md), and,
  *     where the frame resolves the voxels (a pixel spans at most a voxel
  *     at the box and the step is at most a voxel), at most
@@ -168,8 +169,10 @@ int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first) 
     // background is transparent and every surface shown has an opacity of
     // at least 0.05 (its depth alone cannot tell: without a surface it is
     // the host's, which a surface at the ray's end may equal).
+    // The same first depth with other colours is a translucent layer
+    // behind it found or missed (a later surface, allowed and counted).
     const bool aHit = a.rgba[4 * i + 3] != 0, bHit = b.rgba[4 * i + 3] != 0;
-    if (!bHit || (aHit && !(a.depth[i] > b.depth[i]))) {
+    if (!bHit || (aHit && a.depth[i] < b.depth[i])) {
       if (*violation < 0) *violation = int(i);
       continue;
     }
