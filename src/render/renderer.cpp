@@ -198,7 +198,7 @@ void Renderer::setIsosurfaces(const isc_isosurface* s, uint32_t count) {
                               return a.surface.value == b.surface.value;
                             }),
                 mLevels.end());
-  ++mClipVersion;  // new surfaces: no saved frame applies (FrameKey)
+  ++mStateVersion;  // new surfaces: no saved frame applies (FrameKey)
 }
 
 void Renderer::setClipPlanes(const double* planes, uint32_t count) {
@@ -227,7 +227,7 @@ void Renderer::setClipPlanes(const double* planes, uint32_t count) {
     next.push_back(unit);
   }
   mClipPlanes.swap(next);
-  ++mClipVersion;
+  ++mStateVersion;
 }
 
 void Renderer::setClipBox(const isc_clip_box* box) {
@@ -237,7 +237,7 @@ void Renderer::setClipBox(const isc_clip_box* box) {
            "box.struct_size = %u, expected %zu (call isc_clip_box_init)",
            box->struct_size, sizeof(isc_clip_box));
     mClipBoxMode = ISC_CLIP_BOX_OFF;
-    ++mClipVersion;
+    ++mStateVersion;
     return;
   }
   if (box->struct_size != sizeof(isc_clip_box))
@@ -268,7 +268,7 @@ void Renderer::setClipBox(const isc_clip_box* box) {
   mClipBoxWorldToBox = inv;
   mClipBoxLo = glm::dvec3(box->lo[0], box->lo[1], box->lo[2]);
   mClipBoxHi = glm::dvec3(box->hi[0], box->hi[1], box->hi[2]);
-  ++mClipVersion;
+  ++mStateVersion;
 }
 
 void Renderer::setBackground(const float rgba[4]) {
@@ -311,7 +311,7 @@ void Renderer::setInt(int param, int32_t value) {
     case ISC_PARAM_PARC_CELL: mParcCell = value; break;
     case ISC_PARAM_CAP:
       mCap = value != 0;
-      ++mClipVersion;
+      ++mStateVersion;
       break;
     case ISC_PARAM_THREADS: {
       const int old = mThreads;
@@ -345,7 +345,7 @@ void Renderer::setFloat(int param, float value) {
     case ISC_PARAM_SHININESS: mMaterial.shininess = value; break;
     case ISC_PARAM_OPACITY_THRESHOLD:
       mOpacityThreshold = value;
-      ++mClipVersion;
+      ++mStateVersion;
       break;
     case ISC_PARAM_CAP_LEVEL: mCapLevel = value; break;
     case ISC_PARAM_CAP_WIDTH: mCapWidth = value; break;
@@ -656,8 +656,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   if (isbs) {
     FrameKey key;
     key.volume = vol.id();
-    key.iso = params.iso[0];
-    key.state = mClipVersion;
+    key.state = mStateVersion;
     key.step = params.step;
     key.mode = params.mode;
     key.secantSteps = params.secantSteps;

@@ -34,12 +34,12 @@ struct ThreadStats {
 /// previous one only if all of it is unchanged.
 struct FrameKey {
   uint64_t volume = 0;
-  uint64_t state = 0;  // Renderer::mClipVersion: surfaces, clipping, caps
-  float iso = 0.0f, step = 0.0f;
+  uint64_t state = 0;  // Renderer::mStateVersion: surfaces, clipping, caps
+  float step = 0.0f;
   int mode = -1, secantSteps = 0;
   uint32_t width = 0, height = 0;
   bool operator==(const FrameKey& o) const noexcept {
-    return volume == o.volume && state == o.state && iso == o.iso && step == o.step &&
+    return volume == o.volume && state == o.state && step == o.step &&
            mode == o.mode && secantSteps == o.secantSteps &&
            width == o.width && height == o.height;
   }
@@ -116,7 +116,7 @@ class Renderer {
   float mCapLevel = 0.0f, mCapWidth = 0.0f;
   // Bumped by every change a saved frame's depth depends on beyond
   // FrameKey's fields (surfaces, clipping, opacity threshold).
-  uint64_t mClipVersion = 0;
+  uint64_t mStateVersion = 0;
   glm::vec4 mBackground{0.0f};
   Material mMaterial;
   isc_method mMethod = ISC_METHOD_MINMAX;

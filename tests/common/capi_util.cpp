@@ -31,8 +31,9 @@ VolumePtr makeVolume(const AnalyticVolume &v, uint32_t flags, std::string *messa
   return VolumePtr(h);
 }
 
-Frame renderFrame(isc_renderer *r, const isc_volume *vol, uint32_t width, uint32_t height,
-                  int32_t depth_mode, uint32_t flags) {
+namespace {
+Frame renderWith(isc_renderer *r, const isc_volume *vol, uint32_t width, uint32_t height,
+                 int32_t depth_mode, uint32_t flags, const float *host, int32_t host_mode) {
   Frame f;
   f.width = width;
   f.height = height;
@@ -46,35 +47,27 @@ Frame renderFrame(isc_renderer *r, const isc_volume *vol, uint32_t width, uint32
   fb.depth_pitch = size_t(width) * sizeof(float);
   fb.depth_mode = depth_mode;
   fb.flags = flags;
+  if (host) {
+    fb.host_depth = host;
+    fb.host_depth_pitch = size_t(width) * sizeof(float);
+    fb.host_depth_mode = host_mode;
+  }
   isc_frame_stats_init(&f.stats);
   f.status = isc_renderer_render(r, vol, &fb, &f.stats);
   if (f.status != ISC_OK) f.message = isc_renderer_error_message(r);
   return f;
 }
+}  // namespace
+
+Frame renderFrame(isc_renderer *r, const isc_volume *vol, uint32_t width, uint32_t height,
+                  int32_t depth_mode, uint32_t flags) {
+  return renderWith(r, vol, width, height, depth_mode, flags, nullptr, 0);
+}
 
 Frame renderFrameWithHost(isc_renderer *r, const isc_volume *vol, uint32_t width,
                           uint32_t height, const std::vector<float> &host,
                           int32_t host_mode, int32_t depth_mode, uint32_t flags) {
-  Frame f;
-  f.width = width;
-  f.height = height;
-  f.rgba.assign(size_t(width) * height * 4, 0);
-  f.depth.assign(size_t(width) * height, 0.0f);
-  isc_frame_buffers fb;
-  isc_frame_buffers_init(&fb);
-  fb.rgba = f.rgba.data();
-  fb.rgba_pitch = size_t(width) * 4;
-  fb.depth = f.depth.data();
-  fb.depth_pitch = size_t(width) * sizeof(float);
-  fb.depth_mode = depth_mode;
-  fb.flags = flags;
-  fb.host_depth = host.data();
-  fb.host_depth_pitch = size_t(width) * sizeof(float);
-  fb.host_depth_mode = host_mode;
-  isc_frame_stats_init(&f.stats);
-  f.status = isc_renderer_render(r, vol, &fb, &f.stats);
-  if (f.status != ISC_OK) f.message = isc_renderer_error_message(r);
-  return f;
+  return renderWith(r, vol, width, height, depth_mode, flags, host.data(), host_mode);
 }
 
 RefCamera refCamera(const isc_camera &cam, int width, int height) {
