@@ -27,6 +27,10 @@ add_executable(isocast_cli
   orbit.cpp
   render_cmd.cpp
   scene_flags.cpp
+  study_charts.cpp
+  study_cmd.cpp
+  study_scaling.cpp
+  study_volumes.cpp
   table.cpp)
 set_target_properties(isocast_cli PROPERTIES OUTPUT_NAME isocast)
 target_link_libraries(isocast_cli PRIVATE isocast isocast_cli_io)

@@ -254,8 +254,8 @@ std::string dirname_of(const std::string &path) {
 
 // ../shared/data/<name> from the current directory, then from the
 // repository two levels above the executable (<repo>/build/bin/isocast).
-std::string find_default_volume(std::vector<std::string> &tried) {
-  std::string from_cwd = std::string("../shared/data/") + kDefaultVolume;
+std::string find_shared_file(const std::string &name, std::vector<std::string> &tried) {
+  std::string from_cwd = "../shared/data/" + name;
   tried.push_back(from_cwd);
   if (is_file(from_cwd)) return from_cwd;
   char exe[4096];
@@ -263,12 +263,15 @@ std::string find_default_volume(std::vector<std::string> &tried) {
   if (n > 0) {
     exe[n] = '\0';
     std::string repo = dirname_of(dirname_of(dirname_of(exe)));
-    std::string from_repo =
-        (repo == "/" ? std::string() : repo) + "/../shared/data/" + kDefaultVolume;
+    std::string from_repo = (repo == "/" ? std::string() : repo) + "/../shared/data/" + name;
     tried.push_back(from_repo);
     if (is_file(from_repo)) return from_repo;
   }
   return "";
+}
+
+std::string find_default_volume(std::vector<std::string> &tried) {
+  return find_shared_file(kDefaultVolume, tried);
 }
 
 double median(std::vector<double> v) {

@@ -50,6 +50,10 @@ struct BenchOptions {
   AccelOptions accel;  // --bsurf-block, --bsurf-margin, --bsurf-max-angle, --brick
 };
 
+// ../shared/data/<name> from the current directory, then beside the
+// repository holding this program; "" if neither exists (tried lists the
+// paths looked at).
+std::string find_shared_file(const std::string &name, std::vector<std::string> &tried);
 // The default benchmark volume: ../shared/data/<kDefaultVolume> from the
 // current directory, then beside the repository holding this program; ""
 // if neither exists (tried lists the paths looked at).

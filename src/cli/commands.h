@@ -10,9 +10,11 @@ namespace iscli {
 
 int run_render(Args &args, const char *argv0);
 int run_bench(Args &args, const char *argv0);
+int run_study(Args &args, const char *argv0);
 
 extern const char *const kRenderHelp;
 extern const char *const kBenchHelp;
+extern const char *const kStudyHelp;
 
 }  // namespace iscli
 

@@ -1,6 +1,7 @@
 // isocast: the command-line front end of the isocast library.
 //   isocast render ...   one image (PNG), depth (PFM) and statistics (JSON)
 //   isocast bench ...    turntable timings per method
+//   isocast study ...    speed against accuracy, scaling and memory
 // Every error prints one line "isocast: error: ..." and exits with status 2.
 #include <isocast.h>
 
@@ -27,10 +28,12 @@ const char *const kUsage =
     "                  render one image (PNG), depth (PFM) and statistics (JSON)\n"
     "  bench [VOLUME ...] [options]\n"
     "                  turntable timings per method and intersection mode\n"
+    "  study [options] the speed/accuracy trade over a grid of settings, scaling\n"
+    "                  and memory, with CSV and charts (docs/results.md)\n"
     "  help [COMMAND]  this text, or a command's options\n"
     "  --version       the program's and the library's versions\n"
     "\n"
-    "Run 'isocast render --help' or 'isocast bench --help' for the options.\n"
+    "Run 'isocast help render', 'isocast help bench' or 'isocast help study' for the options.\n"
     "Errors print one line \"isocast: error: ...\" on stderr and exit with status 2.\n";
 
 bool wants_help(int argc, char **argv, int first) {
@@ -60,6 +63,7 @@ int main(int argc, char **argv) {
       if (topic.empty()) std::fputs(kUsage, stdout);
       else if (topic == "render") std::fputs(iscli::kRenderHelp, stdout);
       else if (topic == "bench") std::fputs(iscli::kBenchHelp, stdout);
+      else if (topic == "study") std::fputs(iscli::kStudyHelp, stdout);
       else return fail("no help for unknown command '" + topic + "'");
       return 0;
     }
@@ -86,7 +90,16 @@ int main(int argc, char **argv) {
       iscli::Args args(argc, argv, 2);
       return iscli::run_bench(args, argv[0]);
     }
-    return fail("unknown command '" + cmd + "' (expected render or bench; see isocast --help)");
+    if (cmd == "study") {
+      if (wants_help(argc, argv, 2)) {
+        std::fputs(iscli::kStudyHelp, stdout);
+        return 0;
+      }
+      iscli::Args args(argc, argv, 2);
+      return iscli::run_study(args, argv[0]);
+    }
+    return fail("unknown command '" + cmd +
+                "' (expected render, bench or study; see isocast --help)");
   } catch (const iscli::Error &e) {
     return fail(e.what());
   } catch (const std::bad_alloc &) {
