@@ -32,6 +32,11 @@ struct SavedFrame {
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
   bool valid = false;
+
+  /// Heap bytes held (capacities, not sizes).
+  uint64_t memoryBytes() const noexcept {
+    return z.capacity() * sizeof(float) + kind.capacity() * sizeof(uint8_t);
+  }
 };
 
 /// The saved frame reduced to k x k blocks: a block is a hit if any pixel
@@ -48,6 +53,11 @@ struct BlockGrid {
   void build(const SavedFrame& f, int k);
   /// Allocates what build() needs for any k on a width x height frame.
   void reserve(int width, int height);
+  /// Heap bytes held (capacities, not sizes).
+  uint64_t memoryBytes() const noexcept {
+    return (z.capacity() + rowMin.capacity() + hitMin.capacity()) * sizeof(float) +
+           kind.capacity() * sizeof(uint8_t);
+  }
   /// The depth a wall between two blocks reaches on this block's side.
   float wallDepth(size_t b) const noexcept {
     return kind[b] == kNoBox ? 1.0f : z[b];

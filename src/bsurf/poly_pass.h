@@ -51,6 +51,12 @@ class PolyPass {
   int width() const noexcept { return mWidth; }
   int height() const noexcept { return mHeight; }
   bool hasFar() const noexcept { return !mFar.empty(); }
+  /// Heap bytes held: the depth buffers, the CPU corner rows, the GL
+  /// vertex batch and what the GL pass allocated (capacities).
+  uint64_t memoryBytes() const noexcept {
+    return (mNear.capacity() + mFar.capacity() + mChunk.capacity()) * sizeof(float) +
+           mCorners.capacity() * sizeof(Corner) + mGl.memoryBytes();
+  }
 
  private:
   template <class Work>

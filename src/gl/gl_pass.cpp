@@ -74,6 +74,10 @@ void GlPass::readDepth(float* out) noexcept {
 
 void GlPass::finish() noexcept { glFinish(); }
 
+uint64_t GlPass::memoryBytes() const noexcept {
+  return mImpl ? sizeof(Impl) + mImpl->color.capacity() : 0;
+}
+
 }  // namespace isc
 
 #else  // built without OSMesa: the renderer never gets past begin()
@@ -89,6 +93,7 @@ void GlPass::begin(int, int, const double*, double, bool) {
 void GlPass::drawQuads(const float*, size_t) noexcept {}
 void GlPass::readDepth(float*) noexcept {}
 void GlPass::finish() noexcept {}
+uint64_t GlPass::memoryBytes() const noexcept { return 0; }
 }  // namespace isc
 
 #endif

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 
 namespace isc {
@@ -33,6 +34,10 @@ class GlPass {
   void readDepth(float* out) noexcept;
   /// Blocks until GL is done (so that timings are honest).
   void finish() noexcept;
+  /// Heap bytes this object allocated itself: its state and the colour
+  /// buffer handed to OSMesaMakeCurrent (not what Mesa allocates inside
+  /// the context, such as its depth buffer). 0 before the first begin().
+  uint64_t memoryBytes() const noexcept;
 
  private:
   struct Impl;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "accel/minmax_map.h"
 #include "common/error.h"
@@ -151,6 +152,20 @@ void Renderer::setViewport(uint32_t width, uint32_t height) {
   mSpans.swap(spans);
   mWidth = width;
   mHeight = height;
+}
+
+uint64_t Renderer::memoryBytes() const noexcept {
+  auto bytes = [](const auto& v) -> uint64_t {
+    return uint64_t(v.capacity()) * sizeof(typename std::decay_t<decltype(v)>::value_type);
+  };
+  uint64_t n = sizeof(Renderer);
+  n += bytes(mSurfaces) + bytes(mLevels) + bytes(mClipPlanes);
+  n += mPool.memoryBytes() + bytes(mThreadStats) + bytes(mSpans);
+  n += mSaved[0].memoryBytes() + mSaved[1].memoryBytes() + mGrid.memoryBytes();
+  n += mPoly.memoryBytes() + bytes(mEntryCover);
+  n += mParc.memoryBytes() + bytes(mParcQuads);
+  n += bytes(mHostCopy);
+  return n;
 }
 
 void Renderer::setCamera(const isc_camera& camera) {

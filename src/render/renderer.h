@@ -73,6 +73,11 @@ class Renderer {
   uint32_t width() const noexcept { return mWidth; }
   uint32_t height() const noexcept { return mHeight; }
 
+  /// Heap bytes the renderer holds (isc_renderer_memory_bytes): this
+  /// object and every buffer it owns, counted by capacity. Not the
+  /// volume's structures, and not what Mesa allocates inside its context.
+  uint64_t memoryBytes() const noexcept;
+
   struct PolyFrame;  // what the polygon pass hands to the ray setup
 
  private:

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <condition_variable>
+#include <cstdint>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -23,6 +24,11 @@ class ThreadPool {
   /// Total threads including the caller's (>= 1). Joins or starts workers.
   void resize(int threads);
   int size() const noexcept { return int(mWorkers.size()) + 1; }
+  /// Heap bytes of the worker handles (not the threads' stacks, which the
+  /// system maps for each thread).
+  uint64_t memoryBytes() const noexcept {
+    return mWorkers.capacity() * sizeof(std::thread);
+  }
 
   /// Runs task on every thread (the caller is thread 0); returns when all
   /// have finished. The task must not throw.
