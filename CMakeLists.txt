@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(isocast VERSION 0.3.0 LANGUAGES C CXX)
+project(isocast VERSION 0.4.0 LANGUAGES C CXX)
 
 option(ISC_WITH_OSMESA "Build the OpenGL 1.x depth pass on OSMesa" ON)
 option(ISC_BUILD_TESTS "Build the tests" ON)

@@ -98,14 +98,14 @@ extern "C" {
 /** Major version: changes only with an ABI break. */
 #define ISC_VERSION_MAJOR 0
 /** Minor version: new API, ABI compatible. */
-#define ISC_VERSION_MINOR 3
+#define ISC_VERSION_MINOR 4
 /** Patch version: fixes only. */
 #define ISC_VERSION_PATCH 0
 /** MAJOR*10000 + MINOR*100 + PATCH of this header. */
 #define ISC_VERSION_NUMBER \
   (ISC_VERSION_MAJOR * 10000 + ISC_VERSION_MINOR * 100 + ISC_VERSION_PATCH)
 /** The version of this header as "MAJOR.MINOR.PATCH". */
-#define ISC_VERSION_STRING "0.3.0"
+#define ISC_VERSION_STRING "0.4.0"
 
 /**
  * \brief The version number of the linked library (same encoding as

@@ -89,6 +89,10 @@ endif()
 # Every documented status code, bounds, versions, struct layout.
 add_executable(isocast_capi_tests capi/test_status_codes.cpp capi/test_brick.cpp)
 target_compile_options(isocast_capi_tests PRIVATE -pedantic)
+# The version CMake gives the shared library (its file name), for the check
+# that the header's ISC_VERSION_* were bumped with it.
+target_compile_definitions(isocast_capi_tests PRIVATE
+  "ISC_CMAKE_PROJECT_VERSION=\"${PROJECT_VERSION}\"")
 target_link_libraries(isocast_capi_tests PRIVATE isocast_test_common GTest::gtest_main)
 gtest_discover_tests(isocast_capi_tests
   PROPERTIES LABELS capi

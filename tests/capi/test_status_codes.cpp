@@ -198,6 +198,10 @@ TEST(Version, NumberAndStringMatchTheHeader) {
   std::string expect = std::to_string(ISC_VERSION_MAJOR) + "." + std::to_string(ISC_VERSION_MINOR) +
                        "." + std::to_string(ISC_VERSION_PATCH);
   EXPECT_EQ(expect, ISC_VERSION_STRING);
+#ifdef ISC_CMAKE_PROJECT_VERSION
+  EXPECT_STREQ(ISC_CMAKE_PROJECT_VERSION, ISC_VERSION_STRING)
+      << "CMakeLists.txt's project VERSION and the header's ISC_VERSION_* differ";
+#endif
 }
 
 TEST(Init, FunctionsFillDefaultsAndAcceptNull) {
