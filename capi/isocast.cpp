@@ -2,6 +2,7 @@
 /// \brief The extern "C" entry points: validate handles, call the core,
 /// map every exception to an isc_status. The header holds the contract.
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -267,6 +268,16 @@ isc_status isc_param_bounds(isc_param p, double* lo, double* hi, double* def,
 
 const char* isc_renderer_error_message(const isc_renderer* r) {
   return r ? r->error.c_str() : "";
+}
+
+uint64_t isc_renderer_memory_bytes(const isc_renderer* r) {
+  if (!r) return 0;
+  // The message counts only once it has left the string's inline buffer.
+  const auto text = reinterpret_cast<uintptr_t>(r->error.data());
+  const auto self = reinterpret_cast<uintptr_t>(&r->error);
+  const bool onHeap = text < self || text >= self + sizeof r->error;
+  return sizeof(isc_renderer) + r->core->memoryBytes() +
+         (onHeap ? r->error.capacity() + 1 : 0);
 }
 
 void isc_frame_buffers_init(isc_frame_buffers* fb) {

@@ -686,6 +686,36 @@ ISC_API isc_status isc_param_bounds(isc_param param, double *min_value,
  */
 ISC_API const char *isc_renderer_error_message(const isc_renderer *renderer);
 
+/**
+ * \brief Heap bytes the library holds for this renderer: the handle and
+ *        every buffer it owns, vectors counted by their capacity.
+ *
+ * Counted: the saved frame's depth and pixel kinds (two of them) and the
+ * bounding surface's block grid (ISC_METHOD_ISBS*); the polygon pass's
+ * nearest and farthest depth buffers (one per raster thread) and its
+ * scratch; PARC's macrocell ranges and faces, which
+ * the renderer keeps for the last volume it drew with ISC_METHOD_PARC;
+ * the copy of the host depth kept for isc_renderer_pick(); per-row and
+ * per-thread scratch; and, with ISC_POLY_GL, the colour buffer and vertex
+ * batch the library allocates and hands to OpenGL. Not counted: the
+ * volume's structures (isc_volume_memory_bytes() counts those), memory
+ * that Mesa allocates inside its context (e.g. its depth buffer), and the
+ * worker threads' stacks.
+ *
+ * Most buffers are allocated by the first frame of a viewport with a
+ * given method, so the figure grows then; later frames of the same
+ * viewport and method leave it unchanged (they allocate nothing, see
+ * isc_renderer_render()). A smaller viewport does not release every
+ * buffer (some keep the capacity of a larger viewport they served), so
+ * the figure may stay above that of a renderer created at the smaller
+ * size; isc_renderer_destroy() releases everything.
+ * \return the byte count, or 0 for a NULL renderer. Never fails. Same
+ *   thread rules as the other calls on a renderer: it must not run
+ *   concurrently with a render, pick or setter on the same renderer;
+ *   different renderers may be queried concurrently. Since v0.4.
+ */
+ISC_API uint64_t isc_renderer_memory_bytes(const isc_renderer *renderer);
+
 /* ======================================================================== */
 /*  Rendering                                                               */
 /* ======================================================================== */
