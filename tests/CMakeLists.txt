@@ -86,8 +86,10 @@ if(Python3_Interpreter_FOUND AND NOT ISC_SANITIZE)
   set_tests_properties(capi.python_ctypes PROPERTIES LABELS capi)
 endif()
 
-# Every documented status code, bounds, versions, struct layout.
-add_executable(isocast_capi_tests capi/test_status_codes.cpp capi/test_brick.cpp)
+# Every documented status code, bounds, versions, struct layout, and the
+# renderer's memory figure (isc_renderer_memory_bytes).
+add_executable(isocast_capi_tests capi/test_status_codes.cpp capi/test_brick.cpp
+  capi/test_renderer_memory.cpp)
 target_compile_options(isocast_capi_tests PRIVATE -pedantic)
 # The version CMake gives the shared library (its file name), for the check
 # that the header's ISC_VERSION_* were bumped with it.

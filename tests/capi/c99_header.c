@@ -133,6 +133,9 @@ int main(void) {
   CHECK(stats.rays_hit == (uint64_t)hits, "stats.rays_hit %lu vs %d",
         (unsigned long)stats.rays_hit, hits);
   printf("c99_header: %d of %d pixels hit, %.3f ms\n", hits, W * H, stats.ms_total);
+  /* Since v0.4: at least the renderer's handle; 0 for NULL. */
+  CHECK(isc_renderer_memory_bytes(ren) > 0, "renderer memory_bytes is 0");
+  CHECK(isc_renderer_memory_bytes(NULL) == 0, "memory_bytes(NULL) is not 0");
 
   isc_renderer_destroy(ren);
   isc_volume_destroy(vol);
