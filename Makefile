@@ -15,6 +15,13 @@ ISOCAST    := $(BUILD)/bin/isocast
 DEPS := cmake pkg-config libosmesa6-dev libglm-dev libpng-dev zlib1g-dev \
         libgtest-dev clang g++ make python3 valgrind
 
+# What `make study` adds: gnuplot draws the charts, VTK (under Xvfb) is the
+# comparison for the time from an isovalue change to the new image.
+STUDY_DEPS := gnuplot-nox python3-vtk9 xvfb xauth
+STUDY_OUT  ?= out/study
+SHARED     := ../shared/data
+VTK_ISO    := /usr/bin/python3 tests/bench/vtk_iso_change.py
+
 # The shipped sample CT head (tests/data/README.md). Its z axis runs from the
 # neck to the vertex, and the CLI's orbit camera keeps +z up by default, so
 # the head stands upright.
@@ -24,7 +31,7 @@ SAMPLE := tests/data/vhf_head_ct_half.raw.gz --dims 128 128 117 --type int16 \
 # Targets run their prerequisites in order (deps before the build).
 .NOTPARALLEL:
 .PHONY: all deps demo test bench golden-update asan-test fuzz-build fuzz fuzz-smoke \
-        tsan-test valgrind-test clean help
+        tsan-test valgrind-test study study-quick clean help
 
 all: $(BUILD)/Makefile
 	cmake --build $(BUILD) -j$(JOBS)
@@ -64,6 +71,25 @@ test: deps all
 
 bench: all
 	$(ISOCAST) bench
+
+# The speed/accuracy study, scaling and memory (docs/results.md), then VTK's
+# time from an isovalue change to the new image on the same volumes, sizes
+# and camera, in the same run. Needs ../shared/data.
+study: deps all
+	$(MAKE) --no-print-directory deps DEPS="$(STUDY_DEPS)"
+	$(ISOCAST) study --out $(STUDY_OUT)
+	for size in 256x256 512x512; do \
+	  $(VTK_ISO) $(SHARED)/vhm_hip_ct8.raw.gz --dims 512 512 400 --type uint8 \
+	    --iso 83,40 --size $$size --json $(STUDY_OUT)/vtk_iso_change_hip_$$size.json || [ $$? -eq 3 ]; \
+	  $(VTK_ISO) $(SHARED)/vhf_head_ct.raw.gz --dims 256 256 234 --type int16 \
+	    --iso 400,-500 --size $$size --json $(STUDY_OUT)/vtk_iso_change_head_$$size.json || [ $$? -eq 3 ]; \
+	done
+
+# The study's smoke run (part of .ci/run): a small grid, under 3 minutes.
+study-quick: deps all
+	$(MAKE) --no-print-directory deps DEPS="gnuplot-nox"
+	$(ISOCAST) study --quick --out out/study-quick
+	test -s out/study-quick/study.csv && test -s out/study-quick/pareto_depth.png
 
 # Rewrites the golden PNGs on purpose; review the diff before committing.
 golden-update: all
@@ -112,6 +138,8 @@ help:
 	@echo "make demo           deps + all, render the sample CT head to out/demo-{skin,bone}.png"
 	@echo "make test           deps + all, run every test (ctest)"
 	@echo "make bench          all, run 'isocast bench' with its defaults"
+	@echo "make study          deps + all + gnuplot/VTK, isocast study into $(STUDY_OUT)/ and VTK's figures"
+	@echo "make study-quick    the study's smoke run into out/study-quick/ (CI)"
 	@echo "make golden-update  all, rewrite the golden images (ISC_GOLDEN_UPDATE=1)"
 	@echo "make asan-test      Debug + ASan/UBSan build in $(ASAN_BUILD)/, run its tests"
 	@echo "make tsan-test      ThreadSanitizer build in $(TSAN_BUILD)/, run the thread-rule tests"

@@ -452,7 +452,12 @@ typedef enum isc_param {
   /* --- traversal, 100s --- */
   /** int isc_method; default ISC_METHOD_MINMAX. Bounds [0, 4]. */
   ISC_PARAM_METHOD = 100,
-  /** int isc_intersect; default ISC_INTERSECT_LINEAR. */
+  /** int isc_intersect; default ISC_INTERSECT_EXACT since v0.4 (before:
+   *  ISC_INTERSECT_LINEAR). `isocast study` measured the sampled modes
+   *  missing 0.03% to 0.4% of the surface pixels on CT (grazing rays and
+   *  features thinner than a step) even at a step of 1/4 voxel; exact
+   *  misses none, at about 1.5 to 2.5 times linear's time (docs/results.md,
+   *  "Speed against accuracy"). */
   ISC_PARAM_INTERSECT = 101,
   /** int, refinements of ISC_INTERSECT_SECANT; default 2, bounds [1, 16]. */
   ISC_PARAM_SECANT_STEPS = 102,

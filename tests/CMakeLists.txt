@@ -177,6 +177,11 @@ if(Python3_Interpreter_FOUND)
               $<TARGET_FILE:isocast_cli> ${check})
     set_tests_properties(cli.${check} PROPERTIES LABELS cli)
   endforeach()
+  # isocast study's accuracy grid on the generated scenes (tests/cli/test_study.py).
+  add_test(NAME cli.study_grid
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.py
+            $<TARGET_FILE:isocast_cli>)
+  set_tests_properties(cli.study_grid PROPERTIES LABELS cli)
 endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/cli/v03.cmake)  # v0.3 CLI checks, tests/examples
 

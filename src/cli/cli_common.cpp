@@ -80,6 +80,14 @@ const char *method_name(isc_method m) {
   return "?";
 }
 
+IsectMode library_default_isect() {
+  double lo, hi, mode, steps;
+  int is_float;
+  check(isc_param_bounds(ISC_PARAM_INTERSECT, &lo, &hi, &mode, &is_float), "isc_param_bounds");
+  check(isc_param_bounds(ISC_PARAM_SECANT_STEPS, &lo, &hi, &steps, &is_float), "isc_param_bounds");
+  return IsectMode{isc_intersect(int(mode)), int(steps)};
+}
+
 IsectMode parse_isect(const std::string &name) {
   IsectMode m;
   if (name == "sample") {

@@ -63,6 +63,8 @@ struct IsectMode {
   int secant_steps = 2;
 };
 IsectMode parse_isect(const std::string &name);
+// The library's default intersection mode and secant refinements.
+IsectMode library_default_isect();
 std::string isect_name(const IsectMode &m);
 
 // Throws iscli::Error "<what>: <status string>: <renderer message>" unless

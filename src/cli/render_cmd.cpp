@@ -87,7 +87,8 @@ const char *const kRenderHelp =
     "method and accuracy:\n"
     "  --method M              brute, minmax (default), parc, isbs, isbs-full (a method\n"
     "                          this library refuses is an error: exit status 2)\n"
-    "  --isect I               sample, linear (default), secant:N, exact\n"
+    "  --isect I               sample, linear, secant:N, exact (default: the library's,\n"
+    "                          exact since 0.4)\n"
     "  --step S                sampling step in voxels (library default 1)\n"
     "  --node M                min-max node size in cells (library default 8)\n"
     "  --beta B                min-max apron in voxels (library default m/2)\n"
@@ -211,6 +212,7 @@ void copy3(const std::vector<double> &v, double out[3]) {
 
 RenderOptions parse_render_args(Args &args) {
   RenderOptions o;
+  o.isect = library_default_isect();
   std::vector<std::string> positional;
   while (!args.done()) {
     std::string f = args.next();

@@ -89,7 +89,7 @@ std::string write_chart(const std::string &out_dir, const Chart &chart, bool dra
   if (!g) throw Error("cannot write " + out_dir + "/" + gp);
   g << "# " << chart.title << " (written by isocast study; run: gnuplot " << gp << ")\n";
   g << "set terminal pngcairo size " << 480 * cols << "," << 380 * rows + 40
-    << " font 'Sans,9'\n";
+    << " font 'Sans,9' noenhanced\n";
   g << "set output " << quoted(png) << "\n";
   g << "set datafile missing 'nan'\nset grid\nset key top right font ',8'\n";
   g << "set multiplot layout " << rows << "," << cols << " title " << quoted(chart.title)

@@ -465,10 +465,16 @@ void write_csv(const std::string &path, const StudyOptions &o, const std::vector
 // Log axes cannot show zero: an exact match is drawn at this floor.
 constexpr double kErrFloor = 1e-4, kHoleFloor = 1e-6;
 
-std::string series_name(const Setting &s) {
-  if (s.group == "mode-step" || s.group == "default") return isect_name(s.isect);
-  if (s.group == "isbs-mode") return std::string("isbs-full ") + isect_name(s.isect);
-  return std::string("other: ") + s.group;
+// The series a row is drawn in: one per intersection mode (minmax, joined
+// in step order), the isbs-full modes at step 1 as one, the rest as points;
+// the shipped default also on its own, drawn last so it sits on top.
+std::vector<std::string> series_names(const Setting &s) {
+  std::vector<std::string> names;
+  if (s.group == "mode-step") names.push_back(isect_name(s.isect));
+  else if (s.group == "isbs-mode") names.push_back("isbs-full, each mode");
+  else if (!s.is_default) names.push_back("other settings");
+  if (s.is_default) names.push_back("shipped default");
+  return names;
 }
 
 void draw_pareto(const StudyOptions &o, const std::vector<Result> &rows,
@@ -485,32 +491,27 @@ void draw_pareto(const StudyOptions &o, const std::vector<Result> &rows,
       p.title = sc + format(" (%ux%u)", o.width, o.height);
       p.xlabel = "median frame time (ms)";
       p.ylabel = which == 0 ? "p99 depth error (voxels)" : "hole fraction";
-      p.logx = false;
+      p.logx = true;
       p.logy = true;
       std::map<std::string, size_t> index;
       for (const Result &r : rows) {
         if (r.scene != sc) continue;
-        std::string name = series_name(r.setting);
-        bool joined = r.setting.group == "mode-step" || r.setting.group == "isbs-mode";
-        if (r.setting.group == "default") name = "shipped default";
-        if (!index.count(name)) {
-          index[name] = p.series.size();
-          ChartSeries s;
-          s.name = name;
-          s.lines = joined && r.setting.group == "mode-step";
-          p.series.push_back(s);
-        }
         double y = which == 0 ? std::max(r.m.err_p99, kErrFloor)
                               : std::max(r.m.hole_fraction(), kHoleFloor);
-        p.series[index[name]].points.push_back({r.m.median_ms, y});
+        for (const std::string &name : series_names(r.setting)) {
+          if (!index.count(name)) {
+            index[name] = p.series.size();
+            ChartSeries s;
+            s.name = name;
+            s.lines = r.setting.group == "mode-step" && name != "shipped default";
+            p.series.push_back(s);
+          }
+          p.series[index[name]].points.push_back({r.m.median_ms, y});
+        }
       }
-      // The shipped default also appears in its mode's series; draw it last,
-      // on top.
       std::stable_sort(p.series.begin(), p.series.end(), [](const ChartSeries &a, const ChartSeries &b) {
         return a.name != "shipped default" && b.name == "shipped default";
       });
-      for (ChartSeries &s : p.series)
-        if (s.lines) std::sort(s.points.begin(), s.points.end());
       c.panels.push_back(p);
     }
     std::string png = write_chart(o.out_dir, c, o.charts);

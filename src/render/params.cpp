@@ -6,7 +6,7 @@ namespace isc {
 namespace {
 const ParamInfo kParams[] = {
     {ISC_PARAM_METHOD, "method", false, 0, 4, ISC_METHOD_MINMAX},
-    {ISC_PARAM_INTERSECT, "intersect", false, 0, 3, ISC_INTERSECT_LINEAR},
+    {ISC_PARAM_INTERSECT, "intersect", false, 0, 3, ISC_INTERSECT_EXACT},
     {ISC_PARAM_SECANT_STEPS, "secant_steps", false, 1, 16, 2},
     {ISC_PARAM_STEP, "step", true, 1.0 / 64.0, 16, 1},
     {ISC_PARAM_MINMAX_NODE, "minmax_node", false, 2, 64, 8},

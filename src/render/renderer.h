@@ -125,7 +125,7 @@ class Renderer {
   glm::vec4 mBackground{0.0f};
   Material mMaterial;
   isc_method mMethod = ISC_METHOD_MINMAX;
-  isc_intersect mIntersect = ISC_INTERSECT_LINEAR;
+  isc_intersect mIntersect = ISC_INTERSECT_EXACT;
   int mSecantSteps = 2;
   float mStep = 1.0f;
   int mNode = 8;

@@ -826,7 +826,7 @@ struct ParamDoc {
 };
 const ParamDoc kParams[] = {
     {ISC_PARAM_METHOD, "METHOD", false, 0, 4, ISC_METHOD_MINMAX},
-    {ISC_PARAM_INTERSECT, "INTERSECT", false, 0, 3, ISC_INTERSECT_LINEAR},
+    {ISC_PARAM_INTERSECT, "INTERSECT", false, 0, 3, ISC_INTERSECT_EXACT},
     {ISC_PARAM_SECANT_STEPS, "SECANT_STEPS", false, 1, 16, 2},
     {ISC_PARAM_STEP, "STEP", true, 1.0 / 64, 16, 1},
     {ISC_PARAM_MINMAX_NODE, "MINMAX_NODE", false, 2, 64, 8},
