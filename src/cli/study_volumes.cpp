@@ -123,20 +123,26 @@ VolumeData resample(const VolumeData &v, const uint64_t dims[3]) {
   return out;
 }
 
-void create_study_volume(StudyVolume &out) {
+VolumePtr create_volume_handle(const StudyVolume &v, uint32_t flags) {
   isc_volume_desc vd;
   isc_volume_desc_init(&vd);
-  vd.type = to_isc(out.data.type);
-  vd.data = out.data.voxels.data();
-  vd.data_bytes = out.data.voxels.size();
+  vd.type = to_isc(v.data.type);
+  vd.data = v.data.voxels.data();
+  vd.data_bytes = v.data.voxels.size();
   for (int a = 0; a < 3; ++a) {
-    vd.dims[a] = out.data.dims[a];
-    vd.spacing[a] = out.spacing[a];
+    vd.dims[a] = v.data.dims[a];
+    vd.spacing[a] = v.spacing[a];
   }
-  out.handle.reset(isc_volume_create(&vd));
-  if (!out.handle)
+  vd.flags = flags;
+  VolumePtr handle(isc_volume_create(&vd));
+  if (!handle)
     check(isc_last_status() == ISC_OK ? ISC_ERROR_UNKNOWN : isc_last_status(),
-          "cannot create the volume " + out.name, isc_last_error_message());
+          "cannot create the volume " + v.name, isc_last_error_message());
+  return handle;
+}
+
+void create_study_volume(StudyVolume &out) {
+  out.handle = create_volume_handle(out, 0);
   for (int a = 0; a < 3; ++a) {
     out.box.lo[a] = 0;
     out.box.hi[a] = double(out.data.dims[a] - 1) * out.spacing[a];

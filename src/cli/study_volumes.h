@@ -47,6 +47,11 @@ VolumeData resample(const VolumeData &v, const uint64_t dims[3]);
 // Throws iscli::Error.
 void create_study_volume(StudyVolume &out);
 
+// Another library volume over v's voxels with the given ISC_VOLUME_* flags
+// (0: zero-copy, so v.data must outlive it), for runs that need a volume
+// with nothing built yet. Throws iscli::Error.
+VolumePtr create_volume_handle(const StudyVolume &v, uint32_t flags);
+
 // The volume called name: "vhm_hip_ct8" or "vhf_head_ct" (read from
 // ../shared/data, false with why set if the file is not there), "ml64",
 // "ml256" (Marschner-Lobb) or "shell128" (generated). Throws iscli::Error
