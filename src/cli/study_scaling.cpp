@@ -637,12 +637,16 @@ void run_study_scaling(const StudyOptions &o) {
   vol.reset();
   vol = load_or_note(other, "memory");
   if (vol) measure_memory(*vol, other.bone, o.threads, mem);
-  if (mem.empty())
-    throw Error("study: neither CT volume found; the scaling part has nothing to run");
-  write_memory_csv(o.out_dir + "/memory.csv", mem);
-  print_memory(mem);
-  std::printf("wrote %s/memory.csv\nscaling part: %.1f s (load average at the end: %s)\n",
-              o.out_dir.c_str(), ms_since(t0) / 1000, load_average().c_str());
+  // Without the CTs the part is skipped with the notes above, as the
+  // accuracy grid skips its scenes: a checkout without ../shared/data can
+  // still run the rest of the study.
+  if (!mem.empty()) {
+    write_memory_csv(o.out_dir + "/memory.csv", mem);
+    print_memory(mem);
+    std::printf("wrote %s/memory.csv\n", o.out_dir.c_str());
+  }
+  std::printf("scaling part: %.1f s (load average at the end: %s)\n", ms_since(t0) / 1000,
+              load_average().c_str());
 }
 
 }  // namespace iscli
