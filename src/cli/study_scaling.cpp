@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -355,31 +356,38 @@ void print_scaling(const std::vector<Run> &runs, const std::vector<Fit> &fits) {
               ft.str().c_str());
 }
 
+// One panel per thread count: six series in one panel put the legend (which
+// write_chart keeps top right) over brute's largest points.
 void draw_scaling(const StudyOptions &o, const Plan &plan, const std::vector<Run> &runs) {
   for (const std::string sweep : {"image", "volume"}) {
     const bool image = sweep == "image";
     Chart c;
     c.name = "scaling_" + sweep;
-    c.title = format("Median frame time (%s, isovalue %g, turned %g deg per frame)", plan.ct.label,
-                     double(plan.ct.bone), kTurnDeg);
-    ChartPanel p;
-    p.title = image ? std::string("against image size (native volume)")
-                    : format("against volume size (same world box, %ux%u)",
-                             plan.volume_sweep_size, plan.volume_sweep_size);
-    p.xlabel = image ? "pixels" : "voxels";
-    p.ylabel = "median ms per frame";
-    p.logx = p.logy = true;
-    for (isc_method m : kMethods)
-      for (int threads : kThreadCounts) {
+    c.title = image ? format("Median frame time against image size (%s, native volume, "
+                             "isovalue %g, turned %g deg per frame)",
+                             plan.ct.label, double(plan.ct.bone), kTurnDeg)
+                    : format("Median frame time against volume size (%s resampled over the "
+                             "same world box, %ux%u, isovalue %g)",
+                             plan.ct.label, plan.volume_sweep_size, plan.volume_sweep_size,
+                             double(plan.ct.bone));
+    c.columns = int(std::size(kThreadCounts));
+    for (int threads : kThreadCounts) {
+      ChartPanel p;
+      p.title = format("%d thread%s", threads, threads > 1 ? "s" : "");
+      p.xlabel = image ? "pixels" : "voxels";
+      p.ylabel = "median ms per frame";
+      p.logx = p.logy = true;
+      for (isc_method m : kMethods) {
         ChartSeries s;
-        s.name = format("%s, %d thread%s", method_name(m), threads, threads > 1 ? "s" : "");
+        s.name = method_name(m);
         for (const Run &r : runs)
           if (r.sweep == sweep && r.method == m && r.threads == threads)
             s.points.push_back({image ? r.pixels() : r.voxels(), r.median_ms});
         std::sort(s.points.begin(), s.points.end());
         p.series.push_back(s);
       }
-    c.panels.push_back(p);
+      c.panels.push_back(p);
+    }
     const std::string png = write_chart(o.out_dir, c, o.charts);
     if (!png.empty()) std::printf("wrote %s\n", png.c_str());
   }
