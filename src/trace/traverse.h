@@ -614,7 +614,9 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
                double tMin, TraceCounters& c, double& tHit, int& bandOut,
                double& tDone) noexcept {
   int cell[3];
+  double inv[3];
   for (int a = 0; a < 3; ++a) {
+    inv[a] = r.d[a] != 0.0 ? 1.0 / r.d[a] : 0.0;
     const double x = std::floor(r.o[a] + tFrom * r.d[a]);
     cell[a] = int(std::min(std::max(x, 0.0), double(cellMax[a])));
     if (r.d[a] == 0.0) continue;
@@ -623,13 +625,12 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
     // rounded position may say the neighbour, and a walk started later
     // (behind skipped space) would then examine other cells than one
     // started at the entry.
-    const double inv = 1.0 / r.d[a];
     const int fwd = r.d[a] > 0.0 ? 1 : -1;
     auto enters = [&](int c) {  // where the ray enters slab c
-      return std::min((double(c) - r.o[a]) * inv, (double(c + 1) - r.o[a]) * inv);
+      return std::min((double(c) - r.o[a]) * inv[a], (double(c + 1) - r.o[a]) * inv[a]);
     };
     auto leaves = [&](int c) {
-      return std::max((double(c) - r.o[a]) * inv, (double(c + 1) - r.o[a]) * inv);
+      return std::max((double(c) - r.o[a]) * inv[a], (double(c + 1) - r.o[a]) * inv[a]);
     };
     for (int i = 0; i < 2 && tFrom < enters(cell[a]); ++i) {
       const int c = cell[a] - fwd;
@@ -642,19 +643,41 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
       cell[a] = c;
     }
   }
+  // Per axis: the current cell's slab [slabIn, slabOut] along the ray and
+  // the offsets of its low and high corner planes. A step changes one
+  // axis, so only that axis is recomputed (the same expressions, hence
+  // the same values as recomputing all three).
+  double slabIn[3], slabOut[3];
+  int64_t off[2][3];
+  auto enterCell = [&](int a) {
+    const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
+    const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
+    off[0][a] = cell[a] * st;
+    off[1][a] = std::min(cell[a] + 1, n - 1) * st;
+    if (r.d[a] == 0.0) {
+      slabIn[a] = -HUGE_VAL;
+      slabOut[a] = HUGE_VAL;
+      return;
+    }
+    double ta = (double(cell[a]) - r.o[a]) * inv[a];
+    double tb = (double(cell[a] + 1) - r.o[a]) * inv[a];
+    if (ta > tb) std::swap(ta, tb);
+    slabIn[a] = ta;
+    slabOut[a] = tb;
+  };
+  for (int a = 0; a < 3; ++a) enterCell(a);
+  auto load = [&](int n) {
+    return double(g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] + off[(n >> 2) & 1][2]));
+  };
+  double corner[8];
   const int maxSteps = cellMax[0] + cellMax[1] + cellMax[2] + 4;
   for (int stepCount = 0; stepCount <= maxSteps; ++stepCount) {
     double t0 = -HUGE_VAL, t1 = HUGE_VAL;
     int exitAxis = -1;
-    for (int a = 0; a < 3; ++a) {
-      if (r.d[a] == 0.0) continue;
-      const double inv = 1.0 / r.d[a];
-      double ta = (double(cell[a]) - r.o[a]) * inv;
-      double tb = (double(cell[a] + 1) - r.o[a]) * inv;
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      if (tb < t1) {
-        t1 = tb;
+    for (int a = 0; a < 3; ++a) {  // an axis the ray runs along is (-inf, inf)
+      t0 = std::max(t0, slabIn[a]);
+      if (slabOut[a] < t1) {
+        t1 = slabOut[a];
         exitAxis = a;
       }
     }
@@ -662,30 +685,32 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
     const double hi = std::min(t1, r.tExit);
     if (hi >= lo) {
       ++c.cells;
-      int64_t off[2][3];
-      for (int a = 0; a < 3; ++a) {
-        const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
-        const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
-        off[0][a] = cell[a] * st;
-        off[1][a] = std::min(cell[a] + 1, n - 1) * st;
-      }
-      double corner[8];
-      double mn = HUGE_VAL, mx = -HUGE_VAL;
-      bool anyNan = false;
-      for (int n = 0; n < 8; ++n) {
-        corner[n] = g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] +
-                               off[(n >> 2) & 1][2]);
-        mn = std::min(mn, corner[n]);
-        mx = std::max(mx, corner[n]);
-        anyNan |= corner[n] != corner[n];
-      }
+      // (Reusing the face shared with the previous cell costs more
+      // instructions than the four loads it saves: measured with callgrind.)
+      for (int n = 0; n < 8; ++n) corner[n] = load(n);
       // Cells with NaN or infinite corners have no usable cubic: exact
       // mode passes over them (every method alike); elsewhere the level
       // can change only where the corners reach past a bounding isovalue.
-      const bool usable = std::isfinite(mn) && std::isfinite(mx) && !anyNan;
+      auto usable = [&corner] {
+        bool ok = true;
+        for (int n = 0; n < 8; ++n) ok &= std::isfinite(corner[n]);
+        return ok;
+      };
       if constexpr (!Multi) {
+        // One surface: only the bound the band can cross is needed for
+        // the cheap test; the full check runs on the few cells it passes.
         const double iso = p.iso[0];
-        if (usable && (band ? mn < iso : mx >= iso)) {
+        bool reaches = false;
+        if (band) {
+          double mn = corner[0];
+          for (int n = 1; n < 8; ++n) mn = std::min(mn, corner[n]);
+          reaches = mn < iso;
+        } else {
+          double mx = corner[0];
+          for (int n = 1; n < 8; ++n) mx = std::max(mx, corner[n]);
+          reaches = mx >= iso;
+        }
+        if (reaches && usable()) {
           double u0[3];
           for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
           double tau;
@@ -695,29 +720,35 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
             return true;
           }
         }
-      }
-      const bool up = Multi && band < p.count && mx >= double(p.iso[band]);
-      const bool down = Multi && band > 0 && mn < double(p.iso[band - 1]);
-      if (Multi && usable && (up || down)) {
-        double u0[3];
-        for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
-        double tau = HUGE_VAL, tu;
-        int to = band;
-        if (up && cellFirstRoot(corner, double(p.iso[band]), u0, r.d, hi - lo,
-                                false, tu)) {
-          tau = tu;
-          to = band + 1;
+      } else {
+        double mn = HUGE_VAL, mx = -HUGE_VAL;
+        for (int n = 0; n < 8; ++n) {
+          mn = std::min(mn, corner[n]);
+          mx = std::max(mx, corner[n]);
         }
-        if (down && cellFirstRoot(corner, double(p.iso[band - 1]), u0, r.d,
-                                  hi - lo, true, tu) &&
-            tu < tau) {
-          tau = tu;
-          to = band - 1;
-        }
-        if (to != band) {
-          tHit = lo + tau;
-          bandOut = to;
-          return true;
+        const bool up = band < p.count && mx >= double(p.iso[band]);
+        const bool down = band > 0 && mn < double(p.iso[band - 1]);
+        if ((up || down) && usable()) {
+          double u0[3];
+          for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
+          double tau = HUGE_VAL, tu;
+          int to = band;
+          if (up && cellFirstRoot(corner, double(p.iso[band]), u0, r.d, hi - lo,
+                                  false, tu)) {
+            tau = tu;
+            to = band + 1;
+          }
+          if (down && cellFirstRoot(corner, double(p.iso[band - 1]), u0, r.d,
+                                    hi - lo, true, tu) &&
+              tu < tau) {
+            tau = tu;
+            to = band - 1;
+          }
+          if (to != band) {
+            tHit = lo + tau;
+            bandOut = to;
+            return true;
+          }
         }
       }
     }
@@ -728,6 +759,7 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
       tDone = r.tExit;
       return false;
     }
+    enterCell(exitAxis);
   }
   tDone = r.tExit;
   return false;
