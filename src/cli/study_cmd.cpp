@@ -246,24 +246,6 @@ struct Frame {
   isc_frame_stats stats;
 };
 
-// The views of a turntable: frame 0 at the orbit camera, each later one
-// turned rotation degrees about the screen's y and x axes.
-std::vector<isc_camera> turntable(const StudyVolume &vol, double rotation, int frames,
-                                  double aspect) {
-  std::vector<isc_camera> cams;
-  CameraSetup cs = orbit_camera(vol.box, 30, 20, 30, aspect, false);
-  for (int f = 0; f <= frames; ++f) {
-    if (f > 0) {
-      rotate_view_xy(cs, rotation);
-      fit_clip_to_box(cs, vol.box, aspect);
-    }
-    isc_camera cam;
-    check(make_camera(cs, aspect, &cam), "cannot build the camera");
-    cams.push_back(cam);
-  }
-  return cams;
-}
-
 RendererPtr make_study_renderer(const StudyOptions &o, const Setting &s,
                                 const std::vector<isc_isosurface> &surfs) {
   RendererPtr r(isc_renderer_create(o.width, o.height));
@@ -580,7 +562,7 @@ void run_study_accuracy(const StudyOptions &o) {
     const size_t begin = rows.size();
     for (const Setting &s : grid) {
       if (!refs.count(s.rotation)) {
-        views[s.rotation] = turntable(*vol, s.rotation, o.frames, aspect);
+        views[s.rotation] = study_turntable(vol->box, s.rotation, o.frames, aspect);
         refs[s.rotation] = render_turntable(o, *vol, ref_setting, surfs, views[s.rotation]);
       }
       Result r;

@@ -111,23 +111,6 @@ RendererPtr make_renderer(uint32_t size, isc_method method, int threads, float i
   return r;
 }
 
-// Frame 0 at the orbit camera, each later one turned kTurnDeg about the
-// screen's y and x axes (the accuracy grid's turntable).
-std::vector<isc_camera> turntable(const WorldBox &box, int frames) {
-  std::vector<isc_camera> cams;
-  CameraSetup cs = orbit_camera(box, 30, 20, 30, kAspect, false);
-  for (int f = 0; f <= frames; ++f) {
-    if (f > 0) {
-      rotate_view_xy(cs, kTurnDeg);
-      fit_clip_to_box(cs, box, kAspect);
-    }
-    isc_camera cam;
-    check(make_camera(cs, kAspect, &cam), "cannot build the camera");
-    cams.push_back(cam);
-  }
-  return cams;
-}
-
 isc_frame_stats render(isc_renderer *r, const isc_volume *v, const Target &t) {
   isc_frame_stats st;
   isc_frame_stats_init(&st);
@@ -184,7 +167,7 @@ void measure_method(std::vector<Run> &runs, const std::string &sweep, const Stud
   for (int threads : kThreadCounts)
     lanes.push_back({threads, make_renderer(size, method, threads, plan.ct.bone),
                      std::make_unique<Target>(size), {}});
-  const std::vector<isc_camera> cams = turntable(vol.box, plan.frames);
+  const std::vector<isc_camera> cams = study_turntable(vol.box, kTurnDeg, plan.frames, kAspect);
   for (size_t f = 0; f < cams.size(); ++f)
     for (Lane &l : lanes) {
       check(isc_renderer_set_camera(l.renderer.get(), &cams[f]), l.renderer.get(), "camera");
@@ -411,7 +394,7 @@ RendererPtr rendered(const StudyVolume &vol, const isc_volume *volume, isc_metho
   RendererPtr r = make_renderer(size, method, threads, iso);
   check(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, brick), r.get(), "brick");
   Target target(size);
-  for (const isc_camera &cam : turntable(vol.box, 1)) {
+  for (const isc_camera &cam : study_turntable(vol.box, kTurnDeg, 1, kAspect)) {
     check(isc_renderer_set_camera(r.get(), &cam), r.get(), "camera");
     render(r.get(), volume, target);
   }
@@ -517,7 +500,7 @@ void measure_iso_change(const StudyVolume &vol, const Ct &ct, isc_method method,
                         int threads, std::vector<IsoRow> &rows) {
   const VolumePtr fresh = create_volume_handle(vol, 0);
   RendererPtr r = make_renderer(size, method, threads, ct.bone);
-  const isc_camera cam = turntable(vol.box, 0)[0];
+  const isc_camera cam = study_turntable(vol.box, kTurnDeg, 0, kAspect)[0];
   check(isc_renderer_set_camera(r.get(), &cam), r.get(), "camera");
   Target target(size);
   // Unchanged frames do not call set_isosurfaces: every call bumps the

@@ -149,6 +149,22 @@ void create_study_volume(StudyVolume &out) {
   }
 }
 
+std::vector<isc_camera> study_turntable(const WorldBox &box, double rotation, int frames,
+                                        double aspect) {
+  std::vector<isc_camera> cams;
+  CameraSetup cs = orbit_camera(box, 30, 20, 30, aspect, false);
+  for (int f = 0; f <= frames; ++f) {
+    if (f > 0) {
+      rotate_view_xy(cs, rotation);
+      fit_clip_to_box(cs, box, aspect);
+    }
+    isc_camera cam;
+    check(make_camera(cs, aspect, &cam), "cannot build the camera");
+    cams.push_back(cam);
+  }
+  return cams;
+}
+
 bool load_study_volume(const std::string &name, StudyVolume &out, std::string &why) {
   auto t0 = std::chrono::steady_clock::now();
   out.name = name;

@@ -58,6 +58,12 @@ VolumePtr create_volume_handle(const StudyVolume &v, uint32_t flags);
 // for an unknown name or a bad file.
 bool load_study_volume(const std::string &name, StudyVolume &out, std::string &why);
 
+// The study's views of a box: frame 0 from the orbit camera (azimuth 30,
+// elevation 20, perspective fovy 30), then frames more, each turned
+// rotation degrees about the screen's y and x axes from the previous one.
+std::vector<isc_camera> study_turntable(const WorldBox &box, double rotation, int frames,
+                                        double aspect);
+
 }  // namespace iscli
 
 #endif
