@@ -603,53 +603,115 @@ double fieldAt(const G& g, const int cellMax[3], const Ray& r,
   return v[0] + f[2] * (v[1] - v[0]);
 }
 
+/// The cell-by-cell walk of exact mode along one ray. start() places it in
+/// the cell holding tFrom; run() examines cells from there until tTo and
+/// may be called again to go on from where it stopped (the cell it
+/// stopped in is examined again, as a walk restarted there would), which
+/// spares ExactRay the start-up per min-max leaf.
+///
 /// `band` is the ray's level where its search started; a crossing is
 /// where it changes, so touching an isovalue (a plateau at it, a double
 /// root) is not one. Cells are examined from tMin on (the last crossing,
 /// when resuming past one) and otherwise over their whole span inside the
-/// ray's [tEnter, tExit]. Returns the root and the new level.
-template <bool Multi = true, class G>
-bool walkCells(const G& g, const int cellMax[3], const Ray& r,
-               const TraceParams& p, int band, double tFrom, double tTo,
-               double tMin, TraceCounters& c, double& tHit, int& bandOut,
-               double& tDone) noexcept {
+/// ray's [tEnter, tExit]. run() returns the root and the new level.
+template <bool Multi, class G>
+struct CellWalk {
+  const G& g;
+  const int* cellMax;
+  const Ray& r;
+  const TraceParams& p;
   int cell[3];
   double inv[3];
-  for (int a = 0; a < 3; ++a) {
-    inv[a] = r.d[a] != 0.0 ? 1.0 / r.d[a] : 0.0;
-    const double x = std::floor(r.o[a] + tFrom * r.d[a]);
-    cell[a] = int(std::min(std::max(x, 0.0), double(cellMax[a])));
-    if (r.d[a] == 0.0) continue;
-    // The cell a walk from the entry would be in at tFrom, by the walk's
-    // own slab arithmetic: on a ray within rounding of a cell face the
-    // rounded position may say the neighbour, and a walk started later
-    // (behind skipped space) would then examine other cells than one
-    // started at the entry.
-    const int fwd = r.d[a] > 0.0 ? 1 : -1;
-    auto enters = [&](int c) {  // where the ray enters slab c
-      return std::min((double(c) - r.o[a]) * inv[a], (double(c + 1) - r.o[a]) * inv[a]);
-    };
-    auto leaves = [&](int c) {
-      return std::max((double(c) - r.o[a]) * inv[a], (double(c + 1) - r.o[a]) * inv[a]);
-    };
-    for (int i = 0; i < 2 && tFrom < enters(cell[a]); ++i) {
-      const int c = cell[a] - fwd;
-      if (c < 0 || c > cellMax[a]) break;
-      cell[a] = c;
-    }
-    for (int i = 0; i < 2 && tFrom >= leaves(cell[a]); ++i) {
-      const int c = cell[a] + fwd;
-      if (c < 0 || c > cellMax[a]) break;
-      cell[a] = c;
-    }
-  }
   // Per axis: the current cell's slab [slabIn, slabOut] along the ray and
   // the offsets of its low and high corner planes. A step changes one
   // axis, so only that axis is recomputed (the same expressions, hence
   // the same values as recomputing all three).
   double slabIn[3], slabOut[3];
   int64_t off[2][3];
-  auto enterCell = [&](int a) {
+  /// Where the last run() stopped short of tTo inside the volume (the
+  /// current cell's exit), NaN when the walk cannot go on.
+  double stoppedAt = NAN;
+
+  CellWalk(const G& grid, const int cm[3], const Ray& ray, const TraceParams& tp) noexcept
+      : g(grid), cellMax(cm), r(ray), p(tp) {
+    for (int a = 0; a < 3; ++a) inv[a] = r.d[a] != 0.0 ? 1.0 / r.d[a] : 0.0;
+  }
+
+  void start(double tFrom) noexcept {
+    for (int a = 0; a < 3; ++a) {
+      const double x = std::floor(r.o[a] + tFrom * r.d[a]);
+      cell[a] = int(std::min(std::max(x, 0.0), double(cellMax[a])));
+      if (r.d[a] != 0.0) {
+        // The cell a walk from the entry would be in at tFrom, by the
+        // walk's own slab arithmetic: on a ray within rounding of a cell
+        // face the rounded position may say the neighbour, and a walk
+        // started later (behind skipped space) would then examine other
+        // cells than one started at the entry.
+        const int fwd = r.d[a] > 0.0 ? 1 : -1;
+        enterCell(a);
+        for (int i = 0; i < 2 && tFrom < slabIn[a]; ++i) {
+          const int c = cell[a] - fwd;
+          if (c < 0 || c > cellMax[a]) break;
+          cell[a] = c;
+          enterCell(a);
+        }
+        for (int i = 0; i < 2 && tFrom >= slabOut[a]; ++i) {
+          const int c = cell[a] + fwd;
+          if (c < 0 || c > cellMax[a]) break;
+          cell[a] = c;
+          enterCell(a);
+        }
+      } else {
+        enterCell(a);
+      }
+    }
+    stoppedAt = NAN;
+  }
+
+  bool run(int band, double tTo, double tMin, TraceCounters& c, double& tHit,
+           int& bandOut, double& tDone) noexcept {
+    stoppedAt = NAN;
+    double corner[8];
+    const int maxSteps = cellMax[0] + cellMax[1] + cellMax[2] + 4;
+    for (int stepCount = 0; stepCount <= maxSteps; ++stepCount) {
+      double t0 = -HUGE_VAL, t1 = HUGE_VAL;
+      int exitAxis = -1;
+      for (int a = 0; a < 3; ++a) {  // an axis the ray runs along is (-inf, inf)
+        t0 = std::max(t0, slabIn[a]);
+        if (slabOut[a] < t1) {
+          t1 = slabOut[a];
+          exitAxis = a;
+        }
+      }
+      const double lo = std::max(std::max(t0, r.tEnter), tMin);
+      const double hi = std::min(t1, r.tExit);
+      if (hi >= lo) {
+        ++c.cells;
+        // (Reusing the face shared with the previous cell costs more
+        // instructions than the four loads it saves: measured with
+        // callgrind.)
+        for (int n = 0; n < 8; ++n) corner[n] = load(n);
+        if (crossesHere(corner, band, lo, hi, tHit, bandOut)) return true;
+      }
+      tDone = t1;
+      if (t1 >= r.tExit || exitAxis < 0) return false;
+      if (t1 >= tTo) {
+        stoppedAt = t1;
+        return false;
+      }
+      cell[exitAxis] += r.d[exitAxis] > 0.0 ? 1 : -1;
+      if (cell[exitAxis] < 0 || cell[exitAxis] > cellMax[exitAxis]) {
+        tDone = r.tExit;
+        return false;
+      }
+      enterCell(exitAxis);
+    }
+    tDone = r.tExit;
+    return false;
+  }
+
+ private:
+  void enterCell(int a) noexcept {
     const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
     const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
     off[0][a] = cell[a] * st;
@@ -664,106 +726,73 @@ bool walkCells(const G& g, const int cellMax[3], const Ray& r,
     if (ta > tb) std::swap(ta, tb);
     slabIn[a] = ta;
     slabOut[a] = tb;
-  };
-  for (int a = 0; a < 3; ++a) enterCell(a);
-  auto load = [&](int n) {
-    return double(g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] + off[(n >> 2) & 1][2]));
-  };
-  double corner[8];
-  const int maxSteps = cellMax[0] + cellMax[1] + cellMax[2] + 4;
-  for (int stepCount = 0; stepCount <= maxSteps; ++stepCount) {
-    double t0 = -HUGE_VAL, t1 = HUGE_VAL;
-    int exitAxis = -1;
-    for (int a = 0; a < 3; ++a) {  // an axis the ray runs along is (-inf, inf)
-      t0 = std::max(t0, slabIn[a]);
-      if (slabOut[a] < t1) {
-        t1 = slabOut[a];
-        exitAxis = a;
-      }
-    }
-    const double lo = std::max(std::max(t0, r.tEnter), tMin);
-    const double hi = std::min(t1, r.tExit);
-    if (hi >= lo) {
-      ++c.cells;
-      // (Reusing the face shared with the previous cell costs more
-      // instructions than the four loads it saves: measured with callgrind.)
-      for (int n = 0; n < 8; ++n) corner[n] = load(n);
-      // Cells with NaN or infinite corners have no usable cubic: exact
-      // mode passes over them (every method alike); elsewhere the level
-      // can change only where the corners reach past a bounding isovalue.
-      auto usable = [&corner] {
-        bool ok = true;
-        for (int n = 0; n < 8; ++n) ok &= std::isfinite(corner[n]);
-        return ok;
-      };
-      if constexpr (!Multi) {
-        // One surface: only the bound the band can cross is needed for
-        // the cheap test; the full check runs on the few cells it passes.
-        const double iso = p.iso[0];
-        bool reaches = false;
-        if (band) {
-          double mn = corner[0];
-          for (int n = 1; n < 8; ++n) mn = std::min(mn, corner[n]);
-          reaches = mn < iso;
-        } else {
-          double mx = corner[0];
-          for (int n = 1; n < 8; ++n) mx = std::max(mx, corner[n]);
-          reaches = mx >= iso;
-        }
-        if (reaches && usable()) {
-          double u0[3];
-          for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
-          double tau;
-          if (cellFirstRoot(corner, iso, u0, r.d, hi - lo, band == 1, tau)) {
-            tHit = lo + tau;
-            bandOut = 1 - band;
-            return true;
-          }
-        }
-      } else {
-        double mn = HUGE_VAL, mx = -HUGE_VAL;
-        for (int n = 0; n < 8; ++n) {
-          mn = std::min(mn, corner[n]);
-          mx = std::max(mx, corner[n]);
-        }
-        const bool up = band < p.count && mx >= double(p.iso[band]);
-        const bool down = band > 0 && mn < double(p.iso[band - 1]);
-        if ((up || down) && usable()) {
-          double u0[3];
-          for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
-          double tau = HUGE_VAL, tu;
-          int to = band;
-          if (up && cellFirstRoot(corner, double(p.iso[band]), u0, r.d, hi - lo,
-                                  false, tu)) {
-            tau = tu;
-            to = band + 1;
-          }
-          if (down && cellFirstRoot(corner, double(p.iso[band - 1]), u0, r.d,
-                                    hi - lo, true, tu) &&
-              tu < tau) {
-            tau = tu;
-            to = band - 1;
-          }
-          if (to != band) {
-            tHit = lo + tau;
-            bandOut = to;
-            return true;
-          }
-        }
-      }
-    }
-    tDone = t1;
-    if (t1 >= tTo || t1 >= r.tExit || exitAxis < 0) return false;
-    cell[exitAxis] += r.d[exitAxis] > 0.0 ? 1 : -1;
-    if (cell[exitAxis] < 0 || cell[exitAxis] > cellMax[exitAxis]) {
-      tDone = r.tExit;
-      return false;
-    }
-    enterCell(exitAxis);
   }
-  tDone = r.tExit;
-  return false;
-}
+
+  double load(int n) const noexcept {
+    return double(g.atOffset(off[n & 1][0] + off[(n >> 1) & 1][1] + off[(n >> 2) & 1][2]));
+  }
+
+  static bool usable(const double corner[8]) noexcept {
+    bool ok = true;
+    for (int n = 0; n < 8; ++n) ok &= std::isfinite(corner[n]);
+    return ok;
+  }
+
+  // Cells with NaN or infinite corners have no usable cubic: exact mode
+  // passes over them (every method alike); elsewhere the level can change
+  // only where the corners reach past a bounding isovalue.
+  bool crossesHere(const double corner[8], int band, double lo, double hi, double& tHit,
+                   int& bandOut) const noexcept {
+    double u0[3];
+    if constexpr (!Multi) {
+      // One surface: only the bound the band can cross is needed for the
+      // cheap test; the full check runs on the few cells it passes.
+      const double iso = p.iso[0];
+      bool reaches = false;
+      if (band) {
+        double mn = corner[0];
+        for (int n = 1; n < 8; ++n) mn = std::min(mn, corner[n]);
+        reaches = mn < iso;
+      } else {
+        double mx = corner[0];
+        for (int n = 1; n < 8; ++n) mx = std::max(mx, corner[n]);
+        reaches = mx >= iso;
+      }
+      if (!reaches || !usable(corner)) return false;
+      for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
+      double tau;
+      if (!cellFirstRoot(corner, iso, u0, r.d, hi - lo, band == 1, tau)) return false;
+      tHit = lo + tau;
+      bandOut = 1 - band;
+      return true;
+    } else {
+      double mn = HUGE_VAL, mx = -HUGE_VAL;
+      for (int n = 0; n < 8; ++n) {
+        mn = std::min(mn, corner[n]);
+        mx = std::max(mx, corner[n]);
+      }
+      const bool up = band < p.count && mx >= double(p.iso[band]);
+      const bool down = band > 0 && mn < double(p.iso[band - 1]);
+      if (!(up || down) || !usable(corner)) return false;
+      for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
+      double tau = HUGE_VAL, tu;
+      int to = band;
+      if (up && cellFirstRoot(corner, double(p.iso[band]), u0, r.d, hi - lo, false, tu)) {
+        tau = tu;
+        to = band + 1;
+      }
+      if (down && cellFirstRoot(corner, double(p.iso[band - 1]), u0, r.d, hi - lo, true, tu) &&
+          tu < tau) {
+        tau = tu;
+        to = band - 1;
+      }
+      if (to == band) return false;
+      tHit = lo + tau;
+      bandOut = to;
+      return true;
+    }
+  }
+};
 
 /// Exact mode for one ray, resumable past each crossing: min-max skipping
 /// (levels non-null) or every cell.
@@ -780,6 +809,7 @@ struct ExactRay {
   double blocked[kMaxMinMaxLevels + 1] = {};
   bool hit = false;
   Crossing crossing{};
+  CellWalk<Multi, std::decay_t<decltype(S.g)>> walk;
 
   ExactRay(const Smp& s, const Ray& ray, const LevelStack<T>* l,
            const TraceParams& tp) noexcept
@@ -788,7 +818,8 @@ struct ExactRay {
         // that starts later, behind a bounding surface, is in the same
         // level there unless it skipped a crossing).
         band(tp.levelOf(fieldAt(s.g, s.cellMax, ray, ray.tEnter))),
-        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? levels->count : 0) {}
+        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? levels->count : 0),
+        walk(s.g, s.cellMax, ray, tp) {}
 
   /// Finds the next crossing (true, crossing.t and levels) or ends.
   bool next(TraceCounters& c) noexcept {
@@ -796,9 +827,10 @@ struct ExactRay {
     double tHit, tDone = a;
     int to;
     if (!levels) {
-      if (a < r.tStop &&
-          walkCells<Multi>(S.g, S.cellMax, r, p, band, a, r.tStop, tMin, c, tHit, to, tDone))
-        return found(tHit, to);
+      if (a < r.tStop) {
+        walk.start(a);
+        if (walk.run(band, r.tStop, tMin, c, tHit, to, tDone)) return found(tHit, to);
+      }
       a = r.tStop;
       return false;
     }
@@ -826,9 +858,11 @@ struct ExactRay {
         continue;
       }
       // Start a hair early: rounding must not drop a sliver of the segment.
-      if (walkCells<Multi>(S.g, S.cellMax, r, p, band, std::max(r.tStart, a - 1e-4),
-                    std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit,
-                    to, tDone))
+      // Where the previous leaf's walk stopped, it goes on instead: a walk
+      // restarted there begins in the cell it stopped in (or, rounding, one
+      // before, which it examined already), so only the start-up is spared.
+      if (!(a == walk.stoppedAt)) walk.start(std::max(r.tStart, a - 1e-4));
+      if (walk.run(band, std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit, to, tDone))
         return found(tHit, to);
       a = std::max(tDone, a + levels->level[0].s);
       level = 1;
