@@ -216,8 +216,8 @@ typedef enum isc_volume_flags {
    *  caller's buffer may be freed after create. Default: zero-copy, the
    *  caller's buffer must outlive the volume and must not change. */
   ISC_VOLUME_COPY = 1u << 0,
-  /** Build the default min-max map (node size 8) at create instead of at
-   *  the first render that needs it. */
+  /** Build the default min-max map (the default node size) at create
+   *  instead of at the first render that needs it. */
   ISC_VOLUME_PREBUILD = 1u << 1,
   /** index_to_world holds a full matrix; spacing and origin are ignored. */
   ISC_VOLUME_MATRIX = 1u << 2
@@ -464,8 +464,11 @@ typedef enum isc_param {
   /** float, sampling step in voxels; default 1, bounds [1/64, 16].
    *  Unused by ISC_INTERSECT_EXACT, which visits every cell. */
   ISC_PARAM_STEP = 103,
-  /** int, finest min-max node size m (cells per side); default 8, bounds
-   *  [2, 64]. Coarser levels use 2m, 4m, ... */
+  /** int, finest min-max node size m (cells per side); default 4 since
+   *  v0.4 (8 before: 4 renders 15 to 30% faster on the CT volumes of
+   *  docs/results.md for a map of about 3.6% of the voxel bytes instead of
+   *  0.45%, built once per volume), bounds [2, 64]. Coarser levels use 2m,
+   *  4m, ... */
   ISC_PARAM_MINMAX_NODE = 104,
   /** float, min-max apron beta of the finest level in voxels; 0 (default)
    *  means m/2. Bounds [0, 64]. Skipping stays conservative for any beta:

@@ -99,7 +99,8 @@ std::string write_chart(const std::string &out_dir, const Chart &chart, bool dra
     g << "set title " << quoted(p.title) << "\n";
     g << "set xlabel " << quoted(p.xlabel) << "\nset ylabel " << quoted(p.ylabel) << "\n";
     g << (p.logx ? "set logscale x\n" : "unset logscale x\n");
-    g << (p.logy ? "set logscale y\n" : "unset logscale y\n");
+    g << (p.logx ? "set format x '%g'\n" : "set format x\n");
+    g << (p.logy ? "set logscale y\nset format y '%g'\n" : "unset logscale y\nset format y\n");
     g << "plot ";
     bool first = true;
     int style = 1;

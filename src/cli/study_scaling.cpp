@@ -144,7 +144,9 @@ struct FrameSeries {
     total.push_back(st.ms_total);
     raycast.push_back(st.ms_raycast);
     rays.push_back(double(st.rays_cast));
-    samples.push_back(double(st.samples));
+    // The per-ray work: samples in the sampled modes, cells tested in exact
+    // mode (the default), so one figure serves every intersection mode.
+    samples.push_back(double(st.samples + st.cells_tested));
     full += st.full_frame ? 1 : 0;
     used = std::max(used, st.threads);
   }
@@ -283,7 +285,7 @@ void write_scaling_csv(const std::string &path, const Plan &plan, const std::vec
   std::ofstream f(path);
   if (!f) throw Error("cannot write " + path);
   f << "sweep,volume,dims,voxels,voxel_type,width,height,pixels,method,threads,frames,"
-       "median_ms,min_ms,max_ms,median_raycast_ms,rays_cast,samples,full_frames,threads_used\n";
+       "median_ms,min_ms,max_ms,median_raycast_ms,rays_cast,samples_and_cells,full_frames,threads_used\n";
   for (const Run &r : runs)
     f << r.sweep << "," << plan.ct.name << "," << dims_text(r.dims) << "," << num(r.voxels())
       << "," << voxel_type_name(r.type) << "," << r.size << "," << r.size << ","
@@ -297,7 +299,7 @@ void write_scaling_csv(const std::string &path, const Plan &plan, const std::vec
 void write_fits_csv(const std::string &path, const std::vector<Fit> &fits) {
   std::ofstream f(path);
   if (!f) throw Error("cannot write " + path);
-  f << "sweep,against,method,threads,points,exponent_ms,exponent_rays_cast,exponent_samples,"
+  f << "sweep,against,method,threads,points,exponent_ms,exponent_rays_cast,exponent_samples_and_cells,"
        "reading\n";
   for (const Fit &x : fits)
     f << x.sweep << "," << against(x.sweep) << "," << method_name(x.method) << "," << x.threads
@@ -318,7 +320,7 @@ std::string speedup_text(const std::vector<Run> &runs, const Run &r) {
 
 void print_scaling(const std::vector<Run> &runs, const std::vector<Fit> &fits) {
   TextTable t({"sweep", "volume", "image", "method", "thr", "median ms", "min", "max",
-               "raycast ms", "rays", "samples", "1->2 thr"},
+               "raycast ms", "rays", "samples+cells", "1->2 thr"},
               {false, false, false, false, true, true, true, true, true, true, true, true});
   for (const Run &r : runs)
     t.add_row({r.sweep, dims_text(r.dims), format("%ux%u", r.size, r.size),
@@ -329,7 +331,7 @@ void print_scaling(const std::vector<Run> &runs, const std::vector<Fit> &fits) {
   std::printf("\n%s", t.str().c_str());
 
   TextTable ft({"sweep", "against", "method", "thr", "points", "ms exp", "rays exp",
-                "samples exp", "reading"},
+                "work exp", "reading"},
                {false, false, false, true, true, true, true, true, false});
   for (const Fit &f : fits)
     ft.add_row({f.sweep, against(f.sweep), method_name(f.method), std::to_string(f.threads),

@@ -9,7 +9,7 @@ const ParamInfo kParams[] = {
     {ISC_PARAM_INTERSECT, "intersect", false, 0, 3, ISC_INTERSECT_EXACT},
     {ISC_PARAM_SECANT_STEPS, "secant_steps", false, 1, 16, 2},
     {ISC_PARAM_STEP, "step", true, 1.0 / 64.0, 16, 1},
-    {ISC_PARAM_MINMAX_NODE, "minmax_node", false, 2, 64, 8},
+    {ISC_PARAM_MINMAX_NODE, "minmax_node", false, 2, 64, 4},
     {ISC_PARAM_MINMAX_BETA, "minmax_beta", true, 0, 64, 0},
     {ISC_PARAM_THREADS, "threads", false, 0, 256, 0},
     {ISC_PARAM_BRICK, "brick", false, 0, 2, ISC_BRICK_AUTO},

@@ -128,7 +128,7 @@ class Renderer {
   isc_intersect mIntersect = ISC_INTERSECT_EXACT;
   int mSecantSteps = 2;
   float mStep = 1.0f;
-  int mNode = 8;
+  int mNode = 4;
   float mBeta = 0.0f;
   int mThreads = 0;
   isc_brick_mode mBrick = ISC_BRICK_AUTO;

@@ -12,6 +12,7 @@
 #include "volume/bricked.h"
 #include "common/enum_bits.h"
 #include "common/error.h"
+#include "render/params.h"
 
 namespace isc {
 
@@ -188,8 +189,10 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
   }
   v->computeRange();
   if (d.flags & ISC_VOLUME_PREBUILD) {
-    const float step = 1.0f;
-    v->minMaxMap(MinMaxKey::forTraversal(8, 0.0f, step, v->mDims));
+    // The map a renderer with the default node size, beta and step asks for.
+    const float step = float(findParam(ISC_PARAM_STEP)->def);
+    const int node = int(findParam(ISC_PARAM_MINMAX_NODE)->def);
+    v->minMaxMap(MinMaxKey::forTraversal(node, 0.0f, step, v->mDims));
     // Not the bricked copy: it is as large as the voxels and only the
     // renderers that ask for bricking read it (docs/bricking.md).
   }

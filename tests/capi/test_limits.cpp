@@ -124,8 +124,8 @@ TEST(Limits, MapPastTheMemoryLimitIsLimitNotOutOfMemory) {
   ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, 1), ISC_OK);
   Frame again = renderFrame(r.get(), vol.get(), 32, 32);
   EXPECT_EQ(again.status, ISC_OK) << again.message;
-  // ... but a map for another node size is refused.
-  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_MINMAX_NODE, 4), ISC_OK);
+  // ... but a map for another node size than the default 4 is refused.
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_MINMAX_NODE, 8), ISC_OK);
   EXPECT_EQ(renderFrame(r.get(), vol.get(), 32, 32).status, ISC_ERROR_LIMIT);
 }
 

@@ -829,7 +829,7 @@ const ParamDoc kParams[] = {
     {ISC_PARAM_INTERSECT, "INTERSECT", false, 0, 3, ISC_INTERSECT_EXACT},
     {ISC_PARAM_SECANT_STEPS, "SECANT_STEPS", false, 1, 16, 2},
     {ISC_PARAM_STEP, "STEP", true, 1.0 / 64, 16, 1},
-    {ISC_PARAM_MINMAX_NODE, "MINMAX_NODE", false, 2, 64, 8},
+    {ISC_PARAM_MINMAX_NODE, "MINMAX_NODE", false, 2, 64, 4},
     {ISC_PARAM_MINMAX_BETA, "MINMAX_BETA", true, 0, 64, 0},
     {ISC_PARAM_THREADS, "THREADS", false, 0, 256, 0},
     {ISC_PARAM_BRICK, "BRICK", false, 0, 2, ISC_BRICK_AUTO},
