@@ -641,9 +641,14 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   const MinMaxMap* map = nullptr;
   if (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL)
     map = &vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
-  // Bricked voxels (built once per volume, before anything is drawn).
-  const bool brick = mBrick == ISC_BRICK_ON ||
-                     (mBrick == ISC_BRICK_AUTO && mMethod == ISC_METHOD_ISBS_FULL);
+  // Bricked voxels (built once per volume, before anything is drawn):
+  // always with ISC_BRICK_ON; with AUTO for the methods they speed up
+  // (minmax and isbs-full, 15-25% on CT: docs/bricking.md) when the copy
+  // fits the volume's memory limit, else from the caller's voxels.
+  const bool brick =
+      mBrick == ISC_BRICK_ON ||
+      (mBrick == ISC_BRICK_AUTO &&
+       (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL) && vol.brickedFits());
   if (brick) vol.bricked();
   // The host's depth, kept for isc_renderer_pick (allocated by the first
   // frame of a viewport that has one).

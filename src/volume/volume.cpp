@@ -257,15 +257,33 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
   return *mMaps.back();
 }
 
+namespace {
+// The bytes of the bricked copy's voxels: every voxel, padded up to whole
+// bricks.
+uint64_t brickedBytes(const int dims[3], isc_voxel_type type, const BrickSpec& spec) {
+  uint64_t need = voxelSize(type);
+  for (int a = 0; a < 3; ++a)
+    need *= (uint64_t(dims[a]) + uint64_t(spec.size) - 1) / uint64_t(spec.size) * uint64_t(spec.size);
+  return need;
+}
+}  // namespace
+
+bool Volume::brickedFits() const {
+  const BrickSpec spec = defaultBrickSpec();
+  std::lock_guard<std::mutex> lock(mBrickMutex);
+  for (const auto& b : mBricked)
+    if (b->spec() == spec) return true;
+  const uint64_t need = brickedBytes(mDims, mType, spec);
+  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
+  return need <= cap && held <= cap - need;
+}
+
 const BrickedVolume& Volume::bricked(const BrickSpec& spec) const {
   std::lock_guard<std::mutex> lock(mBrickMutex);
   for (const auto& b : mBricked)
     if (b->spec() == spec) return *b;
-  // ISC_LIMIT_MAX_MEMORY, as for the map: the copy holds every voxel, padded
-  // up to whole bricks.
-  uint64_t need = voxelSize(mType);
-  for (int a = 0; a < 3; ++a)
-    need *= (uint64_t(mDims[a]) + uint64_t(spec.size) - 1) / uint64_t(spec.size) * uint64_t(spec.size);
+  // ISC_LIMIT_MAX_MEMORY, as for the map.
+  const uint64_t need = brickedBytes(mDims, mType, spec);
   const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
   if (need > cap || held > cap - need)
     fail(ISC_ERROR_LIMIT,

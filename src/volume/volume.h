@@ -93,6 +93,9 @@ class Volume {
   const BrickedVolume& bricked(const BrickSpec& spec) const;
   /// The copy in defaultBrickSpec().
   const BrickedVolume& bricked() const;
+  /// True if the copy in defaultBrickSpec() exists or would fit the
+  /// volume's ISC_LIMIT_MAX_MEMORY now (what ISC_BRICK_AUTO asks).
+  bool brickedFits() const;
 
   uint64_t memoryBytes() const noexcept;
 

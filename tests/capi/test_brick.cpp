@@ -29,7 +29,7 @@ TEST(Brick, OnAndOffRenderTheSameBytesOnTheCtSample) {
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 2), ISC_OK);
   const Vec3 lo(0, 0, 0), hi(254, 254, 232);
 
-  // Off (and AUTO, which bricks for isbs-full only) builds no copy.
+  // Every brick mode renders the same image (AUTO bricks minmax, not brute).
   const uint64_t m0 = isc_volume_memory_bytes(vol.get());
   int checked = 0;
   for (double iso : {-500.0, 400.0})
@@ -103,6 +103,49 @@ TEST(Brick, MemoryGrowsByTheBrickedCopyOnlyWhenBricking) {
   ASSERT_EQ(isc_renderer_set_int(r2.get(), ISC_PARAM_METHOD, ISC_METHOD_BRUTE), ISC_OK);
   ASSERT_EQ(renderFrame(r2.get(), vol.get(), 16, 16).status, ISC_OK);
   EXPECT_EQ(isc_volume_memory_bytes(vol.get()), m1);
+}
+
+TEST(Brick, AutoBricksMinmaxWhenTheCopyFitsTheLimit) {
+  CtSample ct;
+  std::string err;
+  ASSERT_TRUE(loadCtSample(&ct, &err)) << err;
+  const uint64_t voxelBytes = ct.voxels.size() * 2;
+  isc_camera cam = orbitCamera(Vec3(0, 0, 0), Vec3(254, 254, 232), 30, 20, 30, 1.0, 3.0);
+  auto minmaxRenderer = [&](int brick) {
+    RendererPtr r(isc_renderer_create(32, 32));
+    EXPECT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+    EXPECT_EQ(setSurface(r.get(), -500.0), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, brick), ISC_OK);
+    return r;
+  };
+  // Under the default limit AUTO builds the copy for minmax.
+  {
+    VolumePtr vol = ctVolume(ct);
+    ASSERT_TRUE(vol);
+    RendererPtr r = minmaxRenderer(ISC_BRICK_AUTO);
+    const uint64_t m0 = isc_volume_memory_bytes(vol.get());
+    ASSERT_EQ(renderFrame(r.get(), vol.get(), 32, 32).status, ISC_OK);
+    EXPECT_GE(isc_volume_memory_bytes(vol.get()) - m0, voxelBytes);
+  }
+  // A limit with room for the map but not the copy: ON fails with
+  // ISC_ERROR_LIMIT, AUTO renders the same image from the caller's voxels.
+  VolumePtr vol = ctVolume(ct);
+  ASSERT_TRUE(vol);
+  RendererPtr off = minmaxRenderer(ISC_BRICK_OFF);
+  Frame plain = renderFrame(off.get(), vol.get(), 32, 32);
+  ASSERT_EQ(plain.status, ISC_OK) << plain.message;
+  const uint64_t withMap = isc_volume_memory_bytes(vol.get());
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, withMap + voxelBytes / 2),
+            ISC_OK);
+  RendererPtr on = minmaxRenderer(ISC_BRICK_ON);
+  EXPECT_EQ(renderFrame(on.get(), vol.get(), 32, 32).status, ISC_ERROR_LIMIT);
+  RendererPtr automatic = minmaxRenderer(ISC_BRICK_AUTO);
+  Frame f = renderFrame(automatic.get(), vol.get(), 32, 32);
+  ASSERT_EQ(f.status, ISC_OK) << f.message;
+  EXPECT_EQ(isc_volume_memory_bytes(vol.get()), withMap) << "AUTO built a copy past the limit";
+  EXPECT_TRUE(f.rgba == plain.rgba);
+  EXPECT_GT(f.stats.rays_hit, 20u);
 }
 
 }  // namespace
