@@ -38,7 +38,9 @@ const char *const kStudyHelp =
     "voxels along the ray where both hit (mean, 99th percentile, max), holes\n"
     "(reference hit, setting missed) and extras (the reverse) as fractions of the\n"
     "reference's hit pixels, and PSNR of the RGB image. Time is the median of the\n"
-    "library's ms_total over frames 1..N.\n"
+    "library's ms_total over frames 1..N. The settings of a rotation render side by\n"
+    "side, each with its own renderer: view by view every one renders in turn, so\n"
+    "the machine's load falls on all alike.\n"
     "\n"
     "Scenes: hip_bone, hip_skin, hip_skin+bone (../shared/data/vhm_hip_ct8: 83,\n"
     "40, skin at 30% over bone), head_bone, head_skin (../shared/data/vhf_head_ct:\n"
@@ -209,7 +211,7 @@ std::vector<Setting> make_grid(bool quick) {
   add(exact, "mode-step");
   add(def, "default");
   if (!quick)
-    for (int node : {4, 16}) {
+    for (int node : {2, 8, 16}) {
       Setting s = def;
       s.node = node;
       add(s, "node");
@@ -252,12 +254,6 @@ std::vector<Setting> make_grid(bool quick) {
 
 // ---- rendering ----
 
-struct Frame {
-  std::vector<uint8_t> rgba;
-  std::vector<float> depth;  // linear eye depth, +inf: no surface
-  isc_frame_stats stats;
-};
-
 RendererPtr make_study_renderer(const StudyOptions &o, const Setting &s,
                                 const std::vector<isc_isosurface> &surfs) {
   RendererPtr r(isc_renderer_create(o.width, o.height));
@@ -277,30 +273,25 @@ RendererPtr make_study_renderer(const StudyOptions &o, const Setting &s,
   return r;
 }
 
-// Renders every view in order with one renderer (so isbs sees its previous
-// frame), keeping the images when keep is set.
-std::vector<Frame> render_turntable(const StudyOptions &o, const StudyVolume &vol,
-                                    const Setting &s, const std::vector<isc_isosurface> &surfs,
-                                    const std::vector<isc_camera> &cams) {
-  RendererPtr r = make_study_renderer(o, s, surfs);
-  std::vector<Frame> frames(cams.size());
-  const size_t pixels = size_t(o.width) * o.height;
-  for (size_t f = 0; f < cams.size(); ++f) {
-    Frame &fr = frames[f];
-    fr.rgba.resize(pixels * 4);
-    fr.depth.resize(pixels);
-    isc_frame_buffers fb;
-    isc_frame_buffers_init(&fb);
-    fb.rgba = fr.rgba.data();
-    fb.rgba_pitch = size_t(o.width) * 4;
-    fb.depth = fr.depth.data();
-    fb.depth_pitch = size_t(o.width) * 4;
-    fb.depth_mode = ISC_DEPTH_EYE;
-    check(isc_renderer_set_camera(r.get(), &cams[f]), r.get(), "camera");
-    isc_frame_stats_init(&fr.stats);
-    check(isc_renderer_render(r.get(), vol.handle.get(), &fb, &fr.stats), r.get(), "render");
-  }
-  return frames;
+// One renderer's output buffers.
+struct Frame {
+  std::vector<uint8_t> rgba;
+  std::vector<float> depth;  // linear eye depth, +inf: no surface
+  isc_frame_stats stats;
+};
+
+void render_frame(isc_renderer *r, const StudyVolume &vol, const isc_camera &cam, uint32_t width,
+                  Frame &out) {
+  isc_frame_buffers fb;
+  isc_frame_buffers_init(&fb);
+  fb.rgba = out.rgba.data();
+  fb.rgba_pitch = size_t(width) * 4;
+  fb.depth = out.depth.data();
+  fb.depth_pitch = size_t(width) * 4;
+  fb.depth_mode = ISC_DEPTH_EYE;
+  check(isc_renderer_set_camera(r, &cam), r, "camera");
+  isc_frame_stats_init(&out.stats);
+  check(isc_renderer_render(r, vol.handle.get(), &fb, &out.stats), r, "render");
 }
 
 // ---- comparison ----
@@ -329,14 +320,15 @@ std::vector<double> ray_factors(const StudyOptions &o) {
   return f;
 }
 
-Metrics compare(const std::vector<Frame> &test, const std::vector<Frame> &ref,
-                const std::vector<double> &factor, double voxel) {
+// A setting's frames compared with the reference's, one frame at a time.
+struct Comparison {
   Metrics m;
-  std::vector<double> errs, totals, raycasts;
+  std::vector<float> errs;  // per pixel both hit, over all counted frames
+  std::vector<double> totals, raycasts;
   double sq = 0;
   uint64_t channels = 0;
-  for (size_t f = 1; f < test.size(); ++f) {
-    const Frame &t = test[f], &r = ref[f];
+
+  void add(const Frame &t, const Frame &r, const std::vector<double> &factor, double voxel) {
     totals.push_back(t.stats.ms_total);
     raycasts.push_back(t.stats.ms_raycast);
     m.full_frames += t.stats.full_frame ? 1 : 0;
@@ -345,7 +337,8 @@ Metrics compare(const std::vector<Frame> &test, const std::vector<Frame> &ref,
       m.ref_hit += rh;
       if (th && rh) {
         ++m.both_hit;
-        errs.push_back(std::fabs(double(t.depth[i]) - double(r.depth[i])) * factor[i] / voxel);
+        errs.push_back(
+            float(std::fabs(double(t.depth[i]) - double(r.depth[i])) * factor[i] / voxel));
       } else if (rh) {
         ++m.holes;
       } else if (th) {
@@ -359,22 +352,62 @@ Metrics compare(const std::vector<Frame> &test, const std::vector<Frame> &ref,
     }
     m.pixels += t.depth.size();
   }
-  m.median_ms = median(totals);
-  m.min_ms = totals.empty() ? 0 : *std::min_element(totals.begin(), totals.end());
-  m.max_ms = totals.empty() ? 0 : *std::max_element(totals.begin(), totals.end());
-  m.median_raycast_ms = median(raycasts);
-  if (!errs.empty()) {
-    double sum = 0;
-    for (double e : errs) sum += e;
-    m.err_mean = sum / double(errs.size());
-    m.err_max = *std::max_element(errs.begin(), errs.end());
-    size_t k = size_t(std::ceil(0.99 * double(errs.size()))) - 1;
-    std::nth_element(errs.begin(), errs.begin() + long(k), errs.end());
-    m.err_p99 = errs[k];
+
+  Metrics finish() {
+    m.median_ms = median(totals);
+    m.min_ms = totals.empty() ? 0 : *std::min_element(totals.begin(), totals.end());
+    m.max_ms = totals.empty() ? 0 : *std::max_element(totals.begin(), totals.end());
+    m.median_raycast_ms = median(raycasts);
+    if (!errs.empty()) {
+      double sum = 0;
+      for (float e : errs) sum += e;
+      m.err_mean = sum / double(errs.size());
+      m.err_max = *std::max_element(errs.begin(), errs.end());
+      size_t k = size_t(std::ceil(0.99 * double(errs.size()))) - 1;
+      std::nth_element(errs.begin(), errs.begin() + long(k), errs.end());
+      m.err_p99 = errs[k];
+    }
+    const double mse = channels ? sq / double(channels) : 0;
+    m.psnr = mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : INFINITY;
+    std::vector<float>().swap(errs);
+    return m;
   }
-  const double mse = channels ? sq / double(channels) : 0;
-  m.psnr = mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : INFINITY;
-  return m;
+};
+
+// The settings of one rotation on one scene, measured side by side: each
+// has its own renderer (so isbs sees its own previous frame), and view by
+// view every renderer renders in turn, starting one further along each
+// view, so the machine's drifts and bursts fall on all of them alike.
+std::vector<Metrics> measure_group(const StudyOptions &o, const StudyVolume &vol,
+                                   const std::vector<Setting> &settings, const Setting &ref_setting,
+                                   const std::vector<isc_isosurface> &surfs,
+                                   const std::vector<isc_camera> &views,
+                                   const std::vector<double> &factor) {
+  const size_t pixels = size_t(o.width) * o.height, n = settings.size();
+  auto frame = [&] {
+    Frame f;
+    f.rgba.resize(pixels * 4);
+    f.depth.resize(pixels);
+    return f;
+  };
+  RendererPtr ref = make_study_renderer(o, ref_setting, surfs);
+  std::vector<RendererPtr> renderers;
+  for (const Setting &s : settings) renderers.push_back(make_study_renderer(o, s, surfs));
+  std::vector<Comparison> cmp(n);
+  Frame ref_frame = frame(), test = frame();
+  for (size_t f = 0; f < views.size(); ++f) {
+    render_frame(ref.get(), vol, views[f], o.width, ref_frame);
+    for (size_t k = 0; k < n; ++k) {
+      const size_t s = (k + f) % n;
+      render_frame(renderers[s].get(), vol, views[f], o.width, test);
+      // Frame 0 (a full frame for isbs, and the one that builds what the
+      // volume lazily builds) is not counted.
+      if (f > 0) cmp[s].add(test, ref_frame, factor, vol.voxel_size());
+    }
+  }
+  std::vector<Metrics> out;
+  for (Comparison &c : cmp) out.push_back(c.finish());
+  return out;
 }
 
 struct Result {
@@ -397,18 +430,26 @@ bool dominates(const std::vector<double> &a, const std::vector<double> &b) {
   return better;
 }
 
+// The fronts among one scene's settings that render the same views (the
+// same rotation between frames: other views cost other times): time
+// against the p99 depth error, against the hole fraction, and jointly
+// against every accuracy figure the study reports (mean, p99 and max
+// depth error, holes, extras), so a setting that differs from the
+// reference anywhere cannot dominate one that does not.
 void mark_pareto(std::vector<Result> &rows, size_t begin, size_t end) {
   auto objectives = [](const Result &r, int which) {
     const Metrics &m = r.m;
     if (which == 0) return std::vector<double>{m.median_ms, m.err_p99};
     if (which == 1) return std::vector<double>{m.median_ms, m.hole_fraction()};
-    return std::vector<double>{m.median_ms, m.err_p99, m.hole_fraction(), m.extra_fraction()};
+    return std::vector<double>{m.median_ms, m.err_mean, m.err_p99, m.err_max,
+                               m.hole_fraction(), m.extra_fraction()};
   };
   for (int which = 0; which < 3; ++which)
     for (size_t i = begin; i < end; ++i) {
       bool front = true;
       for (size_t j = begin; j < end && front; ++j)
-        if (j != i && dominates(objectives(rows[j], which), objectives(rows[i], which)))
+        if (j != i && rows[j].setting.rotation == rows[i].setting.rotation &&
+            dominates(objectives(rows[j], which), objectives(rows[i], which)))
           front = false;
       (which == 0 ? rows[i].pareto_depth : which == 1 ? rows[i].pareto_holes : rows[i].pareto_joint) =
           front;
@@ -569,25 +610,29 @@ void run_study_accuracy(const StudyOptions &o) {
     ref_setting.method = ISC_METHOD_MINMAX;
     ref_setting.isect = IsectMode{ISC_INTERSECT_EXACT, 2};
     ref_setting.step = 0.25f;
-    std::map<double, std::vector<Frame>> refs;  // per rotation
-    std::map<double, std::vector<isc_camera>> views;
+    std::map<double, std::vector<size_t>> by_rotation;  // grid indices
+    for (size_t i = 0; i < grid.size(); ++i) by_rotation[grid[i].rotation].push_back(i);
     const size_t begin = rows.size();
-    for (const Setting &s : grid) {
-      if (!refs.count(s.rotation)) {
-        views[s.rotation] = study_turntable(vol->box, s.rotation, o.frames, aspect);
-        refs[s.rotation] = render_turntable(o, *vol, ref_setting, surfs, views[s.rotation]);
+    rows.resize(begin + grid.size());
+    for (const auto &group : by_rotation) {
+      std::vector<Setting> settings;
+      for (size_t i : group.second) settings.push_back(grid[i]);
+      const std::vector<isc_camera> views =
+          study_turntable(vol->box, group.first, o.frames, aspect);
+      std::vector<Metrics> m =
+          measure_group(o, *vol, settings, ref_setting, surfs, views, factor);
+      for (size_t k = 0; k < group.second.size(); ++k) {
+        Result &r = rows[begin + group.second[k]];
+        r.scene = sc;
+        r.def = &def;
+        r.setting = settings[k];
+        r.m = m[k];
       }
-      Result r;
-      r.scene = sc;
-      r.def = &def;
-      r.setting = s;
-      std::vector<Frame> frames = render_turntable(o, *vol, s, surfs, views[s.rotation]);
-      r.m = compare(frames, refs[s.rotation], factor, vol->voxel_size());
-      rows.push_back(r);
     }
     mark_pareto(rows, begin, rows.size());
     std::printf("\nscene %s (isovalues %s; depth errors in voxels of %g; front: d = time x p99 "
-                "error, h = time x holes, j = time x p99 x holes x extras)\n",
+                "error, h = time x holes, j = time x every error figure; among settings of the same "
+                "rotation)\n",
                 sc.c_str(), iso_text(def).c_str(), vol->voxel_size());
     print_scene_table(rows, begin, rows.size());
     done.push_back(sc);
