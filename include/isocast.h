@@ -460,8 +460,8 @@ typedef enum isc_param {
    *  ISC_INTERSECT_LINEAR). `isocast study` measured the sampled modes
    *  missing 0.03% to 0.4% of the surface pixels on CT (grazing rays and
    *  features thinner than a step) even at a step of 1/4 voxel; exact
-   *  misses none, at about 1.5 to 2.5 times linear's time (docs/results.md,
-   *  "Speed against accuracy"). */
+   *  misses none, at about twice linear's time at a step of one voxel
+   *  (docs/results.md, "Speed against accuracy"). */
   ISC_PARAM_INTERSECT = 101,
   /** int, refinements of ISC_INTERSECT_SECANT; default 2, bounds [1, 16]. */
   ISC_PARAM_SECANT_STEPS = 102,
@@ -469,10 +469,10 @@ typedef enum isc_param {
    *  Unused by ISC_INTERSECT_EXACT, which visits every cell. */
   ISC_PARAM_STEP = 103,
   /** int, finest min-max node size m (cells per side); default 4 since
-   *  v0.4 (8 before: 4 renders 15 to 30% faster on the CT volumes of
-   *  docs/results.md for a map of about 3.6% of the voxel bytes instead of
-   *  0.45%, built once per volume), bounds [2, 64]. Coarser levels use 2m,
-   *  4m, ... */
+   *  v0.4 (8 before: 4 renders the CT scenes of docs/results.md 10 to 20%
+   *  faster in exact mode, for a map of about 3.6% of the voxel bytes
+   *  instead of 0.45%, built once per volume), bounds [2, 64]. Coarser
+   *  levels use 2m, 4m, ... */
   ISC_PARAM_MINMAX_NODE = 104,
   /** float, min-max apron beta of the finest level in voxels; 0 (default)
    *  means m/2. Bounds [0, 64]. Skipping stays conservative for any beta:
