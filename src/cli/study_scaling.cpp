@@ -424,10 +424,10 @@ void measure_memory(const StudyVolume &vol, float iso, int threads, std::vector<
     isc_brick_mode brick;
   };
   const Step steps[] = {
-      {"min-max map", "growth after the first minmax render (default node)", ISC_METHOD_MINMAX,
-       ISC_BRICK_AUTO},
-      {"bricked copy", "further growth after an isbs-full render with ISC_BRICK_ON",
-       ISC_METHOD_ISBS_FULL, ISC_BRICK_ON},
+      {"min-max map", "growth after the first minmax render (default node, ISC_BRICK_OFF)",
+       ISC_METHOD_MINMAX, ISC_BRICK_OFF},
+      {"bricked copy", "further growth after a minmax render with ISC_BRICK_AUTO (the default)",
+       ISC_METHOD_MINMAX, ISC_BRICK_AUTO},
       {"PARC structures", "further growth after a parc render (volume side)", ISC_METHOD_PARC,
        ISC_BRICK_AUTO},
   };
