@@ -40,7 +40,9 @@ const char *const kStudyHelp =
     "reference's hit pixels, and PSNR of the RGB image. Time is the median of the\n"
     "library's ms_total over frames 1..N. The settings of a rotation render side by\n"
     "side, each with its own renderer: view by view every one renders in turn, so\n"
-    "the machine's load falls on all alike.\n"
+    "the machine's load falls on all alike; the default renders twice (the repeat\n"
+    "row: how far two medians of one setting fall apart). On the Pareto fronts\n"
+    "(among settings of the same rotation) times within 3% count as equal.\n"
     "\n"
     "Scenes: hip_bone, hip_skin, hip_skin+bone (../shared/data/vhm_hip_ct8: 83,\n"
     "40, skin at 30% over bone), head_bone, head_skin (../shared/data/vhf_head_ct:\n"
@@ -122,7 +124,9 @@ std::vector<isc_isosurface> surfaces_of(const SceneDef &d) {
 // ---- settings ----
 
 struct Setting {
-  std::string group;  // mode-step, node, method, isbs-margin, isbs-block, isbs-rotation, isbs-mode
+  // mode-step, default, node, method, isbs-margin, isbs-block, isbs-mode,
+  // isbs-rotation, repeat (the default again: the noise control)
+  std::string group;
   isc_method method = ISC_METHOD_MINMAX;
   IsectMode isect;
   float step = 1;
@@ -249,6 +253,12 @@ std::vector<Setting> make_grid(bool quick) {
     s.rotation = rot;
     add(s, "isbs-rotation");
   }
+  // The default once more, on a renderer of its own: how far two
+  // measurements of one setting differ in the same run.
+  Setting repeat = def;
+  repeat.group = "repeat";
+  repeat.is_default = false;
+  grid.push_back(repeat);
   return grid;
 }
 
@@ -418,12 +428,17 @@ struct Result {
   bool pareto_depth = false, pareto_holes = false, pareto_joint = false;
 };
 
-// a dominates b: no worse in every objective and better in one (medians as
-// measured; noise can move a point on or off the front, so the CSV keeps
-// the frame range too).
+// Two medians of one setting differ by a few percent within one run (the
+// "repeat" row measures it): times closer than this count as equal.
+constexpr double kTimeTolerance = 0.03;
+
+// a dominates b: no worse in every objective and better in one; the first
+// objective is the time, compared with kTimeTolerance, the others (errors)
+// exactly.
 bool dominates(const std::vector<double> &a, const std::vector<double> &b) {
-  bool better = false;
-  for (size_t i = 0; i < a.size(); ++i) {
+  if (a[0] > b[0] * (1 + kTimeTolerance)) return false;
+  bool better = a[0] < b[0] * (1 - kTimeTolerance);
+  for (size_t i = 1; i < a.size(); ++i) {
     if (a[i] > b[i]) return false;
     if (a[i] < b[i]) better = true;
   }
@@ -435,7 +450,8 @@ bool dominates(const std::vector<double> &a, const std::vector<double> &b) {
 // against the p99 depth error, against the hole fraction, and jointly
 // against every accuracy figure the study reports (mean, p99 and max
 // depth error, holes, extras), so a setting that differs from the
-// reference anywhere cannot dominate one that does not.
+// reference anywhere cannot dominate one that does not. The repeat row
+// takes no part.
 void mark_pareto(std::vector<Result> &rows, size_t begin, size_t end) {
   auto objectives = [](const Result &r, int which) {
     const Metrics &m = r.m;
@@ -446,14 +462,25 @@ void mark_pareto(std::vector<Result> &rows, size_t begin, size_t end) {
   };
   for (int which = 0; which < 3; ++which)
     for (size_t i = begin; i < end; ++i) {
-      bool front = true;
+      bool front = rows[i].setting.group != "repeat";
       for (size_t j = begin; j < end && front; ++j)
-        if (j != i && rows[j].setting.rotation == rows[i].setting.rotation &&
+        if (j != i && rows[j].setting.group != "repeat" &&
+            rows[j].setting.rotation == rows[i].setting.rotation &&
             dominates(objectives(rows[j], which), objectives(rows[i], which)))
           front = false;
       (which == 0 ? rows[i].pareto_depth : which == 1 ? rows[i].pareto_holes : rows[i].pareto_joint) =
           front;
     }
+}
+
+// |repeat - default| / default of one scene's rows, NaN without both.
+double repeat_spread(const std::vector<Result> &rows, size_t begin, size_t end) {
+  double def = NAN, rep = NAN;
+  for (size_t i = begin; i < end; ++i) {
+    if (rows[i].setting.is_default) def = rows[i].m.median_ms;
+    if (rows[i].setting.group == "repeat") rep = rows[i].m.median_ms;
+  }
+  return std::fabs(rep - def) / def;
 }
 
 // ---- output ----
@@ -507,7 +534,7 @@ std::vector<std::string> series_names(const Setting &s) {
   std::vector<std::string> names;
   if (s.group == "mode-step") names.push_back(isect_name(s.isect));
   else if (s.group == "isbs-mode") names.push_back("isbs-full, each mode");
-  else if (!s.is_default) names.push_back("other settings");
+  else if (!s.is_default && s.group != "repeat") names.push_back("other settings");
   if (s.is_default) names.push_back("shipped default");
   return names;
 }
@@ -559,7 +586,9 @@ void print_scene_table(const std::vector<Result> &rows, size_t begin, size_t end
               {false, true, true, true, true, true, true, false});
   for (size_t i = begin; i < end; ++i) {
     const Result &r = rows[i];
-    t.add_row({setting_label(r.setting) + (r.setting.is_default ? " [default]" : ""),
+    t.add_row({setting_label(r.setting) + (r.setting.is_default           ? " [default]"
+                                           : r.setting.group == "repeat" ? " [repeat]"
+                                                                         : ""),
            format("%.2f", r.m.median_ms), format("%.4f", r.m.err_p99), format("%.3f", r.m.err_max),
            format("%.4f%%", 100 * r.m.hole_fraction()), format("%.4f%%", 100 * r.m.extra_fraction()),
            std::isinf(r.m.psnr) ? "inf" : format("%.1f", r.m.psnr),
@@ -635,6 +664,9 @@ void run_study_accuracy(const StudyOptions &o) {
                 "rotation)\n",
                 sc.c_str(), iso_text(def).c_str(), vol->voxel_size());
     print_scene_table(rows, begin, rows.size());
+    std::printf("the default measured twice: %.1f%% apart (times within %.0f%% count as equal "
+                "on the fronts)\n",
+                100 * repeat_spread(rows, begin, rows.size()), 100 * kTimeTolerance);
     done.push_back(sc);
   }
   if (rows.empty()) throw Error("study: no scene could be run (see the notes above)");
