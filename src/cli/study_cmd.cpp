@@ -42,7 +42,8 @@ const char *const kStudyHelp =
     "side, each with its own renderer: view by view every one renders in turn, so\n"
     "the machine's load falls on all alike; the default renders twice (the repeat\n"
     "row: how far two medians of one setting fall apart). On the Pareto fronts\n"
-    "(among settings of the same rotation) times within 3% count as equal.\n"
+    "(among settings of the same rotation) times within the largest spread of the\n"
+    "two (at least 2%) count as equal.\n"
     "\n"
     "Scenes: hip_bone, hip_skin, hip_skin+bone (../shared/data/vhm_hip_ct8: 83,\n"
     "40, skin at 30% over bone), head_bone, head_skin (../shared/data/vhf_head_ct:\n"
@@ -429,15 +430,16 @@ struct Result {
 };
 
 // Two medians of one setting differ by a few percent within one run (the
-// "repeat" row measures it): times closer than this count as equal.
-constexpr double kTimeTolerance = 0.03;
+// "repeat" row measures it): times closer than the largest such spread of
+// the run, and never closer than this, count as equal.
+constexpr double kMinTimeTolerance = 0.02;
 
 // a dominates b: no worse in every objective and better in one; the first
-// objective is the time, compared with kTimeTolerance, the others (errors)
+// objective is the time, compared with the tolerance, the others (errors)
 // exactly.
-bool dominates(const std::vector<double> &a, const std::vector<double> &b) {
-  if (a[0] > b[0] * (1 + kTimeTolerance)) return false;
-  bool better = a[0] < b[0] * (1 - kTimeTolerance);
+bool dominates(const std::vector<double> &a, const std::vector<double> &b, double tol) {
+  if (a[0] > b[0] * (1 + tol)) return false;
+  bool better = a[0] < b[0] * (1 - tol);
   for (size_t i = 1; i < a.size(); ++i) {
     if (a[i] > b[i]) return false;
     if (a[i] < b[i]) better = true;
@@ -452,7 +454,7 @@ bool dominates(const std::vector<double> &a, const std::vector<double> &b) {
 // depth error, holes, extras), so a setting that differs from the
 // reference anywhere cannot dominate one that does not. The repeat row
 // takes no part.
-void mark_pareto(std::vector<Result> &rows, size_t begin, size_t end) {
+void mark_pareto(std::vector<Result> &rows, size_t begin, size_t end, double tol) {
   auto objectives = [](const Result &r, int which) {
     const Metrics &m = r.m;
     if (which == 0) return std::vector<double>{m.median_ms, m.err_p99};
@@ -466,7 +468,7 @@ void mark_pareto(std::vector<Result> &rows, size_t begin, size_t end) {
       for (size_t j = begin; j < end && front; ++j)
         if (j != i && rows[j].setting.group != "repeat" &&
             rows[j].setting.rotation == rows[i].setting.rotation &&
-            dominates(objectives(rows[j], which), objectives(rows[i], which)))
+            dominates(objectives(rows[j], which), objectives(rows[i], which), tol))
           front = false;
       (which == 0 ? rows[i].pareto_depth : which == 1 ? rows[i].pareto_holes : rows[i].pareto_joint) =
           front;
@@ -617,6 +619,8 @@ void run_study_accuracy(const StudyOptions &o) {
 
   std::vector<Result> rows;
   std::vector<std::string> done;
+  std::vector<std::pair<size_t, size_t>> spans;  // each scene's rows
+  std::vector<double> voxel_sizes;
   std::unique_ptr<StudyVolume> vol;
   for (const std::string &sc : scenes) {
     const SceneDef &def = find_scene(sc);
@@ -658,18 +662,33 @@ void run_study_accuracy(const StudyOptions &o) {
         r.m = m[k];
       }
     }
-    mark_pareto(rows, begin, rows.size());
-    std::printf("\nscene %s (isovalues %s; depth errors in voxels of %g; front: d = time x p99 "
-                "error, h = time x holes, j = time x every error figure; among settings of the same "
-                "rotation)\n",
-                sc.c_str(), iso_text(def).c_str(), vol->voxel_size());
-    print_scene_table(rows, begin, rows.size());
-    std::printf("the default measured twice: %.1f%% apart (times within %.0f%% count as equal "
-                "on the fronts)\n",
-                100 * repeat_spread(rows, begin, rows.size()), 100 * kTimeTolerance);
+    spans.push_back({begin, rows.size()});
+    voxel_sizes.push_back(vol->voxel_size());
+    std::printf("scene %s: %zu settings measured\n", sc.c_str(), grid.size());
+    std::fflush(stdout);
     done.push_back(sc);
   }
   if (rows.empty()) throw Error("study: no scene could be run (see the notes above)");
+  double tol = kMinTimeTolerance;
+  for (const auto &sp : spans) {
+    const double spread = repeat_spread(rows, sp.first, sp.second);
+    if (spread > tol) tol = spread;
+  }
+  for (size_t k = 0; k < spans.size(); ++k) {
+    const size_t begin = spans[k].first, end = spans[k].second;
+    mark_pareto(rows, begin, end, tol);
+    const Result &first = rows[begin];
+    std::printf("\nscene %s (isovalues %s; depth errors in voxels of %g; front: d = time x p99 "
+                "error, h = time x holes, j = time x every error figure; among settings of the "
+                "same rotation, times within %.1f%% equal)\n",
+                first.scene.c_str(), iso_text(*first.def).c_str(), voxel_sizes[k], 100 * tol);
+    print_scene_table(rows, begin, end);
+    std::printf("the default measured twice: %.1f%% apart\n",
+                100 * repeat_spread(rows, begin, end));
+  }
+  std::printf("\ntimes within %.1f%% count as equal on the fronts: the largest spread of the "
+              "default measured twice (at least %.0f%%)\n",
+              100 * tol, 100 * kMinTimeTolerance);
   write_csv(o.out_dir + "/study.csv", o, rows);
   std::printf("\nwrote %s/study.csv (%zu rows)\n", o.out_dir.c_str(), rows.size());
   draw_pareto(o, rows, done);
