@@ -469,7 +469,7 @@ typedef enum isc_param {
    *  Unused by ISC_INTERSECT_EXACT, which visits every cell. */
   ISC_PARAM_STEP = 103,
   /** int, finest min-max node size m (cells per side); default 4 since
-   *  v0.4 (8 before: 4 renders the CT scenes of docs/results.md 10 to 20%
+   *  v0.4 (8 before: 4 renders the CT scenes of docs/results.md 6 to 26%
    *  faster in exact mode, for a map of about 3.6% of the voxel bytes
    *  instead of 0.45%, built once per volume), bounds [2, 64]. Coarser
    *  levels use 2m, 4m, ... */
