@@ -427,7 +427,8 @@ def main(argv):
         "opengl": scene.gl_info(),
         "offscreen": offscreen,
         "smp": smp_info(vtk),
-        "volume": {"path": os.path.abspath(a.volume), "dims": a.dims, "type": a.type,
+        # The path as given (relative in make study): no machine paths in results.
+        "volume": {"path": a.volume, "dims": a.dims, "type": a.type,
                    "spacing": a.spacing, "bytes": len(buf), "range": load["range"]},
         "load": {"read_s": load["read_s"], "total_s": load["total_s"]},
         "width": a.width, "height": a.height,
