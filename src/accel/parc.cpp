@@ -62,6 +62,51 @@ void ParcCells::build(const Volume& v, int k) {
   mVolumeId = v.id();
 }
 
+bool ParcCells::activeSpan(const double o[3], const double d[3], double t0, double t1,
+                           const IsoRanges& isos, double& a, double& b) const noexcept {
+  if (!(t0 < t1) || mK <= 0) return false;
+  int cell[3], step[3];
+  double next[3], delta[3];
+  for (int ax = 0; ax < 3; ++ax) {
+    const double p = o[ax] + t0 * d[ax];
+    const double c = std::floor(p / mK);
+    cell[ax] = int(std::max(0.0, std::min(double(mN[ax] - 1), c)));
+    step[ax] = d[ax] > 0.0 ? 1 : -1;
+    // A line along the axis, or leaving the clamped range at once, stays
+    // in this macrocell row.
+    const int to = cell[ax] + step[ax];
+    if (d[ax] == 0.0 || to < 0 || to >= mN[ax]) {
+      next[ax] = HUGE_VAL;
+      delta[ax] = HUGE_VAL;
+      continue;
+    }
+    const double face = double(d[ax] > 0.0 ? cell[ax] + 1 : cell[ax]) * mK;
+    next[ax] = (face - o[ax]) / d[ax];
+    delta[ax] = double(mK) / std::fabs(d[ax]);
+  }
+  bool found = false;
+  double t = t0;
+  const int maxSteps = mN[0] + mN[1] + mN[2] + 3;
+  for (int n = 0; n <= maxSteps && t < t1; ++n) {
+    int ax = 0;
+    if (next[1] < next[ax]) ax = 1;
+    if (next[2] < next[ax]) ax = 2;
+    const double leave = std::min(next[ax], t1);
+    const size_t i = (size_t(cell[2]) * mN[1] + cell[1]) * mN[0] + cell[0];
+    if (isos.meets(mLo[i], mHi[i])) {
+      if (!found) a = t;
+      found = true;
+      b = leave;
+    }
+    if (!(next[ax] < t1)) break;
+    t = next[ax];
+    cell[ax] += step[ax];
+    const int to = cell[ax] + step[ax];
+    next[ax] = to < 0 || to >= mN[ax] ? HUGE_VAL : next[ax] + delta[ax];
+  }
+  return found;
+}
+
 size_t ParcCells::faces(const IsoRanges& isos, std::vector<float>& out) const {
   auto active = [&](int x, int y, int z) {
     if (x < 0 || y < 0 || z < 0 || x >= mN[0] || y >= mN[1] || z >= mN[2])

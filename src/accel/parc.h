@@ -60,6 +60,14 @@ class ParcCells {
     return isos.meets(mLo[i], mHi[i]);
   }
 
+  /// The part of [t0, t1] along the index-space line o + t d that lies in
+  /// active macrocells: from where it enters the first one to where it
+  /// leaves the last (a, b); false if it meets none. Walks the macrocells
+  /// the line passes through, each tested once; points outside the volume
+  /// count in the edge macrocells, as activeAt clamps them.
+  bool activeSpan(const double o[3], const double d[3], double t0, double t1,
+                  const IsoRanges& isos, double& a, double& b) const noexcept;
+
   uint64_t volumeId() const noexcept { return mVolumeId; }
   int k() const noexcept { return mK; }
   uint64_t memoryBytes() const noexcept {

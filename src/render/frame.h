@@ -414,7 +414,9 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcep
     // No face along the ray: ruled out, unless a segment starts or ends
     // inside an active macrocell, or a neighbouring pixel is covered (a
     // face's edge may pass within rounding of this pixel's centre): then
-    // the whole segments.
+    // the part of each segment between the first and the last active
+    // macrocell it passes through (a walk of the macrocells, not the
+    // whole segment, which sampling without skipping would cost).
     bool near = false;
     for (int s = 0; s < sg.n && !near; ++s)
       near = activeAt(p, sg.seg[s], sg.seg[s].tEnter) ||
@@ -425,7 +427,22 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcep
         if (xx < 0 || yy < 0 || xx >= f.width || yy >= f.height) continue;
         near = p.parc->nearest(size_t(yy) * size_t(f.width) + size_t(xx)) < 1.0f;
       }
-    return near;
+    if (!near) return false;
+    bool any = false;
+    for (int s = 0; s < sg.n; ++s) {
+      Ray& r = sg.seg[s];
+      double a, b;
+      if (sg.live[s] &&
+          p.parcCells->activeSpan(r.o, r.d, r.tEnter, r.tExit, *p.parcIsos, a, b)) {
+        r.tStart = std::max(r.tEnter, a - p.parcPad);
+        r.tStop = std::min(r.tExit, b + p.parcPad);
+        any = true;
+      } else {
+        r.tStart = r.tExit;  // nothing active along it
+        sg.live[s] = false;
+      }
+    }
+    return any;
   }
   const double t0 = p.parc->tAt(x, y, zNear, sg.seg[0]) - p.parcPad;
   const double t1 = p.parc->tAt(x, y, zFar, sg.seg[0]) + p.parcPad;
