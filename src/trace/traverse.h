@@ -847,7 +847,7 @@ struct ExactRay {
         v4i n;
         if (excludes<T, Multi ? 0 : 1>(nodeAt(lv, pm, n), p)) {
           const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
-          a = std::max(a + lv.s, tx);
+          a = forward(a, std::max(a + lv.s, tx));
           ++c.skipped;
           if (level < top && a >= blocked[level + 1]) ++level;
         } else {
@@ -864,7 +864,7 @@ struct ExactRay {
       if (!(a == walk.stoppedAt)) walk.start(std::max(r.tStart, a - 1e-4));
       if (walk.run(band, std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit, to, tDone))
         return found(tHit, to);
-      a = std::max(tDone, a + levels->level[0].s);
+      a = forward(a, std::max(tDone, a + levels->level[0].s));
       level = 1;
     }
     return false;
@@ -880,6 +880,13 @@ struct ExactRay {
   }
 
  private:
+  /// to, or the next double past from where from + step rounds to from
+  /// itself (t of 1e17 on a ray from 1e17 voxels away): the search always
+  /// moves on, so it ends.
+  static double forward(double from, double to) noexcept {
+    return to > from ? to : std::nextafter(from, HUGE_VAL);
+  }
+
   bool found(double t, int to) noexcept {
     crossing = {0.0f, 0.0f, 0.0f, 0.0f, t, band, to};
     a = t;
