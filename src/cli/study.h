@@ -55,6 +55,9 @@ struct Chart {
 // note printed when gnuplot is missing or fails (the data stays).
 std::string write_chart(const std::string &out_dir, const Chart &chart, bool draw);
 
+// A number for the study's CSVs: %.6g, or inf, -inf, nan.
+std::string csv_number(double v);
+
 // mkdir -p; throws iscli::Error.
 void make_directories(const std::string &path);
 

@@ -487,15 +487,9 @@ double repeat_spread(const std::vector<Result> &rows, size_t begin, size_t end) 
 
 // ---- output ----
 
-std::string num(double v) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  if (std::isnan(v)) return "nan";
-  return format("%.6g", v);
-}
-
 std::string iso_text(const SceneDef &d) {
   std::string t;
-  for (float v : d.isos) t += (t.empty() ? "" : "+") + num(v);
+  for (float v : d.isos) t += (t.empty() ? "" : "+") + csv_number(v);
   return t;
 }
 
@@ -512,15 +506,15 @@ void write_csv(const std::string &path, const StudyOptions &o, const std::vector
     const Metrics &m = r.m;
     f << r.scene << "," << r.def->volume << "," << iso_text(*r.def) << "," << s.group << ","
       << method_name(s.method) << "," << isect_name(s.isect) << ","
-      << (s.isect.mode == ISC_INTERSECT_EXACT ? "" : num(s.step)) << "," << s.node << ","
-      << (uses_bsurf(s.method) ? num(s.margin) : "") << ","
-      << (uses_bsurf(s.method) ? std::to_string(s.block) : "") << "," << num(s.rotation) << ","
+      << (s.isect.mode == ISC_INTERSECT_EXACT ? "" : csv_number(s.step)) << "," << s.node << ","
+      << (uses_bsurf(s.method) ? csv_number(s.margin) : "") << ","
+      << (uses_bsurf(s.method) ? std::to_string(s.block) : "") << "," << csv_number(s.rotation) << ","
       << o.frames << "," << o.width << "," << o.height << "," << o.threads << ","
-      << num(m.median_ms) << "," << num(m.min_ms) << "," << num(m.max_ms) << ","
-      << num(m.median_raycast_ms) << "," << m.full_frames << "," << num(m.err_mean) << ","
-      << num(m.err_p99) << "," << num(m.err_max) << "," << m.both_hit << "," << m.ref_hit << ","
-      << m.holes << "," << m.extras << "," << num(m.hole_fraction()) << ","
-      << num(m.extra_fraction()) << "," << num(m.psnr) << "," << int(r.pareto_depth) << ","
+      << csv_number(m.median_ms) << "," << csv_number(m.min_ms) << "," << csv_number(m.max_ms) << ","
+      << csv_number(m.median_raycast_ms) << "," << m.full_frames << "," << csv_number(m.err_mean) << ","
+      << csv_number(m.err_p99) << "," << csv_number(m.err_max) << "," << m.both_hit << "," << m.ref_hit << ","
+      << m.holes << "," << m.extras << "," << csv_number(m.hole_fraction()) << ","
+      << csv_number(m.extra_fraction()) << "," << csv_number(m.psnr) << "," << int(r.pareto_depth) << ","
       << int(r.pareto_holes) << "," << int(r.pareto_joint) << "," << int(s.is_default) << "\n";
   }
   if (!f.flush()) throw Error("cannot write " + path);
@@ -601,6 +595,12 @@ void print_scene_table(const std::vector<Result> &rows, size_t begin, size_t end
 }
 
 }  // namespace
+
+std::string csv_number(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  if (std::isnan(v)) return "nan";
+  return format("%.6g", v);
+}
 
 void run_study_accuracy(const StudyOptions &o) {
   std::vector<std::string> scenes = o.scenes;

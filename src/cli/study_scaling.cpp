@@ -64,8 +64,6 @@ Plan make_plan(bool quick) {
           5};
 }
 
-std::string num(double v) { return format("%.6g", v); }
-
 std::string dims_text(const Dims &d) {
   return format("%llux%llux%llu", (unsigned long long)d[0], (unsigned long long)d[1],
                 (unsigned long long)d[2]);
@@ -287,11 +285,11 @@ void write_scaling_csv(const std::string &path, const Plan &plan, const std::vec
   f << "sweep,volume,dims,voxels,voxel_type,width,height,pixels,method,threads,frames,"
        "median_ms,min_ms,max_ms,median_raycast_ms,rays_cast,samples_and_cells,full_frames,threads_used\n";
   for (const Run &r : runs)
-    f << r.sweep << "," << plan.ct.name << "," << dims_text(r.dims) << "," << num(r.voxels())
+    f << r.sweep << "," << plan.ct.name << "," << dims_text(r.dims) << "," << csv_number(r.voxels())
       << "," << voxel_type_name(r.type) << "," << r.size << "," << r.size << ","
-      << num(r.pixels()) << "," << method_name(r.method) << "," << r.threads << "," << r.frames
-      << "," << num(r.median_ms) << "," << num(r.min_ms) << "," << num(r.max_ms) << ","
-      << num(r.median_raycast_ms) << "," << num(r.rays) << "," << num(r.samples) << ","
+      << csv_number(r.pixels()) << "," << method_name(r.method) << "," << r.threads << "," << r.frames
+      << "," << csv_number(r.median_ms) << "," << csv_number(r.min_ms) << "," << csv_number(r.max_ms) << ","
+      << csv_number(r.median_raycast_ms) << "," << csv_number(r.rays) << "," << csv_number(r.samples) << ","
       << r.full_frames << "," << r.threads_used << "\n";
   if (!f.flush()) throw Error("cannot write " + path);
 }
@@ -303,7 +301,7 @@ void write_fits_csv(const std::string &path, const std::vector<Fit> &fits) {
        "reading\n";
   for (const Fit &x : fits)
     f << x.sweep << "," << against(x.sweep) << "," << method_name(x.method) << "," << x.threads
-      << "," << x.points << "," << num(x.ms) << "," << num(x.rays) << "," << num(x.samples)
+      << "," << x.points << "," << csv_number(x.ms) << "," << csv_number(x.rays) << "," << csv_number(x.samples)
       << "," << growth_reading(x) << "\n";
   if (!f.flush()) throw Error("cannot write " + path);
 }
@@ -455,7 +453,7 @@ void write_memory_csv(const std::string &path, const std::vector<MemRow> &rows) 
   for (const MemRow &r : rows)
     f << r.volume << "," << voxel_type_name(r.type) << "," << dims_text(r.dims) << ","
       << r.structure << "," << r.detail << "," << r.bytes << ","
-      << num(double(r.bytes) / double(r.voxel_bytes)) << "\n";
+      << csv_number(double(r.bytes) / double(r.voxel_bytes)) << "\n";
   if (!f.flush()) throw Error("cannot write " + path);
 }
 
@@ -516,7 +514,7 @@ void measure_iso_change(const StudyVolume &vol, const Ct &ct, isc_method method,
   auto row = [&](const char *event, const std::string &isovalues) {
     return IsoRow{dims_of(vol), vol.data.type, size, method, threads, event, isovalues, {}, {}, 0};
   };
-  const std::string bone = num(ct.bone), skin = num(ct.skin);
+  const std::string bone = csv_number(ct.bone), skin = csv_number(ct.skin);
   IsoRow first = row("first_frame", bone), unchanged = row("unchanged", bone),
          to_skin = row("iso_change", bone + "->" + skin),
          to_bone = row("iso_change", skin + "->" + bone),
@@ -549,8 +547,8 @@ void write_iso_csv(const std::string &path, const Ct &ct, const std::vector<IsoR
     f << ct.name << "," << voxel_type_name(r.type) << "," << dims_text(r.dims) << "," << r.size
       << "," << r.size << "," << method_name(r.method) << "," << r.threads << "," << r.event
       << "," << r.isovalues << "," << kCameraText << "," << r.wall_ms.size() << ","
-      << num(median(r.wall_ms)) << "," << num(min_of(r.wall_ms)) << ","
-      << num(max_of(r.wall_ms)) << "," << num(median(r.library_ms)) << "," << r.full_frames
+      << csv_number(median(r.wall_ms)) << "," << csv_number(min_of(r.wall_ms)) << ","
+      << csv_number(max_of(r.wall_ms)) << "," << csv_number(median(r.library_ms)) << "," << r.full_frames
       << "\n";
   if (!f.flush()) throw Error("cannot write " + path);
 }

@@ -16,7 +16,7 @@
 
 namespace isc {
 
-/// Voxel access through the bricked copy for walkCells, which forms a
+/// Voxel access through the bricked copy for CellWalk, which forms a
 /// corner's address as i*sx + j*sy + k*sz. Here the "strides" pack i, j, k
 /// into disjoint bit fields (sx = 1, sy = 2^bx, sz = 2^(bx+by)), and
 /// atOffset unpacks them into the per-axis byte-offset tables.

@@ -116,7 +116,7 @@ void expectSameAsSampler(const Volume& vol, const Smp& B, std::mt19937& rng,
         << what << " at (" << p[0] << ", " << p[1] << ", " << p[2] << ")";
     ASSERT_EQ(bitsOf(S(p[0], p[1], p[2])), bitsOf(B(p[0], p[1], p[2])));
   }
-  // Every voxel through the corner fetch walkCells uses (packed offsets).
+  // Every voxel through the corner fetch CellWalk uses (packed offsets).
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
