@@ -1177,6 +1177,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                  "threads 1");
   note("capi_sequence: %s input, volume %s, viewport %ux%u", s.v03 ? "v0.3" : "v0.2",
        vol ? "ok" : "refused", w, h);
+  if (vol) {
+    const isc_volume_desc &d = fv.desc;
+    note("  volume type %d dims %llu %llu %llu flags 0x%x rescale %g %g", int(d.type),
+         (unsigned long long)d.dims[0], (unsigned long long)d.dims[1],
+         (unsigned long long)d.dims[2], d.flags, d.rescale_slope, d.rescale_intercept);
+    if (d.flags & ISC_VOLUME_MATRIX)
+      for (int r = 0; r < 3; ++r)
+        note("  index_to_world row %d: %.9g %.9g %.9g %.9g", r, d.index_to_world[r],
+             d.index_to_world[4 + r], d.index_to_world[8 + r], d.index_to_world[12 + r]);
+    else
+      note("  spacing %.9g %.9g %.9g origin %.9g %.9g %.9g", d.spacing[0], d.spacing[1],
+           d.spacing[2], d.origin[0], d.origin[1], d.origin[2]);
+  }
   if (vol) {  // a camera that sees the volume, and a surface in its range
     s.orbit = makeOrbit(in);
     isc_camera cam;

@@ -655,13 +655,15 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
     for (int i = 0; i < sg.n; ++i) sg.live[i] = false;
   bool cast = false;
   for (int i = 0; i < sg.n; ++i) cast |= sg.live[i];
-  if (cast) ++st.raysCast;
   for (int i = 0; i < sg.n; ++i) {
     // A cap lies at its segment's start, which the previous frame saved
     // as a hit: drawn even where the bounding surface narrowed the search.
     if (addCap(f, sg.seg[i], sg.capFace[i], acc)) break;
     if (sg.live[i] && traceSegment(f, sg.seg[i], acc, st.trace)) break;
   }
+  // A ruled-out pixel that shows a cap was traced too (rays_hit counts it,
+  // and rays_hit <= rays_cast).
+  if (cast || acc.visible > 0) ++st.raysCast;
   if (rec) {
     rec->hit = acc.visible > 0;
     rec->t = acc.tFirst;

@@ -526,11 +526,15 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.hostEye = fb.host_depth_mode == ISC_DEPTH_EYE;
   f.stats = mThreadStats.data();
   f.poly = &poly;
+  screenSpans(f.indexToClip, f.dims, f.width, f.height, mSpans.data());
   if (pick) {
-    tracePixel(f, pickX, pickY, nullptr, nullptr, mThreadStats[0], pick);
+    // A pixel the frame culls as missing the box shows nothing, so the pick
+    // misses too (they differ only where rounding decides, e.g. a volume
+    // 1e20 from the origin).
+    if (pickX >= mSpans[size_t(2 * pickY)] && pickX < mSpans[size_t(2 * pickY + 1)])
+      tracePixel(f, pickX, pickY, nullptr, nullptr, mThreadStats[0], pick);
     return;
   }
-  screenSpans(f.indexToClip, f.dims, f.width, f.height, mSpans.data());
   f.spans = mSpans.data();
   f.tilesX = (f.width + kFrameTile - 1) / kFrameTile;
   f.tileCount = f.tilesX * ((f.height + kFrameTile - 1) / kFrameTile);
