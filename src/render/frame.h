@@ -132,7 +132,16 @@ bool setupRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
     ray.o[a] = pn[a];
     ray.d[a] = dir[a];
   }
-  return clipToBox(ray, f.dims, 0.0, len);
+  if (!clipToBox(ray, f.dims, 0.0, len)) return false;
+  // The origin moves to the box entry (t = 0 there): a near plane far from
+  // the volume (1e17 voxels under some raw projections) leaves o + t d no
+  // precision at the volume, and every method, pick and mode then reads
+  // the same well-conditioned points.
+  const double t0 = ray.tEnter;
+  for (int a = 0; a < 3; ++a) ray.o[a] += t0 * ray.d[a];
+  ray.tEnter = ray.tStart = 0.0;
+  ray.tExit = ray.tStop = ray.tExit - t0;
+  return true;
 }
 
 /// Cuts [ray.tEnter, ray.tExit] to what the clip planes and box keep.

@@ -863,8 +863,12 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
     const double v = storedFieldAt(vol, pi);
     // The ray's origin: the eye (perspective) or its near-plane point.
     // (A raw view need not be affine: the eye is the homogeneous point,
-    // divided; where that is not a point, the near-plane point.)
-    const glm::dvec3 nearPoint = glm::dvec3(m * glm::dvec4(rec.o, 1.0));
+    // divided; where that is not a point, the near-plane point, found
+    // afresh: the traced ray's origin is its box entry.)
+    const glm::dvec4 nh = mClipToWorld * glm::dvec4(2.0 * (wx + 0.5) / mWidth - 1.0,
+                                                    2.0 * (wy + 0.5) / mHeight - 1.0,
+                                                    -1.0, 1.0);
+    const glm::dvec3 nearPoint = glm::dvec3(nh) / nh.w;
     glm::dvec3 origin = nearPoint;
     if (mProjection[2][3] != 0.0) {
       const glm::dvec4 e = glm::inverse(mView) * glm::dvec4(0.0, 0.0, 0.0, 1.0);

@@ -1,7 +1,7 @@
 /// \file bricked_sampler.h
 /// \brief The sampler over a volume's bricked copy (volume/bricked.h) with the
 /// interface of Sampler<T> (traverse.h): at(), operator(), and the members
-/// the exact mode reads (g with atOffset, cellMax). It computes the same
+/// the exact mode reads (g with offset and atOffset, cellMax). It computes the same
 /// floats as Sampler<T> in the same order, only the addresses differ, so an
 /// image is byte-identical with bricking on or off (tests/unit/test_bricked).
 #pragma once
@@ -16,46 +16,26 @@
 
 namespace isc {
 
-/// Voxel access through the bricked copy for CellWalk, which forms a
-/// corner's address as i*sx + j*sy + k*sz. Here the "strides" pack i, j, k
-/// into disjoint bit fields (sx = 1, sy = 2^bx, sz = 2^(bx+by)), and
-/// atOffset unpacks them into the per-axis byte-offset tables.
+/// Voxel access through the bricked copy for CellWalk and fieldAt, which
+/// form a corner's address as the sum of per-axis offsets (offset()): here
+/// the per-axis byte-offset tables of the bricked layout.
 template <class T>
 struct BrickedGrid {
   const unsigned char* base;
   const int64_t* ox;
   const int64_t* oy;
   const int64_t* oz;
-  int64_t sx, sy, sz;
   int nx, ny, nz;
-  int shiftY, shiftZ;
-  int64_t maskX, maskY;
 
   explicit BrickedGrid(const Volume& v, const BrickedVolume& b) noexcept
       : base(b.data()), ox(b.offsets(0)), oy(b.offsets(1)), oz(b.offsets(2)),
-        nx(v.dim(0)), ny(v.dim(1)), nz(v.dim(2)) {
-    auto bits = [](int n) {
-      int k = 0;
-      while ((int64_t(1) << k) < int64_t(n)) ++k;
-      return k;
-    };
-    const int bx = bits(nx), by = bits(ny);
-    shiftY = bx;
-    shiftZ = bx + by;
-    sx = 1;
-    sy = int64_t(1) << shiftY;
-    sz = int64_t(1) << shiftZ;
-    maskX = sy - 1;
-    maskY = (int64_t(1) << by) - 1;
-  }
+        nx(v.dim(0)), ny(v.dim(1)), nz(v.dim(2)) {}
 
   float at(int i, int j, int k) const noexcept {
     return load(base + (ox[i] + oy[j] + oz[k]));
   }
-  float atOffset(int64_t packed) const noexcept {
-    return at(int(packed & maskX), int((packed >> shiftY) & maskY),
-              int(packed >> shiftZ));
-  }
+  int64_t offset(int a, int i) const noexcept { return (a == 0 ? ox : a == 1 ? oy : oz)[i]; }
+  float atOffset(int64_t offset) const noexcept { return load(base + offset); }
 
  private:
   static float load(const unsigned char* p) noexcept {

@@ -8,6 +8,8 @@ namespace isc {
 
 /// o + t d in index space, d of unit length (so t counts voxels);
 /// [tEnter, tExit] is the part inside the box [0,n-1]^3 and the clip range.
+/// A pixel's ray has its origin at its box entry (setupRay), so that
+/// o + t d keeps its precision however far the near plane lies.
 /// [tStart, tStop] within it is the part to search (the bounding surface
 /// and PARC narrow it); the sample lattice stays anchored at tEnter, so a
 /// narrowed ray takes the same samples as the full one.

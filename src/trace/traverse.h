@@ -588,12 +588,11 @@ double fieldAt(const G& g, const int cellMax[3], const Ray& r,
   double f[3];
   for (int a = 0; a < 3; ++a) {
     const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
-    const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
     const double x = std::min(std::max(r.o[a] + t * r.d[a], 0.0), double(n - 1));
     const int cell = int(std::min(std::floor(x), double(cellMax[a])));
     f[a] = x - cell;
-    off[0][a] = cell * st;
-    off[1][a] = std::min(cell + 1, n - 1) * st;
+    off[0][a] = g.offset(a, cell);
+    off[1][a] = g.offset(a, std::min(cell + 1, n - 1));
   }
   double v[8];
   for (int n = 0; n < 8; ++n)
@@ -713,9 +712,8 @@ struct CellWalk {
  private:
   void enterCell(int a) noexcept {
     const int n = a == 0 ? g.nx : a == 1 ? g.ny : g.nz;
-    const int64_t st = a == 0 ? g.sx : a == 1 ? g.sy : g.sz;
-    off[0][a] = cell[a] * st;
-    off[1][a] = std::min(cell[a] + 1, n - 1) * st;
+    off[0][a] = g.offset(a, cell[a]);
+    off[1][a] = g.offset(a, std::min(cell[a] + 1, n - 1));
     if (r.d[a] == 0.0) {
       slabIn[a] = -HUGE_VAL;
       slabOut[a] = HUGE_VAL;
@@ -816,8 +814,10 @@ struct ExactRay {
       : S(s), r(ray), levels(l && l->count > 0 ? l : nullptr), p(tp),
         // The ray's level at its entry, for every method alike (a search
         // that starts later, behind a bounding surface, is in the same
-        // level there unless it skipped a crossing).
-        band(tp.levelOf(fieldAt(s.g, s.cellMax, ray, ray.tEnter))),
+        // level there unless it skipped a crossing). Integer voxels, search
+        // from the entry, min-max skipping: left to the first node tested
+        // (entryBand), whose range decides it if the node is skipped.
+        band(std::is_integral_v<T> && levels && ray.tStart == ray.tEnter ? -1 : entryBand()),
         a(ray.tStart), tMin(-HUGE_VAL), level(levels ? levels->count : 0),
         walk(s.g, s.cellMax, ray, tp) {}
 
@@ -845,7 +845,11 @@ struct ExactRay {
         const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
                         float(r.o[2] + tm * r.d[2]), 0.0f};
         v4i n;
-        if (excludes<T, Multi ? 0 : 1>(nodeAt(lv, pm, n), p)) {
+        const MinMaxRange<T>& node = nodeAt(lv, pm, n);
+        if (excludes<T, Multi ? 0 : 1>(node, p)) {
+          // The first skip is at the entry, and the node's range holds the
+          // field there (its apron covers [a, a + s]): its level is the ray's.
+          if (band < 0) band = rangeLevel(node, p);
           const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
           a = forward(a, std::max(a + lv.s, tx));
           ++c.skipped;
@@ -861,6 +865,7 @@ struct ExactRay {
       // Where the previous leaf's walk stopped, it goes on instead: a walk
       // restarted there begins in the cell it stopped in (or, rounding, one
       // before, which it examined already), so only the start-up is spared.
+      if (band < 0) band = entryBand();
       if (!(a == walk.stoppedAt)) walk.start(std::max(r.tStart, a - 1e-4));
       if (walk.run(band, std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit, to, tDone))
         return found(tHit, to);
@@ -880,6 +885,8 @@ struct ExactRay {
   }
 
  private:
+  int entryBand() const noexcept { return p.levelOf(fieldAt(S.g, S.cellMax, r, r.tEnter)); }
+
   /// to, or the next double past from where from + step rounds to from
   /// itself (t of 1e17 on a ray from 1e17 voxels away): the search always
   /// moves on, so it ends.

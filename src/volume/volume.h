@@ -38,6 +38,11 @@ struct VoxelGrid {
     std::memcpy(&v, base + i * sx + j * sy + k * sz, sizeof(T));
     return static_cast<float>(v);
   }
+  /// Index i along axis a as a byte offset; a voxel's address is base plus
+  /// the sum over its three axes (what the exact walk caches per axis).
+  int64_t offset(int a, int i) const noexcept {
+    return i * (a == 0 ? sx : a == 1 ? sy : sz);
+  }
   float atOffset(int64_t offset) const noexcept {
     T v;
     std::memcpy(&v, base + offset, sizeof(T));

@@ -116,12 +116,15 @@ void expectSameAsSampler(const Volume& vol, const Smp& B, std::mt19937& rng,
         << what << " at (" << p[0] << ", " << p[1] << ", " << p[2] << ")";
     ASSERT_EQ(bitsOf(S(p[0], p[1], p[2])), bitsOf(B(p[0], p[1], p[2])));
   }
-  // Every voxel through the corner fetch CellWalk uses (packed offsets).
+  // Every voxel through the corner fetch CellWalk uses (per-axis offsets).
+  auto fetch = [](const auto& g, int i, int j, int k) {
+    return g.atOffset(g.offset(0, i) + g.offset(1, j) + g.offset(2, k));
+  };
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
-        const float a = S.g.atOffset(i * S.g.sx + j * S.g.sy + k * S.g.sz);
-        const float b = B.g.atOffset(i * B.g.sx + j * B.g.sy + k * B.g.sz);
+        const float a = fetch(S.g, i, j, k);
+        const float b = fetch(B.g, i, j, k);
         ASSERT_EQ(bitsOf(a), bitsOf(b)) << what << " voxel " << i << "," << j
                                         << "," << k;
         ASSERT_EQ(bitsOf(b), bitsOf(B.g.at(i, j, k)));
