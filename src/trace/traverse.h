@@ -842,8 +842,9 @@ struct ExactRay {
       if (level > 0) {
         const LevelView<T>& lv = levels->level[level - 1];
         const double tm = a + 0.5 * lv.s;
-        const v4f pm = {float(r.o[0] + tm * r.d[0]), float(r.o[1] + tm * r.d[1]),
-                        float(r.o[2] + tm * r.d[2]), 0.0f};
+        // In float, as the node's apron allows (the ray's origin is its box
+        // entry, so o + t d in float is within 1e-4 voxel).
+        const v4f pm = lanes.o + lanes.d * float(tm);
         v4i n;
         const MinMaxRange<T>& node = nodeAt(lv, pm, n);
         if (excludes<T, Multi ? 0 : 1>(node, p)) {
