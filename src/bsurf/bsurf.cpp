@@ -8,6 +8,15 @@
 
 namespace isc {
 
+bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
+                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    if (p.w > 0.0 && p.z > p.w) return true;
+  }
+  return false;
+}
+
 glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
@@ -144,10 +153,15 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
   }
   z.resize(size_t(cols) * rows);
   kind.resize(size_t(cols) * rows);
+  // Where the saved frame's far plane cut the box, its misses saw nothing
+  // beyond that plane (saved z = 1 is the plane there): they are drawn as
+  // rectangles at it, so a new ray that crosses it starts there instead of
+  // being ruled out.
+  const uint8_t miss = f.farCut ? kHit : kMiss;
   if (k == 1) {
     for (size_t i = 0; i < pixels; ++i) {
       const bool hit = h[i] < HUGE_VALF;
-      kind[i] = hit ? kHit : f.kind[i] == kNoBox ? kNoBox : kMiss;
+      kind[i] = hit ? uint8_t(kHit) : f.kind[i] == kNoBox ? uint8_t(kNoBox) : miss;
       z[i] = hit ? h[i] : f.z[i];
     }
     return;
@@ -166,7 +180,7 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
         kind[b] = kHit;
         z[b] = zHit;
       } else if (zMiss > -HUGE_VALF) {
-        kind[b] = kMiss;
+        kind[b] = miss;
         z[b] = zMiss;
       } else {
         kind[b] = kNoBox;

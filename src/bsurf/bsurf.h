@@ -20,6 +20,11 @@ namespace isc {
 /// 24-bit depth buffer then spends its precision on the volume only.
 glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3]);
 
+/// Whether the far plane of indexToClip cuts the box [0, n-1]^3 (a corner
+/// in front of the eye lies beyond it): rays then end there, not at the
+/// box's far side, and a miss saw nothing beyond the far plane.
+bool farPlaneCutsBox(const glm::dmat4& indexToClip, const int dims[3]);
+
 enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
 
 /// What a frame leaves for the next: per pixel its kind and the window z
@@ -31,6 +36,7 @@ struct SavedFrame {
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
+  bool farCut = false;  // farPlaneCutsBox for this frame's camera
   bool valid = false;
 
   /// Heap bytes held (capacities, not sizes).

@@ -773,6 +773,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     mSavedCurrent = 1 - mSavedCurrent;
     SavedFrame& saved = mSaved[mSavedCurrent];
     saved.indexToClip = fitted;
+    saved.farCut = farPlaneCutsBox(mProjection * mView * vol.indexToWorld(), vol.dims());
     saved.viewRotation = glm::dmat3(mView);
     saved.width = int(mWidth);
     saved.height = int(mHeight);

@@ -209,6 +209,60 @@ TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
   }
 }
 
+// Where the far plane cuts the box, a miss saw nothing beyond it: a ball
+// beyond the far plane seen from -y comes inside it after a 25-degree turn
+// and must be found (docs/bsurf.md, "What a frame saves").
+TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
+  const int n = 48;
+  AnalyticVolume v;
+  v.name = "ball off the axis";
+  v.dims[0] = v.dims[1] = v.dims[2] = n;
+  v.iso = 0.5;
+  v.data.assign(size_t(n) * n * n, 0.0f);
+  const Vec3 c(23.5, 23.5, 23.5), ball = c + Vec3(15, 12, 0);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double dx = x - ball.x, dy = y - ball.y, dz = z - ball.z;
+        v.data[(size_t(z) * n + y) * n + x] = dx * dx + dy * dy + dz * dz < 16.0 ? 1.0f : 0.0f;
+      }
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  // Eye 150 from the centre; far plane at 157: the ball (depth 162 +- 4 from
+  // -y) lies beyond it, and at 154.5 +- 4 after the turn partly inside.
+  auto view = [&](double deg) {
+    const double a = deg * M_PI / 180.0;
+    const Vec3 u(std::sin(a), std::cos(a), 0.0);
+    return lookAt(c - u * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 157);
+  };
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b)
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
+      RendererPtr r = makeRenderer(method, list[b], 96);
+      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 96);
+      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+      const isc_camera before = view(0.0), after = view(-25.0);
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
+      const Frame f0 = renderFrame(r.get(), vol.get(), 96, 96);
+      const Frame g0 = renderFrame(ref.get(), vol.get(), 96, 96);
+      ASSERT_EQ(f0.status, ISC_OK);
+      EXPECT_EQ(g0.stats.rays_hit, 0u) << "the ball starts beyond the far plane";
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+      const Frame f1 = renderFrame(r.get(), vol.get(), 96, 96);
+      const Frame g1 = renderFrame(ref.get(), vol.get(), 96, 96);
+      ASSERT_EQ(f1.status, ISC_OK);
+      EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
+      EXPECT_GT(g1.stats.rays_hit, 20u) << "the reference sees the ball after the turn";
+      EXPECT_EQ(differingPixels(f1, g1), 0u);
+      EXPECT_EQ(f1.stats.rays_hit, g1.stats.rays_hit);
+    }
+}
+
 // PARC samples only between its nearest and farthest faces: the same
 // lattice as brute force, so the same image, for every macrocell size.
 TEST(Parc, MatchesBruteForce) {
