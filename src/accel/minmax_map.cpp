@@ -1,12 +1,13 @@
 /// \file minmax_map.cpp
 /// \brief Building the LF min-max map: separable windowed min/max passes,
-/// x then y then z, so each voxel is read about (m + 2a + 1) / m times.
+/// z then y then x, so each voxel is read about (m + 2a + 1) / m times.
 #include "accel/minmax_map.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <thread>
+#include <type_traits>
 
 #include "common/error.h"
 #include "volume/volume.h"
@@ -105,6 +106,32 @@ inline void widen(MinMaxRange<T>& r, const MinMaxRange<T>& o) {
   if (o.hi > r.hi) r.hi = o.hi;
 }
 
+/// out[x] widened by voxel x of a row (byte stride) for x < n: element-wise,
+/// so that it vectorizes for packed integer voxels (NaN, only in floats,
+/// takes the scalar widen).
+template <class T>
+inline void widenRow(MinMaxRange<T>* out, const unsigned char* src, int64_t stride, int n) {
+  for (int x = 0; x < n; ++x) {
+    T v;
+    std::memcpy(&v, src + x * stride, sizeof(T));
+    if constexpr (std::is_integral_v<T>) {
+      out[x].lo = std::min(out[x].lo, v);
+      out[x].hi = std::max(out[x].hi, v);
+    } else {
+      widen(out[x], v);
+    }
+  }
+}
+
+/// out[x] widened by the range in[x] for x < n, element-wise.
+template <class T>
+inline void widenRow(MinMaxRange<T>* out, const MinMaxRange<T>* in, int n) {
+  for (int x = 0; x < n; ++x) {
+    out[x].lo = std::min(out[x].lo, in[x].lo);
+    out[x].hi = std::max(out[x].hi, in[x].hi);
+  }
+}
+
 /// Windows of voxels for nodes of `size` with `apron` along an axis.
 std::vector<Window> voxelWindows(int dim, int size, int apron) {
   std::vector<Window> w(size_t(nodeCount(dim, size)));
@@ -158,6 +185,26 @@ std::vector<MinMaxRange<T>> reduceAxis(const std::vector<MinMaxRange<T>>& in,
   return out;
 }
 
+/// in has dims d (x fastest); reduces along y with windows w, whole rows
+/// of x at a time.
+template <class T>
+std::vector<MinMaxRange<T>> reduceRows(const std::vector<MinMaxRange<T>>& in,
+                                       const int d[3], const std::vector<Window>& w,
+                                       int threads) {
+  const int nx = d[0], ny = d[1], nz = d[2], oy = int(w.size());
+  std::vector<MinMaxRange<T>> out(size_t(nx) * oy * nz);
+  parallelFor(nz, threads, [&](int zb, int ze) {
+    for (int z = zb; z < ze; ++z)
+      for (int yn = 0; yn < oy; ++yn) {
+        MinMaxRange<T>* o = &out[size_t(nx) * (yn + size_t(oy) * z)];
+        for (int x = 0; x < nx; ++x) o[x] = emptyRange<T>();
+        for (int y = w[size_t(yn)].first; y <= w[size_t(yn)].last; ++y)
+          widenRow(o, &in[size_t(nx) * (y + size_t(ny) * z)], nx);
+      }
+  });
+  return out;
+}
+
 }  // namespace
 
 namespace detail {
@@ -168,35 +215,37 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
   const VoxelGrid<T> g = vol.grid<T>();
   const int* dims = vol.dims();
 
-  // Level 1, pass x: straight from the voxels.
+  // The finest level in three separable passes, z and y first: their
+  // windows combine whole rows of x, an element-wise min/max over
+  // contiguous memory that the compiler vectorizes; the x pass then runs on
+  // a sixteenth of the voxels. (x first cost about 13 instructions a voxel.)
   const int m = key.node, a = key.apron[0];
-  const std::vector<Window> wx = voxelWindows(dims[0], m, a);
-  int d[3] = {int(wx.size()), dims[1], dims[2]};
-  std::vector<MinMaxRange<T>> rows(size_t(d[0]) * d[1] * d[2]);
-  parallelFor(dims[2], threads, [&](int zb, int ze) {
-    for (int z = zb; z < ze; ++z)
-      for (int y = 0; y < dims[1]; ++y) {
-        MinMaxRange<T>* out = &rows[size_t(int64_t(d[0]) * (y + int64_t(d[1]) * z))];
-        const unsigned char* row = g.base + y * g.sy + z * g.sz;
-        for (size_t n = 0; n < wx.size(); ++n) {
-          MinMaxRange<T> r = emptyRange<T>();
-          for (int x = wx[n].first; x <= wx[n].last; ++x) {
-            T v;
-            std::memcpy(&v, row + x * g.sx, sizeof(T));
-            widen(r, v);
-          }
-          out[n] = r;
+  const std::vector<Window> wz = voxelWindows(dims[2], m, a);
+  const int nx = dims[0], ny = dims[1];
+  std::vector<MinMaxRange<T>> zs(size_t(nx) * ny * wz.size());
+  const bool packed = g.sx == int64_t(sizeof(T));
+  parallelFor(int(wz.size()), threads, [&](int kb, int ke) {
+    for (int kn = kb; kn < ke; ++kn)
+      for (int y = 0; y < ny; ++y) {
+        MinMaxRange<T>* out = &zs[size_t(nx) * (y + size_t(ny) * kn)];
+        for (int x = 0; x < nx; ++x) out[x] = emptyRange<T>();
+        for (int z = wz[size_t(kn)].first; z <= wz[size_t(kn)].last; ++z) {
+          const unsigned char* src = g.base + y * g.sy + z * g.sz;
+          if (packed)
+            widenRow(out, src, int64_t(sizeof(T)), nx);
+          else
+            widenRow(out, src, g.sx, nx);
         }
       }
   });
-  std::vector<MinMaxRange<T>> xy =
-      reduceAxis(rows, d, 1, voxelWindows(dims[1], m, a), threads);
-  rows = {};
-  d[1] = nodeCount(dims[1], m);
+  int d[3] = {nx, ny, int(wz.size())};
+  std::vector<MinMaxRange<T>> zy = reduceRows(zs, d, voxelWindows(ny, m, a), threads);
+  zs = {};
+  d[1] = nodeCount(ny, m);
   std::vector<MinMaxRange<T>> fine =
-      reduceAxis(xy, d, 2, voxelWindows(dims[2], m, a), threads);
-  xy = {};
-  d[2] = nodeCount(dims[2], m);
+      reduceAxis(zy, d, 0, voxelWindows(nx, m, a), threads);
+  zy = {};
+  d[0] = nodeCount(nx, m);
   const int fineCount[3] = {d[0], d[1], d[2]};
 
   auto setLevel = [&](int l, int size, int apron) {
@@ -251,14 +300,14 @@ std::unique_ptr<MinMaxMap> MinMaxMap::build(const Volume& volume,
 uint64_t MinMaxMap::buildBytes(const Volume& volume,
                                const MinMaxKey& key) noexcept {
   // Counts of ranges, in doubles (no overflow for any accepted dims):
-  // level 1's x pass (rows) and y pass (xy) are alive together, then the
-  // finest level; each coarser level copies the finest and keeps at most
-  // two of its passes alive. Summing all of them bounds the peak.
+  // level 1's z pass and y pass are alive together, then the finest
+  // level; each coarser level copies the finest and keeps at most two of
+  // its passes alive. Summing all of them bounds the peak.
   const int* n = volume.dims();
   const int m = key.node;
   const double fx = nodeCount(n[0], m), fy = nodeCount(n[1], m),
                fz = nodeCount(n[2], m);
-  double ranges = fx * n[1] * n[2] + fx * fy * n[2] + fx * fy * fz;
+  double ranges = double(n[0]) * n[1] * fz + double(n[0]) * fy * fz + fx * fy * fz;
   int size = m;
   for (int l = 1; l < key.levels; ++l) {
     size *= kMinMaxLevelFactor;

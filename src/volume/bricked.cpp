@@ -101,6 +101,13 @@ void BrickedVolume::fill(const Volume& v, int threads) {
           for (int ly = 0; ly < e1; ++ly) {
             const int j = std::min(by * B + ly, n[1] - 1);
             const unsigned char* row = src + j * s[1] + k * s[2];
+            if (s[0] == int64_t(sizeof(T)) && bx * B + e0 <= n[0]) {
+              // Packed rows, no clamping: one copy per brick row (the
+              // per-voxel loop cost 10 instructions a voxel).
+              std::memcpy(dst, row + size_t(bx) * B * sizeof(T), size_t(e0) * sizeof(T));
+              dst += size_t(e0) * sizeof(T);
+              continue;
+            }
             for (int lx = 0; lx < e0; ++lx, dst += sizeof(T)) {
               const int i = std::min(bx * B + lx, n[0] - 1);
               std::memcpy(dst, row + i * s[0], sizeof(T));

@@ -62,6 +62,7 @@ TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
               lo[a] = std::max(0, n[a] * lv.size - lv.apron);
               hi[a] = std::min(vol->dim(a) - 1, (n[a] + 1) * lv.size + lv.apron);
             }
+            int mn = 255, mx = 0;
             for (int z = lo[2]; z <= hi[2]; ++z)
               for (int y = lo[1]; y <= hi[1]; ++y)
                 for (int x = lo[0]; x <= hi[0]; ++x) {
@@ -69,7 +70,14 @@ TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
                   ASSERT_LE(r.lo, v) << "level " << l << " node " << i << ","
                                      << j << "," << k;
                   ASSERT_GE(r.hi, v);
+                  mn = std::min(mn, int(v));
+                  mx = std::max(mx, int(v));
                 }
+            // The finest level is tight: exactly its widened box's range.
+            if (l == 0) {
+              ASSERT_EQ(int(r.lo), mn) << "node " << i << "," << j << "," << k;
+              ASSERT_EQ(int(r.hi), mx) << "node " << i << "," << j << "," << k;
+            }
           }
     }
   }
