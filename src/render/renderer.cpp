@@ -669,8 +669,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   std::memset(&s, 0, sizeof s);
   s.struct_size = sizeof s;
   s.full_frame = 1;
-  const glm::dmat4 fitted =
-      fitDepthToBox(mProjection * mView * vol.indexToWorld(), vol.dims());
+  const glm::dmat4 indexToClip = mProjection * mView * vol.indexToWorld();
+  const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims());
   PolyFrame poly;
   poly.fitted = fitted;
   poly.parcIsos = &in.isos;
@@ -773,7 +773,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     mSavedCurrent = 1 - mSavedCurrent;
     SavedFrame& saved = mSaved[mSavedCurrent];
     saved.indexToClip = fitted;
-    saved.farCut = farPlaneCutsBox(mProjection * mView * vol.indexToWorld(), vol.dims());
+    saved.farCut = farPlaneCutsBox(indexToClip, vol.dims());
     saved.viewRotation = glm::dmat3(mView);
     saved.width = int(mWidth);
     saved.height = int(mHeight);
