@@ -106,29 +106,43 @@ inline void widen(MinMaxRange<T>& r, const MinMaxRange<T>& o) {
   if (o.hi > r.hi) r.hi = o.hi;
 }
 
-/// out[x] widened by voxel x of a row (byte stride) for x < n: element-wise,
-/// so that it vectorizes for packed integer voxels (NaN, only in floats,
-/// takes the scalar widen).
+/// Ranges kept as two planes (lo, hi) while the passes combine whole rows:
+/// element-wise min/max over contiguous arrays, which the compiler
+/// vectorizes (an array of {lo, hi} pairs it does not; __restrict below,
+/// since uint8 pointers may alias anything).
 template <class T>
-inline void widenRow(MinMaxRange<T>* out, const unsigned char* src, int64_t stride, int n) {
+struct RangePlanes {
+  std::vector<T> lo, hi;
+  explicit RangePlanes(size_t n) : lo(n, emptyRange<T>().lo), hi(n, emptyRange<T>().hi) {}
+};
+
+/// lo/hi[x] widened by voxel x of a row (byte stride) for x < n. NaN (only
+/// in floats) makes the range everything, as widen() does.
+template <class T>
+inline void widenRow(T* __restrict lo, T* __restrict hi, const unsigned char* __restrict src,
+                     int64_t stride, int n) {
   for (int x = 0; x < n; ++x) {
     T v;
     std::memcpy(&v, src + x * stride, sizeof(T));
     if constexpr (std::is_integral_v<T>) {
-      out[x].lo = std::min(out[x].lo, v);
-      out[x].hi = std::max(out[x].hi, v);
+      lo[x] = std::min(lo[x], v);
+      hi[x] = std::max(hi[x], v);
     } else {
-      widen(out[x], v);
+      MinMaxRange<T> r{lo[x], hi[x]};
+      widen(r, v);
+      lo[x] = r.lo;
+      hi[x] = r.hi;
     }
   }
 }
 
-/// out[x] widened by the range in[x] for x < n, element-wise.
+/// lo/hi[x] widened by the ranges inLo/inHi[x] for x < n.
 template <class T>
-inline void widenRow(MinMaxRange<T>* out, const MinMaxRange<T>* in, int n) {
+inline void widenRow(T* __restrict lo, T* __restrict hi, const T* __restrict inLo,
+                     const T* __restrict inHi, int n) {
   for (int x = 0; x < n; ++x) {
-    out[x].lo = std::min(out[x].lo, in[x].lo);
-    out[x].hi = std::max(out[x].hi, in[x].hi);
+    lo[x] = std::min(lo[x], inLo[x]);
+    hi[x] = std::max(hi[x], inHi[x]);
   }
 }
 
@@ -188,19 +202,42 @@ std::vector<MinMaxRange<T>> reduceAxis(const std::vector<MinMaxRange<T>>& in,
 /// in has dims d (x fastest); reduces along y with windows w, whole rows
 /// of x at a time.
 template <class T>
-std::vector<MinMaxRange<T>> reduceRows(const std::vector<MinMaxRange<T>>& in,
-                                       const int d[3], const std::vector<Window>& w,
-                                       int threads) {
+RangePlanes<T> reduceRows(const RangePlanes<T>& in, const int d[3],
+                          const std::vector<Window>& w, int threads) {
   const int nx = d[0], ny = d[1], nz = d[2], oy = int(w.size());
-  std::vector<MinMaxRange<T>> out(size_t(nx) * oy * nz);
+  RangePlanes<T> out(size_t(nx) * oy * nz);
   parallelFor(nz, threads, [&](int zb, int ze) {
     for (int z = zb; z < ze; ++z)
       for (int yn = 0; yn < oy; ++yn) {
-        MinMaxRange<T>* o = &out[size_t(nx) * (yn + size_t(oy) * z)];
-        for (int x = 0; x < nx; ++x) o[x] = emptyRange<T>();
-        for (int y = w[size_t(yn)].first; y <= w[size_t(yn)].last; ++y)
-          widenRow(o, &in[size_t(nx) * (y + size_t(ny) * z)], nx);
+        const size_t o = size_t(nx) * (yn + size_t(oy) * z);
+        for (int y = w[size_t(yn)].first; y <= w[size_t(yn)].last; ++y) {
+          const size_t i = size_t(nx) * (y + size_t(ny) * z);
+          widenRow(&out.lo[o], &out.hi[o], &in.lo[i], &in.hi[i], nx);
+        }
       }
+  });
+  return out;
+}
+
+/// in has dims d; the x pass into ranges, with windows w.
+template <class T>
+std::vector<MinMaxRange<T>> reduceX(const RangePlanes<T>& in, const int d[3],
+                                    const std::vector<Window>& w, int threads) {
+  const int nx = d[0], rows = d[1] * d[2], ox = int(w.size());
+  std::vector<MinMaxRange<T>> out(size_t(ox) * rows);
+  parallelFor(rows, threads, [&](int rb, int re) {
+    for (int row = rb; row < re; ++row) {
+      const T* lo = &in.lo[size_t(nx) * row];
+      const T* hi = &in.hi[size_t(nx) * row];
+      for (int n = 0; n < ox; ++n) {
+        MinMaxRange<T> r = emptyRange<T>();
+        for (int x = w[size_t(n)].first; x <= w[size_t(n)].last; ++x) {
+          r.lo = std::min(r.lo, lo[x]);
+          r.hi = std::max(r.hi, hi[x]);
+        }
+        out[size_t(ox) * row + n] = r;
+      }
+    }
   });
   return out;
 }
@@ -222,29 +259,27 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
   const int m = key.node, a = key.apron[0];
   const std::vector<Window> wz = voxelWindows(dims[2], m, a);
   const int nx = dims[0], ny = dims[1];
-  std::vector<MinMaxRange<T>> zs(size_t(nx) * ny * wz.size());
+  RangePlanes<T> zs(size_t(nx) * ny * wz.size());
   const bool packed = g.sx == int64_t(sizeof(T));
   parallelFor(int(wz.size()), threads, [&](int kb, int ke) {
     for (int kn = kb; kn < ke; ++kn)
       for (int y = 0; y < ny; ++y) {
-        MinMaxRange<T>* out = &zs[size_t(nx) * (y + size_t(ny) * kn)];
-        for (int x = 0; x < nx; ++x) out[x] = emptyRange<T>();
+        const size_t o = size_t(nx) * (y + size_t(ny) * kn);
         for (int z = wz[size_t(kn)].first; z <= wz[size_t(kn)].last; ++z) {
           const unsigned char* src = g.base + y * g.sy + z * g.sz;
           if (packed)
-            widenRow(out, src, int64_t(sizeof(T)), nx);
+            widenRow(&zs.lo[o], &zs.hi[o], src, int64_t(sizeof(T)), nx);
           else
-            widenRow(out, src, g.sx, nx);
+            widenRow(&zs.lo[o], &zs.hi[o], src, g.sx, nx);
         }
       }
   });
   int d[3] = {nx, ny, int(wz.size())};
-  std::vector<MinMaxRange<T>> zy = reduceRows(zs, d, voxelWindows(ny, m, a), threads);
-  zs = {};
+  RangePlanes<T> zy = reduceRows(zs, d, voxelWindows(ny, m, a), threads);
+  zs = RangePlanes<T>(0);
   d[1] = nodeCount(ny, m);
-  std::vector<MinMaxRange<T>> fine =
-      reduceAxis(zy, d, 0, voxelWindows(nx, m, a), threads);
-  zy = {};
+  std::vector<MinMaxRange<T>> fine = reduceX(zy, d, voxelWindows(nx, m, a), threads);
+  zy = RangePlanes<T>(0);
   d[0] = nodeCount(nx, m);
   const int fineCount[3] = {d[0], d[1], d[2]};
 

@@ -23,7 +23,7 @@ void setDefaultBrickSpecForBench(const BrickSpec& spec) noexcept {
 }
 
 uint64_t BrickedVolume::memoryBytes() const noexcept {
-  uint64_t n = sizeof(*this) + mStorage.capacity();
+  uint64_t n = sizeof(*this) + mStorageBytes;
   for (int a = 0; a < 3; ++a)
     n += (mOff[a].capacity() + mOffNext[a].capacity()) * sizeof(int64_t);
   return n;
@@ -66,9 +66,10 @@ std::unique_ptr<BrickedVolume> BrickedVolume::build(const Volume& v,
       b->mOffNext[a][size_t(i)] = b->mOff[a][size_t(std::min(i + 1, n - 1))];
   }
   b->mBrickBytes = total;
-  b->mStorage.resize(size_t(total) + 63);
-  const uintptr_t p = reinterpret_cast<uintptr_t>(b->mStorage.data());
-  b->mData = b->mStorage.data() + ((64 - p % 64) % 64);
+  b->mStorageBytes = size_t(total) + 63;
+  b->mStorage.reset(new unsigned char[b->mStorageBytes]);  // may throw: nothing held yet
+  const uintptr_t p = reinterpret_cast<uintptr_t>(b->mStorage.get());
+  b->mData = b->mStorage.get() + ((64 - p % 64) % 64);
   switch (v.type()) {
     case ISC_VOXEL_UINT8: b->fill<uint8_t>(v, threads); break;
     case ISC_VOXEL_INT16: b->fill<int16_t>(v, threads); break;
@@ -90,30 +91,41 @@ void BrickedVolume::fill(const Volume& v, int threads) {
   const int e0 = mExtent[0], e1 = mExtent[1], e2 = mExtent[2];
   const size_t brickBytes = size_t(e0) * e1 * e2 * sizeof(T);
   const int rows = mBricks[1] * mBricks[2];  // one task per row of bricks
+  const size_t rowBytes = size_t(e0) * sizeof(T);
+  // Bricks whose rows lie inside packed source rows: copied a brick row at
+  // a time (rowBytes of one brick = one copy); the rest voxel by voxel,
+  // clamped at the volume's far faces.
+  const bool packed = s[0] == int64_t(sizeof(T));
+  const int copyable = packed ? std::max(0, (n[0] - e0) / B + 1) : 0;  // bx < copyable
   auto body = [&](int r0, int r1) {
     for (int r = r0; r < r1; ++r) {
       const int by = r % mBricks[1], bz = r / mBricks[1];
-      unsigned char* dst = const_cast<unsigned char*>(mData) +
-                           size_t(r) * mBricks[0] * brickBytes;
-      for (int bx = 0; bx < mBricks[0]; ++bx)
-        for (int lz = 0; lz < e2; ++lz) {
-          const int k = std::min(bz * B + lz, n[2] - 1);
-          for (int ly = 0; ly < e1; ++ly) {
-            const int j = std::min(by * B + ly, n[1] - 1);
-            const unsigned char* row = src + j * s[1] + k * s[2];
-            if (s[0] == int64_t(sizeof(T)) && bx * B + e0 <= n[0]) {
-              // Packed rows, no clamping: one copy per brick row (the
-              // per-voxel loop cost 10 instructions a voxel).
-              std::memcpy(dst, row + size_t(bx) * B * sizeof(T), size_t(e0) * sizeof(T));
-              dst += size_t(e0) * sizeof(T);
-              continue;
-            }
-            for (int lx = 0; lx < e0; ++lx, dst += sizeof(T)) {
-              const int i = std::min(bx * B + lx, n[0] - 1);
-              std::memcpy(dst, row + i * s[0], sizeof(T));
-            }
+      unsigned char* rowOfBricks = const_cast<unsigned char*>(mData) +
+                                   size_t(r) * mBricks[0] * brickBytes;
+      for (int lz = 0; lz < e2; ++lz) {
+        const int k = std::min(bz * B + lz, n[2] - 1);
+        for (int ly = 0; ly < e1; ++ly) {
+          const int j = std::min(by * B + ly, n[1] - 1);
+          const unsigned char* row = src + j * s[1] + k * s[2];
+          unsigned char* dst = rowOfBricks + (size_t(lz) * e1 + ly) * rowBytes;
+          int bx = 0;
+          const int last = std::min(copyable, mBricks[0]);
+          if (rowBytes == 16) {  // uint8 in 16^3 bricks: a copy of constant size
+            for (; bx < last; ++bx, dst += brickBytes)
+              std::memcpy(dst, row + size_t(bx) * B * sizeof(T), 16);
+          } else if (rowBytes == 32) {  // 16-bit voxels
+            for (; bx < last; ++bx, dst += brickBytes)
+              std::memcpy(dst, row + size_t(bx) * B * sizeof(T), 32);
           }
+          for (; bx < last; ++bx, dst += brickBytes)
+            std::memcpy(dst, row + size_t(bx) * B * sizeof(T), rowBytes);
+          for (; bx < mBricks[0]; ++bx, dst += brickBytes)
+            for (int lx = 0; lx < e0; ++lx) {
+              const int i = std::min(bx * B + lx, n[0] - 1);
+              std::memcpy(dst + size_t(lx) * sizeof(T), row + i * s[0], sizeof(T));
+            }
         }
+      }
     }
   };
   threads = std::max(1, std::min(threads, rows));

@@ -65,7 +65,10 @@ class BrickedVolume {
   void fill(const Volume& v, int threads);
 
   BrickSpec mSpec;
-  std::vector<unsigned char> mStorage;  // mData is mStorage aligned to 64
+  // mData is mStorage aligned to 64. Not a vector: fill() writes every
+  // byte, so zeroing it first (a vector's resize) would be wasted work.
+  std::unique_ptr<unsigned char[]> mStorage;
+  size_t mStorageBytes = 0;
   const unsigned char* mData = nullptr;
   std::vector<int64_t> mOff[3], mOffNext[3];
   int mBricks[3] = {1, 1, 1};
