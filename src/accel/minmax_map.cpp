@@ -100,12 +100,6 @@ inline void widen(MinMaxRange<T>& r, T v) {
   if (v > r.hi) r.hi = v;
 }
 
-template <class T>
-inline void widen(MinMaxRange<T>& r, const MinMaxRange<T>& o) {
-  if (o.lo < r.lo) r.lo = o.lo;
-  if (o.hi > r.hi) r.hi = o.hi;
-}
-
 /// Ranges kept as two planes (lo, hi) while the passes combine whole rows:
 /// element-wise min/max over contiguous arrays, which the compiler
 /// vectorizes (an array of {lo, hi} pairs it does not; __restrict below,
@@ -171,34 +165,6 @@ std::vector<Window> nodeWindows(int dim, int fine, int fineCount, int size,
   return w;
 }
 
-/// in has dims d (x fastest); reduces along `axis` with windows w.
-template <class T>
-std::vector<MinMaxRange<T>> reduceAxis(const std::vector<MinMaxRange<T>>& in,
-                                       const int d[3], int axis,
-                                       const std::vector<Window>& w,
-                                       int threads) {
-  int od[3] = {d[0], d[1], d[2]};
-  od[axis] = int(w.size());
-  std::vector<MinMaxRange<T>> out(size_t(od[0]) * od[1] * od[2]);
-  const int64_t inStride[3] = {1, d[0], int64_t(d[0]) * d[1]};
-  parallelFor(od[2], threads, [&](int zb, int ze) {
-    for (int z = zb; z < ze; ++z)
-      for (int y = 0; y < od[1]; ++y)
-        for (int x = 0; x < od[0]; ++x) {
-          int c[3] = {x, y, z};
-          const Window win = w[size_t(c[axis])];
-          c[axis] = 0;
-          const int64_t base =
-              c[0] * inStride[0] + c[1] * inStride[1] + c[2] * inStride[2];
-          MinMaxRange<T> r = emptyRange<T>();
-          for (int i = win.first; i <= win.last; ++i)
-            widen(r, in[size_t(base + i * inStride[axis])]);
-          out[size_t(x + int64_t(od[0]) * (y + int64_t(od[1]) * z))] = r;
-        }
-  });
-  return out;
-}
-
 /// in has dims d (x fastest); reduces along y with windows w, whole rows
 /// of x at a time.
 template <class T>
@@ -215,6 +181,23 @@ RangePlanes<T> reduceRows(const RangePlanes<T>& in, const int d[3],
           widenRow(&out.lo[o], &out.hi[o], &in.lo[i], &in.hi[i], nx);
         }
       }
+  });
+  return out;
+}
+
+/// in has dims d (x fastest); reduces along z with windows w, whole planes
+/// of x and y at a time.
+template <class T>
+RangePlanes<T> reduceZ(const RangePlanes<T>& in, const int d[3], const std::vector<Window>& w,
+                       int threads) {
+  const size_t plane = size_t(d[0]) * d[1];
+  const int oz = int(w.size());
+  RangePlanes<T> out(plane * oz);
+  parallelFor(oz, threads, [&](int zb, int ze) {
+    for (int zn = zb; zn < ze; ++zn)
+      for (int z = w[size_t(zn)].first; z <= w[size_t(zn)].last; ++z)
+        widenRow(&out.lo[plane * zn], &out.hi[plane * zn], &in.lo[plane * z], &in.hi[plane * z],
+                 int(plane));
   });
   return out;
 }
@@ -295,21 +278,27 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
 
   // Coarser levels: unions of finest-level nodes (conservative: each
   // finest node's range covers its own box, so the union covers the box).
+  RangePlanes<T> finePlanes(key.levels > 1 ? fine.size() : 0);
+  for (size_t i = 0; i < finePlanes.lo.size(); ++i) {
+    finePlanes.lo[i] = fine[i].lo;
+    finePlanes.hi[i] = fine[i].hi;
+  }
   int size = m;
   for (int l = 1; l < key.levels; ++l) {
     size *= kMinMaxLevelFactor;
     const int ap = key.apron[l];
     setLevel(l, size, ap);
+    // z, y, then x, as for the finest level (planes, element-wise).
     int cd[3] = {fineCount[0], fineCount[1], fineCount[2]};
-    std::vector<MinMaxRange<T>> cur = fine;
-    for (int ax = 0; ax < 3; ++ax) {
-      cur = reduceAxis(cur, cd, ax,
-                       nodeWindows(dims[ax], m, fineCount[ax], size, ap),
-                       threads);
-      cd[ax] = nodeCount(dims[ax], size);
-    }
-    cur.shrink_to_fit();
-    map->mNodes[l] = std::move(cur);
+    RangePlanes<T> zc = reduceZ(finePlanes, cd,
+                                nodeWindows(dims[2], m, fineCount[2], size, ap), threads);
+    cd[2] = nodeCount(dims[2], size);
+    const RangePlanes<T> yc =
+        reduceRows(zc, cd, nodeWindows(dims[1], m, fineCount[1], size, ap), threads);
+    zc = RangePlanes<T>(0);
+    cd[1] = nodeCount(dims[1], size);
+    map->mNodes[l] =
+        reduceX(yc, cd, nodeWindows(dims[0], m, fineCount[0], size, ap), threads);
   }
   fine.shrink_to_fit();
   map->mNodes[0] = std::move(fine);
