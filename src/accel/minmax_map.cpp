@@ -323,21 +323,22 @@ std::unique_ptr<MinMaxMap> MinMaxMap::build(const Volume& volume,
 
 uint64_t MinMaxMap::buildBytes(const Volume& volume,
                                const MinMaxKey& key) noexcept {
-  // Counts of ranges, in doubles (no overflow for any accepted dims):
-  // level 1's z pass and y pass are alive together, then the finest
-  // level; each coarser level copies the finest and keeps at most two of
-  // its passes alive. Summing all of them bounds the peak.
+  // Counts of ranges, in doubles (no overflow for any accepted dims): the
+  // finest level's z and y passes (alive together) and the level itself;
+  // its planes, copied once for the coarser levels; each coarser level's
+  // z and y passes and the level. Summing all of them bounds the peak.
   const int* n = volume.dims();
   const int m = key.node;
   const double fx = nodeCount(n[0], m), fy = nodeCount(n[1], m),
                fz = nodeCount(n[2], m);
   double ranges = double(n[0]) * n[1] * fz + double(n[0]) * fy * fz + fx * fy * fz;
+  if (key.levels > 1) ranges += fx * fy * fz;
   int size = m;
   for (int l = 1; l < key.levels; ++l) {
     size *= kMinMaxLevelFactor;
     const double cx = nodeCount(n[0], size), cy = nodeCount(n[1], size),
                  cz = nodeCount(n[2], size);
-    ranges += fx * fy * fz + cx * fy * fz + cx * cy * fz + cx * cy * cz;
+    ranges += fx * fy * cz + fx * cy * cz + cx * cy * cz;
   }
   const double bytes = ranges * 2.0 * double(voxelSize(volume.type())) +
                        double(sizeof(MinMaxMapT<float>)) + 4096.0;
