@@ -17,7 +17,9 @@ bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   return false;
 }
 
-glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
+glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised) {
+  if (nearRaised) *nearRaised = false;
+  bool raised = false;
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
     const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0,
@@ -40,7 +42,10 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
   if (g2 > 0.0) {
     const double c0 = (m[0][2] * grow.x + m[1][2] * grow.y + m[2][2] * grow.z) / g2;
     const double nearest = c0 - (c0 - hi) * kMaxDepthRatio;
-    if (c0 > hi && std::isfinite(nearest)) lo = std::max(lo, nearest);
+    if (c0 > hi && std::isfinite(nearest) && nearest > lo) {
+      lo = nearest;
+      raised = true;
+    }
   }
   const double pad = 1e-6 * (hi - lo);
   lo -= pad;
@@ -52,6 +57,7 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
   const double a = 2.0 / (hi - lo), b = -(hi + lo) / (hi - lo);
   glm::dmat4 r = m;
   for (int col = 0; col < 4; ++col) r[col][2] = a * m[col][2] + b * m[col][3];
+  if (nearRaised) *nearRaised = raised;
   return r;
 }
 
