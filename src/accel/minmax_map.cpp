@@ -47,7 +47,7 @@ uint64_t MinMaxMapT<T>::memoryBytes() const noexcept {
   uint64_t bytes = sizeof(*this);
   for (int l = 0; l < mKey.levels; ++l)
     bytes += mNodes[l].capacity() * sizeof(MinMaxRange<T>);
-  return bytes;
+  return bytes + mPacked.capacity();
 }
 
 namespace {
@@ -300,8 +300,15 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
     map->mNodes[l] =
         reduceX(yc, cd, nodeWindows(dims[0], m, fineCount[0], size, ap), threads);
   }
-  fine.shrink_to_fit();
-  map->mNodes[0] = std::move(fine);
+  if constexpr (MinMaxMapT<T>::kPacksFinest) {
+    std::vector<uint8_t> packed(fine.size() + 1, 0);
+    for (size_t i = 0; i < fine.size(); ++i)
+      packed[i] = uint8_t((fine[i].lo & 0xF0) | (fine[i].hi >> 4));
+    map->mPacked = std::move(packed);
+  } else {
+    fine.shrink_to_fit();
+    map->mNodes[0] = std::move(fine);
+  }
   map->mKey = key;
   return map;
 }
@@ -333,6 +340,7 @@ uint64_t MinMaxMap::buildBytes(const Volume& volume,
                fz = nodeCount(n[2], m);
   double ranges = double(n[0]) * n[1] * fz + double(n[0]) * fy * fz + fx * fy * fz;
   if (key.levels > 1) ranges += fx * fy * fz;
+  ranges += 0.5 * fx * fy * fz + 1.0;  // a uint8 map's packed finest level
   int size = m;
   for (int l = 1; l < key.levels; ++l) {
     size *= kMinMaxLevelFactor;

@@ -90,7 +90,7 @@ const char *const kRenderHelp =
     "  --isect I               sample, linear, secant:N, exact (default: the library's,\n"
     "                          exact since 0.4)\n"
     "  --step S                sampling step in voxels (library default 1)\n"
-    "  --node M                min-max node size in cells (library default 8)\n"
+    "  --node M                min-max node size in cells (library default 4)\n"
     "  --beta B                min-max apron in voxels (library default m/2)\n"
     "  --threads N             worker threads; 0 = all cores (default 0)\n"
     "bounding surface, PARC and bricking (library defaults unless given):\n"

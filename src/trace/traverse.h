@@ -70,10 +70,16 @@ struct TraceCounters {
 /// One min-max level as a traversal sees it.
 template <class T>
 struct LevelView {
-  const MinMaxRange<T>* nodes;
+  const MinMaxRange<T>* nodes;  // not uint8
+  // uint8: the level's bytes, packed or (lo, hi) pairs, and how to decode
+  // the two bytes w at a node: lo = w & loMask, hi = (w << 4 >> hiShift) | hiOr.
+  const uint8_t* bytes;
+  uint8_t loMask, hiOr;
+  int32_t hiShift;
   float invSize;       // 1 / m_L
   v4f lastF;           // last node index per axis (count - 1), lane 3 zero
   int64_t sy, sz;      // node strides
+  int32_t byteShift;   // uint8: a node's bytes start at its index << this
   int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
   float halfStep;      // s / 2: a segment's midpoint from its start
@@ -104,8 +110,24 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
     v.invSize = 1.0f / float(lv.size);
     for (int a = 0; a < 3; ++a) v.lastF[a] = float(lv.count[a] - 1);
     v.lastF[3] = 0.0f;
+    v.byteShift = 0;
     v.sy = lv.strideY;
     v.sz = lv.strideZ;
+    v.bytes = nullptr;
+    v.loMask = 0xFF;
+    v.hiOr = 0;
+    v.hiShift = 12;
+    if constexpr (std::is_same_v<T, uint8_t>) {
+      if (const uint8_t* packed = l == 0 ? typed.packedFinest() : nullptr) {
+        v.bytes = packed;
+        v.loMask = 0xF0;
+        v.hiOr = 0x0F;
+        v.hiShift = 0;
+      } else {
+        v.bytes = reinterpret_cast<const uint8_t*>(v.nodes);
+        v.byteShift = 1;
+      }
+    }
     const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
     v.q = int32_t(std::max(1.0, std::floor(maxStep / step)));
     v.s = double(v.q) * step;
@@ -250,11 +272,18 @@ struct RayLanes {
 /// points a hair outside the domain to node 0, and a segment's midpoint
 /// past the far side to the last node), and its index.
 template <class T>
-inline const MinMaxRange<T>& nodeAt(const LevelView<T>& lv, v4f p,
-                                    v4i& n) noexcept {
+inline MinMaxRange<T> nodeAt(const LevelView<T>& lv, v4f p, v4i& n) noexcept {
   const v4f q = vmin(vmax(p * lv.invSize, v4f{}), lv.lastF);
   n = __builtin_convertvector(q, v4i);
-  return lv.nodes[n[0] + n[1] * lv.sy + n[2] * lv.sz];
+  const int64_t i = n[0] + n[1] * lv.sy + n[2] * lv.sz;
+  if constexpr (std::is_same_v<T, uint8_t>) {
+    // One decode for both layouts, without a branch on the level.
+    const uint8_t* b = lv.bytes + (i << lv.byteShift);
+    const uint32_t w = uint32_t(b[0]) | uint32_t(b[1]) << 8;
+    return {uint8_t(w & lv.loMask), uint8_t(uint8_t((w << 4) >> lv.hiShift) | lv.hiOr)};
+  } else {
+    return lv.nodes[i];
+  }
 }
 
 /// Distance along the ray from p (inside node n's core box) to where it
@@ -420,7 +449,7 @@ struct SkipRay {
       const float tm = lat.t0 + float(k) * lat.step + lv.halfStep;
       const v4f pm = lanes.o + tm * lanes.d;
       v4i n;
-      const MinMaxRange<T>& range = nodeAt(lv, pm, n);
+      const MinMaxRange<T> range = nodeAt(lv, pm, n);
       if (excludes<T, K>(range, p)) {
         if (band < 0) band = rangeLevel(range, p);
         // Jump to the last lattice point inside the widened box (1/64 voxel
@@ -846,7 +875,7 @@ struct ExactRay {
         // entry, so o + t d in float is within 1e-4 voxel).
         const v4f pm = lanes.o + lanes.d * float(tm);
         v4i n;
-        const MinMaxRange<T>& node = nodeAt(lv, pm, n);
+        const MinMaxRange<T> node = nodeAt(lv, pm, n);
         if (excludes<T, Multi ? 0 : 1>(node, p)) {
           // The first skip is at the entry, and the node's range holds the
           // field there (its apron covers [a, a + s]): its level is the ray's.

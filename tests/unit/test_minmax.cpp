@@ -55,7 +55,7 @@ TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
       for (int k = 0; k < lv.count[2]; ++k)
         for (int j = 0; j < lv.count[1]; ++j)
           for (int i = 0; i < lv.count[0]; ++i) {
-            const auto& r = map.nodes(l)[i + j * lv.strideY + k * lv.strideZ];
+            const auto r = map.range(l, size_t(i + j * lv.strideY + k * lv.strideZ));
             const int n[3] = {i, j, k};
             int lo[3], hi[3];
             for (int a = 0; a < 3; ++a) {
@@ -73,10 +73,11 @@ TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
                   mn = std::min(mn, int(v));
                   mx = std::max(mx, int(v));
                 }
-            // The finest level is tight: exactly its widened box's range.
+            // The finest level is tight: its widened box's range, rounded
+            // out to multiples of 16 (the packed uint8 level).
             if (l == 0) {
-              ASSERT_EQ(int(r.lo), mn) << "node " << i << "," << j << "," << k;
-              ASSERT_EQ(int(r.hi), mx) << "node " << i << "," << j << "," << k;
+              ASSERT_EQ(int(r.lo), mn & 0xF0) << "node " << i << "," << j << "," << k;
+              ASSERT_EQ(int(r.hi), mx | 0x0F) << "node " << i << "," << j << "," << k;
             }
           }
     }
