@@ -470,9 +470,10 @@ typedef enum isc_param {
   ISC_PARAM_STEP = 103,
   /** int, finest min-max node size m (cells per side); default 4 since
    *  v0.4 (8 before: 4 renders the CT scenes of docs/results.md 6 to 26%
-   *  faster in exact mode, for a map of about 3.6% of the voxel bytes
-   *  instead of 0.45%, built once per volume), bounds [2, 64]. Coarser
-   *  levels use 2m, 4m, ... */
+   *  faster in exact mode, for a map of about 2% of the voxel bytes for
+   *  uint8 volumes and 3.6% for 16-bit and float ones, instead of 0.45%,
+   *  built once per volume), bounds [2, 64]. Coarser levels use 2m,
+   *  4m, ... */
   ISC_PARAM_MINMAX_NODE = 104,
   /** float, min-max apron beta of the finest level in voxels; 0 (default)
    *  means m/2. Bounds [0, 64]. Skipping stays conservative for any beta:
