@@ -154,21 +154,13 @@ TEST(BoundingSurface, MaxAngleAndLargeSteps) {
 // A surface hidden behind another in one frame and exposed by a 90-degree
 // turn must not be lost: a ball behind a slab seen from -y, then from +x.
 TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
-  const int n = 48;
-  AnalyticVolume v;
-  v.name = "slab and ball";
-  v.dims[0] = v.dims[1] = v.dims[2] = n;
+  AnalyticVolume v = sampleWorld("slab and ball", 48, 48, 48, Mat4::identity(), false, [](Vec3 p) {
+    const bool slab = p.y >= 6 && p.y <= 9 && p.x >= 4 && p.x <= 43 && p.z >= 4 && p.z <= 43;
+    const double dx = p.x - 24.0, dy = p.y - 30.0, dz = p.z - 24.0;
+    const bool ball = dx * dx + dy * dy + dz * dz < 64.0;  // behind the slab, seen from -y
+    return slab || ball ? 1.0 : 0.0;
+  });
   v.iso = 0.5;
-  v.data.assign(size_t(n) * n * n, 0.0f);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        float val = 0.0f;
-        if (y >= 6 && y <= 9 && x >= 4 && x <= 43 && z >= 4 && z <= 43) val = 1.0f;  // slab, near -y
-        const double dx = x - 24.0, dy = y - 30.0, dz = z - 24.0;
-        if (dx * dx + dy * dy + dz * dz < 64.0) val = 1.0f;  // ball behind it
-        v.data[(size_t(z) * n + y) * n + x] = val;
-      }
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol) << isc_last_error_message();
   const Vec3 c(23.5, 23.5, 23.5);
@@ -213,19 +205,12 @@ TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
 // beyond the far plane seen from -y comes inside it after a 25-degree turn
 // and must be found (docs/bsurf.md, "What a frame saves").
 TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
-  const int n = 48;
-  AnalyticVolume v;
-  v.name = "ball off the axis";
-  v.dims[0] = v.dims[1] = v.dims[2] = n;
-  v.iso = 0.5;
-  v.data.assign(size_t(n) * n * n, 0.0f);
   const Vec3 c(23.5, 23.5, 23.5), ball = c + Vec3(15, 12, 0);
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x) {
-        const double dx = x - ball.x, dy = y - ball.y, dz = z - ball.z;
-        v.data[(size_t(z) * n + y) * n + x] = dx * dx + dy * dy + dz * dz < 16.0 ? 1.0f : 0.0f;
-      }
+  AnalyticVolume v = sampleWorld("ball off the axis", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
+    const double dx = p.x - ball.x, dy = p.y - ball.y, dz = p.z - ball.z;
+    return dx * dx + dy * dy + dz * dz < 16.0 ? 1.0 : 0.0;
+  });
+  v.iso = 0.5;
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol) << isc_last_error_message();
   // Eye 150 from the centre; far plane at 157: the ball (depth 162 +- 4 from
