@@ -39,6 +39,7 @@
  * shows (minmax; brute and parc unless the value range overflows) every
  * pick of a pixel grid agrees with the frame (checkPicksAgainstFrame).
  */
+#include <cfloat>
 #include <cmath>
 #include <cstdarg>
 #include <cstddef>
@@ -707,7 +708,7 @@ void checkPickResult(const State &s, const isc_pick_result &p, size_t written) {
     ISC_FUZZ_CHECK(std::fabs(n2 - 1.0) <= 1e-9, "pick: the normal is not a unit vector");
     if (s.saneCamera) {  // facing the eye: against the ray's direction
       const double *v = s.camera.view;
-      double dir[3];
+      double dir[3], mag = 0.0;
       for (int a = 0; a < 3; ++a) {
         // R^T (0, 0, -1): the world direction of the view axis.
         dir[a] = -v[4 * a + 2];
@@ -715,11 +716,16 @@ void checkPickResult(const State &s, const isc_pick_result &p, size_t written) {
           const double eye = -(v[4 * a] * v[12] + v[4 * a + 1] * v[13] +
                                v[4 * a + 2] * v[14]);
           dir[a] = p.position[a] - eye;
+          mag = std::max(mag, std::max(std::fabs(p.position[a]), std::fabs(eye)));
         }
       }
       const double dl = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
       const double dot = p.normal[0] * dir[0] + p.normal[1] * dir[1] + p.normal[2] * dir[2];
-      ISC_FUZZ_CHECK(!(dot > 1e-6 * dl), "pick: the normal faces away from the eye");
+      // Only where this check's own arithmetic resolves the direction: a
+      // volume 5.8e112 from the origin puts the hit and the eye within a
+      // few ulps (1e96) of each other, and their difference says nothing.
+      const bool resolved = dl > 1e6 * DBL_EPSILON * mag;
+      ISC_FUZZ_CHECK(!resolved || !(dot > 1e-6 * dl), "pick: the normal faces away from the eye");
     }
   }
   if (written >= ISC_PICK_END(t))
