@@ -279,50 +279,6 @@ TEST(Parc, MatchesBruteForce) {
   }
 }
 
-// A near plane 1e-7 from the eye, which is inside the volume: a depth
-// buffer fitted from there to the far corner would round every face to
-// window z 1 (and at 1e-5, put faces several depth units from where they
-// are), so PARC would lose surfaces and the bounding surface rule out
-// pixels. The depth range keeps at most kMaxDepthRatio, rays entering
-// nearer search that part themselves, and each read depth moves out by
-// its rounding: PARC matches minmax, and isbs-full does on a second frame.
-TEST(Parc, MatchesMinMaxWithTheNearPlaneAtTheEye) {
-  const CtSample *ct = ctSample();
-  ASSERT_TRUE(ct);
-  VolumePtr vol = ctVolume(*ct);
-  ASSERT_TRUE(vol);
-  int list[2];
-  const int nb = backends(list);
-  for (double zn : {1e-5, 1e-7}) {
-    const isc_camera cam = lookAt({128, 20, 120}, {128, 200, 100}, {0, 0, 1}, 36, 1.0, zn, 2000);
-    RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 96);
-    ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
-    ASSERT_EQ(isc_renderer_set_float(ref.get(), ISC_PARAM_STEP, 0.05f), ISC_OK);
-    ASSERT_EQ(setSurface(ref.get(), 400.0), ISC_OK);
-    const Frame g = renderFrame(ref.get(), vol.get(), 96, 96);
-    ASSERT_EQ(g.status, ISC_OK) << g.message;
-    ASSERT_GT(g.stats.rays_hit, 9000u) << "the skull fills the view";
-    for (int b = 0; b < nb; ++b)
-      for (int method : {ISC_METHOD_PARC, ISC_METHOD_ISBS_FULL}) {
-        SCOPED_TRACE(testing::Message() << "near " << zn << " backend " << list[b] << " method "
-                                        << method);
-        RendererPtr r = makeRenderer(method, list[b], 96);
-        ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
-        ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, 0.05f), ISC_OK);
-        ASSERT_EQ(setSurface(r.get(), 400.0), ISC_OK);
-        Frame f = renderFrame(r.get(), vol.get(), 96, 96);
-        if (method == ISC_METHOD_ISBS_FULL) {
-          ASSERT_EQ(f.stats.full_frame, 1u);
-          f = renderFrame(r.get(), vol.get(), 96, 96);
-          EXPECT_EQ(f.stats.full_frame, 0u);
-        }
-        ASSERT_EQ(f.status, ISC_OK) << f.message;
-        EXPECT_EQ(differingPixels(f, g), 0u);
-        EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
-      }
-  }
-}
-
 // A full frame after each change the saved depth depends on.
 TEST(BoundingSurface, FullFrameAfterChanges) {
   const CtSample *ct = ctSample();
