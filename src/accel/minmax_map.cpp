@@ -303,7 +303,7 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
   if constexpr (MinMaxMapT<T>::kPacksFinest) {
     std::vector<uint8_t> packed(fine.size() + 1, 0);
     for (size_t i = 0; i < fine.size(); ++i)
-      packed[i] = uint8_t((fine[i].lo & 0xF0) | (fine[i].hi >> 4));
+      packed[i] = packRange(fine[i].lo, fine[i].hi);
     map->mPacked = std::move(packed);
   } else {
     fine.shrink_to_fit();

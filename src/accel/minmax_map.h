@@ -86,6 +86,17 @@ class MinMaxMap {
   MinMaxLevel mLevels[kMaxMinMaxLevels];
 };
 
+/// The packed uint8 range format (MinMaxMapT below): lo rounded down to 16
+/// in the high nibble, hi rounded up to 16 - 1 in the low one. Decoded,
+/// lo = b & kPackedLoMask and hi = (b << 4) | kPackedHiOr.
+constexpr uint8_t kPackedLoMask = 0xF0, kPackedHiOr = 0x0F;
+inline uint8_t packRange(uint8_t lo, uint8_t hi) noexcept {
+  return uint8_t((lo & kPackedLoMask) | (hi >> 4));
+}
+inline MinMaxRange<uint8_t> unpackRange(uint8_t b) noexcept {
+  return {uint8_t(b & kPackedLoMask), uint8_t((b << 4) | kPackedHiOr)};
+}
+
 /// The typed node storage; level l's nodes in x-fastest order.
 ///
 /// A uint8 map packs its finest level (most of its bytes) into one byte
@@ -110,8 +121,8 @@ class MinMaxMapT final : public MinMaxMap {
   }
   /// Node i of level l as a range (unpacked).
   MinMaxRange<T> range(int l, size_t i) const noexcept {
-    if (l == 0 && !mPacked.empty())
-      return {T(mPacked[i] & 0xF0), T((mPacked[i] << 4) | 0x0F)};
+    if constexpr (kPacksFinest)
+      if (l == 0) return unpackRange(mPacked[i]);
     return mNodes[l][i];
   }
   uint64_t memoryBytes() const noexcept override;

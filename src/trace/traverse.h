@@ -120,8 +120,8 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
     if constexpr (std::is_same_v<T, uint8_t>) {
       if (const uint8_t* packed = l == 0 ? typed.packedFinest() : nullptr) {
         v.bytes = packed;
-        v.loMask = 0xF0;
-        v.hiOr = 0x0F;
+        v.loMask = kPackedLoMask;  // unpackRange, branch-free in nodeAt
+        v.hiOr = kPackedHiOr;
         v.hiShift = 0;
       } else {
         v.bytes = reinterpret_cast<const uint8_t*>(v.nodes);
