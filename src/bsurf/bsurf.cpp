@@ -17,7 +17,9 @@ bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   return false;
 }
 
-glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
+glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised) {
+  if (nearRaised) *nearRaised = false;
+  bool raised = false;
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
     const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0,
@@ -32,6 +34,19 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
   }
   lo = std::max(lo, -1.0);
   hi = std::min(hi, 1.0);
+  // Perspective: z_ndc = c0 + c1 / w, c0 its limit far away along the
+  // direction w grows in. The near plane at most kMaxDepthRatio times
+  // nearer than the farthest corner: (c0 - lo) / (c0 - hi) <= the ratio.
+  const glm::dvec3 grow(m[0][3], m[1][3], m[2][3]);
+  const double g2 = glm::dot(grow, grow);
+  if (g2 > 0.0) {
+    const double c0 = (m[0][2] * grow.x + m[1][2] * grow.y + m[2][2] * grow.z) / g2;
+    const double nearest = c0 - (c0 - hi) * kMaxDepthRatio;
+    if (c0 > hi && std::isfinite(nearest) && nearest > lo) {
+      lo = nearest;
+      raised = true;
+    }
+  }
   const double pad = 1e-6 * (hi - lo);
   lo -= pad;
   hi += pad;
@@ -42,6 +57,7 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3]) {
   const double a = 2.0 / (hi - lo), b = -(hi + lo) / (hi - lo);
   glm::dmat4 r = m;
   for (int col = 0; col < 4; ++col) r[col][2] = a * m[col][2] + b * m[col][3];
+  if (nearRaised) *nearRaised = raised;
   return r;
 }
 
@@ -89,7 +105,8 @@ bool boxInsideView(const glm::dmat4& m, const int dims[3], int width,
   for (int c = 0; c < 8; ++c) {
     const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
                                         (c & 4) ? dims[2] - 1 : 0, 1.0);
-    if (!(p.w > 0.0) || !(std::fabs(p.x) < sx * p.w) || !(std::fabs(p.y) < sy * p.w))
+    if (!(p.w > 0.0) || !(std::fabs(p.x) < sx * p.w) || !(std::fabs(p.y) < sy * p.w) ||
+        !(p.z > -p.w))
       return false;
   }
   return true;
@@ -218,10 +235,11 @@ bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t) const noexcep
   t = -HUGE_VAL;
   const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
   const glm::dvec3 d(ray.d[0], ray.d[1], ray.d[2]);
-  if (!seen(o + ray.tEnter * d)) return true;  // unseen space: from entry
+  // Unseen space, or nearer than anything drawn: from the entry.
+  if (!seen(o + ray.tEnter * d) || entersNearerThanDrawn(x, y, ray)) return true;
   const float zs = nearest(size_t(y) * size_t(width) + size_t(x));
   if (!(zs < 1.0f)) return false;  // only seen-empty space along the ray
-  const double ts = tAt(x, y, zs, ray) - margin;
+  const double ts = tBefore(x, y, zs, ray) - margin;
   if (std::isfinite(ts)) t = ts;
   return true;
 }

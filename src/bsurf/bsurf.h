@@ -17,8 +17,16 @@ namespace isc {
 
 /// indexToClip with its depth row remapped so that the box [0, n-1]^3
 /// spans window z [0, 1] (clamped to the camera's own near and far): the
-/// 24-bit depth buffer then spends its precision on the volume only.
-glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3]);
+/// 24-bit depth buffer then spends its precision on the volume only. Under
+/// perspective the near plane stays within kMaxDepthRatio of the farthest
+/// corner's depth: a camera near 1e-7 of the box's depth would otherwise
+/// round every face to window z 1. What lies nearer than that plane is not
+/// drawn; the rays that enter the box there search it themselves
+/// (SurfaceStart::tNearPlane); *nearRaised (if given) says whether the
+/// ratio moved the near plane.
+constexpr double kMaxDepthRatio = 4096.0;
+glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3],
+                         bool* nearRaised = nullptr);
 
 /// Whether the far plane of indexToClip cuts the box [0, n-1]^3 (a corner
 /// in front of the eye lies beyond it): rays then end there, not at the
@@ -133,7 +141,7 @@ struct BlockGrid {
 /// (bit 2a for the face at 0 on axis a, 2a+1 for the one at n_a - 1).
 unsigned frontFaces(const glm::dmat4& indexToClip, const int dims[3]);
 
-/// Whether the whole box projects, in front of the eye, inside the
+/// Whether the whole box projects, beyond the near plane, inside the
 /// rectangle of the pixel centres of a width x height viewport: only there
 /// did the saved frame's rays sample it (a box reaching into the half
 /// pixel outside the centres was partly never sampled).
@@ -161,6 +169,8 @@ struct SurfaceStart {
   const uint8_t* prevKind = nullptr;
   const float* prevHitNear = nullptr;  // BlockGrid::hitMin: dilated hits
   double margin = 0.0;
+  // fitDepthToBox raised the near plane: rays may enter the box before it.
+  bool nearRaised = false;
   // When set, a pixel the surface does not cover and whose entry cannot
   // lie on a face the saved frame saw from behind (entryMayBeUnseen >= 2)
   // is ruled out without setting up its ray: entries on faces the saved
@@ -190,12 +200,39 @@ struct SurfaceStart {
     for (int p = 1; p < partCount; ++p) z = std::min(z, parts[p][i]);
     return z;
   }
-  /// The t along ray (through the centre of pixel (x, y)) at window z.
+  /// A window z read back is within this of the face's own depth: 24-bit
+  /// buffers round to 2^-24, and OpenGL (llvmpipe) transforms in float, so
+  /// its depths stray up to 4e-6 from the CPU rasterizer's (docs/bsurf.md).
+  /// Near the eye a unit of z is a sizeable part of a voxel, so the t a
+  /// buffer bounds a search with moves out by this (tBefore, tAfter).
+  static constexpr double kDepthSlack = 1e-5;
+
+  /// The t along ray (through the centre of pixel (x, y)) at window z;
+  /// +inf where z lies past the projection's infinity (h.w <= 0: a
+  /// fitted far plane may).
   double tAt(int x, int y, double z, const Ray& ray) const noexcept {
     const glm::dvec4 h = base + (x + 0.5) * dx + (y + 0.5) * dy + z * dz;
+    if (!(h.w > 0.0)) return HUGE_VAL;
     const glm::dvec3 p = glm::dvec3(h) / h.w;
     return (p.x - ray.o[0]) * ray.d[0] + (p.y - ray.o[1]) * ray.d[1] +
            (p.z - ray.o[2]) * ray.d[2];
+  }
+  /// The t where the ray through pixel (x, y) crosses the near plane:
+  /// nothing nearer was drawn.
+  double tNearPlane(int x, int y, const Ray& ray) const noexcept { return tAt(x, y, 0.0, ray); }
+  /// Whether the ray enters the box before the near plane (beyond
+  /// rounding: a camera inside the box has its rays enter on it).
+  bool entersNearerThanDrawn(int x, int y, const Ray& ray) const noexcept {
+    return nearRaised &&
+           ray.tEnter < tNearPlane(x, y, ray) - 1e-9 * (1.0 + std::fabs(ray.tExit));
+  }
+  /// The t at or before the face window z was read from (a start).
+  double tBefore(int x, int y, double z, const Ray& ray) const noexcept {
+    return tAt(x, y, std::max(0.0, z - kDepthSlack), ray);
+  }
+  /// The t at or after the face window z was read from (an end).
+  double tAfter(int x, int y, double z, const Ray& ray) const noexcept {
+    return tAt(x, y, std::min(1.0, z + kDepthSlack), ray);
   }
 };
 

@@ -78,7 +78,9 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
     maxY = std::max(maxY, win[i].y);
   }
   int x0, x1, y0, y1;
-  if (!pixelBox(t, minX, maxX, minY, maxY, x0, x1, y0, y1)) return 0;
+  const double slack = 2.0 * kEdgeSlack;
+  if (!pixelBox(t, minX - slack, maxX + slack, minY - slack, maxY + slack, x0, x1, y0, y1))
+    return 0;
   // One convex polygon, not a fan of triangles: one setup, one scan. Its
   // orientation from the shoelace sum; the depth plane from the larger of
   // two triangles (a planar polygon has window z affine in x and y).
@@ -114,7 +116,9 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
     const glm::dvec3& q = win[(i + 1) % n];
     ex[i] = -(q.y - p.y) * sign;
     ey[i] = (q.x - p.x) * sign;
-    ec[i] = -(ex[i] * p.x + ey[i] * p.y);
+    // Widened by the slack: a pixel centre on a vertex or edge shared by
+    // several polygons must not fall outside all of them by rounding.
+    ec[i] = -(ex[i] * p.x + ey[i] * p.y) + kEdgeSlack * (std::fabs(ex[i]) + std::fabs(ey[i]));
   }
   int written = 0;
   for (int y = y0; y <= y1; ++y) {

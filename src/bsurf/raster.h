@@ -3,15 +3,20 @@
 /// the near and far planes like OpenGL, rasterized at pixel centres into
 /// a nearest (depth test LESS) and/or farthest (GREATER) window-z buffer.
 ///
-/// Coverage is inclusive on edges, so polygons sharing an edge leave no
-/// crack (a pixel centre on the edge is covered by both; for a min or max
-/// buffer that is harmless). Arithmetic is in double so that viewports up
+/// Coverage is inclusive on edges and reaches kEdgeSlack past them, so
+/// polygons sharing an edge or a vertex leave no crack even where rounding
+/// puts a pixel centre on it a hair outside each (a pixel centre on the
+/// edge is covered by all; for a min or max buffer that is harmless). Arithmetic is in double so that viewports up
 /// to 4096 pixels keep sub-pixel edge tests exact enough.
 #pragma once
 
 #include <glm/glm.hpp>
 
 namespace isc {
+
+/// How far (in pixels, within a factor of sqrt 2) coverage reaches past
+/// each edge: far above the rounding of the edge tests, far below a pixel.
+constexpr double kEdgeSlack = 1e-6;
 
 /// Window-z buffers of width x height, row 0 at the bottom (as
 /// glReadPixels). Either may be null. Cleared by the caller: near to +inf

@@ -429,7 +429,8 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcep
     bool near = false;
     for (int s = 0; s < sg.n && !near; ++s)
       near = activeAt(p, sg.seg[s], sg.seg[s].tEnter) ||
-             activeAt(p, sg.seg[s], sg.seg[s].tExit);
+             activeAt(p, sg.seg[s], sg.seg[s].tExit) ||
+             p.parc->entersNearerThanDrawn(x, y, sg.seg[s]);
     for (int dy = -1; dy <= 1 && !near; ++dy)
       for (int dx = -1; dx <= 1 && !near; ++dx) {
         const int xx = x + dx, yy = y + dy;
@@ -453,8 +454,8 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcep
     }
     return any;
   }
-  const double t0 = p.parc->tAt(x, y, zNear, sg.seg[0]) - p.parcPad;
-  const double t1 = p.parc->tAt(x, y, zFar, sg.seg[0]) + p.parcPad;
+  const double t0 = p.parc->tBefore(x, y, zNear, sg.seg[0]) - p.parcPad;
+  const double t1 = p.parc->tAfter(x, y, zFar, sg.seg[0]) + p.parcPad;
   for (int s = 0; s < sg.n; ++s) {
     Ray& r = sg.seg[s];
     double a = t0, b = t1;
@@ -463,6 +464,16 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcep
     // there: search from its start (to its end).
     if (activeAt(p, r, r.tEnter)) a = r.tEnter;
     if (activeAt(p, r, r.tExit)) b = r.tExit;
+    // Faces nearer than the near plane were not drawn: the part of the
+    // segment before it is walked instead.
+    double na, nb;
+    if (p.parc->entersNearerThanDrawn(x, y, r) &&
+        p.parcCells->activeSpan(r.o, r.d, r.tEnter,
+                                std::min(r.tExit, p.parc->tNearPlane(x, y, r)),
+                                *p.parcIsos, na, nb)) {
+      a = std::min(a, na - p.parcPad);
+      b = std::max(b, nb + p.parcPad);
+    }
     if (std::isfinite(a)) r.tStart = std::max(r.tEnter, std::min(a, r.tExit));
     if (std::isfinite(b)) r.tStop = std::min(r.tExit, std::max(b, r.tStart));
   }

@@ -670,7 +670,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   s.struct_size = sizeof s;
   s.full_frame = 1;
   const glm::dmat4 indexToClip = mProjection * mView * vol.indexToWorld();
-  const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims());
+  bool nearRaised;
+  const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims(), &nearRaised);
   PolyFrame poly;
   poly.fitted = fitted;
   poly.parcIsos = &in.isos;
@@ -750,6 +751,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     start.dy = inv * glm::dvec4(0.0, 2.0 / mHeight, 0.0, 0.0);
     start.dz = inv * glm::dvec4(0.0, 0.0, 2.0, 0.0);
     start.margin = mBsurfMargin;
+    start.nearRaised = nearRaised;
   }
 
   for (ThreadStats& t : mThreadStats) t = ThreadStats();

@@ -279,6 +279,108 @@ TEST(Parc, MatchesBruteForce) {
   }
 }
 
+// Views whose pixel centre lies exactly on a macrocell corner: an odd
+// viewport aimed at the corner (4, 4, 4) of a 9^3 volume, from the inactive
+// macrocell's side into the active one. Every face meeting there passes
+// through the centre only up to rounding; a pixel left to a farther face
+// would lose the surface (found by traverse_diff, a 1 x 1 frame).
+TEST(Parc, PixelCentreOnAMacrocellCorner) {
+  AnalyticVolume v = sampleWorld("distance from a corner", 9, 9, 9, Mat4::identity(), false,
+                                 [](Vec3 p) { return std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z); });
+  v.iso = 5.0;  // macrocells of 4: (0,0,0) and its face neighbours active, (1,1,1) not
+  // Index to world: the identity and the traverse_diff input's shear.
+  const double shear[16] = {2.67647059, 0.764705882, 0.764705882, 0,  -0.890196078, 0.400980392,
+                            -0.890196078, 0, -0.890196078, -0.999572747, 0.25, 0,
+                            -20, 19.0630961, -20, 1};
+  int list[2];
+  const int nb = backends(list);
+  size_t views = 0;
+  uint32_t seed = 12345;
+  auto unit = [&] { seed = seed * 1664525u + 1013904223u; return (seed >> 8) / double(1 << 24); };
+  for (int sheared = 0; sheared < 2; ++sheared) {
+    v.use_matrix = sheared != 0;
+    v.matrix = sheared ? Mat4::fromArray(shear) : Mat4::identity();
+    VolumePtr vol = makeVolume(v);
+    ASSERT_TRUE(vol) << isc_last_error_message();
+    const Mat4 m = v.indexToWorld();
+    const Vec3 corner(m(0, 0) * 4 + m(0, 1) * 4 + m(0, 2) * 4 + m(0, 3),
+                      m(1, 0) * 4 + m(1, 1) * 4 + m(1, 2) * 4 + m(1, 3),
+                      m(2, 0) * 4 + m(2, 1) * 4 + m(2, 2) * 4 + m(2, 3));
+    for (int view = 0; view < 48; ++view) {
+      const uint32_t size = 1 + 2 * uint32_t(view % 3);
+      const Vec3 dir(2 * unit() - 1, 2 * unit() - 1, 2 * unit() - 1);
+      const double len = std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z);
+      const double dist = (view % 2 ? 0.3 : 8.0) * (1.0 + 4.0 * unit());
+      const double fovy = 20.0 + 150.0 * unit();
+      const isc_camera cam = lookAt(corner + dir * (dist / len), corner, {0, 0, 1}, fovy, 1.0,
+                                    1e-3 * dist, dist + 30.0);
+      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
+      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+      const Frame g = renderFrame(ref.get(), vol.get(), size, size);
+      ASSERT_EQ(g.status, ISC_OK) << g.message;
+      for (int b = 0; b < nb; ++b) {
+        SCOPED_TRACE(testing::Message() << "sheared " << sheared << " view " << view << " backend "
+                                        << list[b]);
+        RendererPtr r = makeRenderer(ISC_METHOD_PARC, list[b], size);
+        ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_PARC_CELL, 4), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+        ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+        const Frame f = renderFrame(r.get(), vol.get(), size, size);
+        ASSERT_EQ(f.status, ISC_OK) << f.message;
+        EXPECT_EQ(differingPixels(f, g), 0u);
+        EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
+        views += g.stats.rays_hit > 0;
+      }
+    }
+  }
+  EXPECT_GE(views, 48u) << "most views must show the surface";
+}
+
+// A near plane 1e-7 from the eye, which is inside the volume: a depth
+// buffer fitted from there to the far corner would round every face to
+// window z 1 (and at 1e-5, put faces several depth units from where they
+// are), so PARC would lose surfaces and the bounding surface rule out
+// pixels. The depth range keeps at most kMaxDepthRatio, rays entering
+// nearer search that part themselves, and each read depth moves out by
+// its rounding: PARC matches minmax, and isbs-full does on a second frame.
+TEST(Parc, MatchesMinMaxWithTheNearPlaneAtTheEye) {
+  const CtSample *ct = ctSample();
+  ASSERT_TRUE(ct);
+  VolumePtr vol = ctVolume(*ct);
+  ASSERT_TRUE(vol);
+  int list[2];
+  const int nb = backends(list);
+  for (double zn : {1e-5, 1e-7}) {
+    const isc_camera cam = lookAt({128, 20, 120}, {128, 200, 100}, {0, 0, 1}, 36, 1.0, zn, 2000);
+    RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 96);
+    ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_float(ref.get(), ISC_PARAM_STEP, 0.05f), ISC_OK);
+    ASSERT_EQ(setSurface(ref.get(), 400.0), ISC_OK);
+    const Frame g = renderFrame(ref.get(), vol.get(), 96, 96);
+    ASSERT_EQ(g.status, ISC_OK) << g.message;
+    ASSERT_GT(g.stats.rays_hit, 9000u) << "the skull fills the view";
+    for (int b = 0; b < nb; ++b)
+      for (int method : {ISC_METHOD_PARC, ISC_METHOD_ISBS_FULL}) {
+        SCOPED_TRACE(testing::Message() << "near " << zn << " backend " << list[b] << " method "
+                                        << method);
+        RendererPtr r = makeRenderer(method, list[b], 96);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, 0.05f), ISC_OK);
+        ASSERT_EQ(setSurface(r.get(), 400.0), ISC_OK);
+        Frame f = renderFrame(r.get(), vol.get(), 96, 96);
+        if (method == ISC_METHOD_ISBS_FULL) {
+          ASSERT_EQ(f.stats.full_frame, 1u);
+          f = renderFrame(r.get(), vol.get(), 96, 96);
+          EXPECT_EQ(f.stats.full_frame, 0u);
+        }
+        ASSERT_EQ(f.status, ISC_OK) << f.message;
+        EXPECT_EQ(differingPixels(f, g), 0u);
+        EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
+      }
+  }
+}
+
 // A full frame after each change the saved depth depends on.
 TEST(BoundingSurface, FullFrameAfterChanges) {
   const CtSample *ct = ctSample();
