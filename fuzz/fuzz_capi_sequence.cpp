@@ -923,10 +923,14 @@ void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
       double tol = 0.0;
       if (p.hit) {
         tol = kPickDepthRel * std::fabs(d) + kPickDepthTermRel * zEyeTerms(s);
+        // Within the tolerance, or both past float's range (the frame
+        // writes the largest float). Where the tolerance itself passes
+        // float's range, the two roundings may leave one depth finite and
+        // the other past it: the tolerance decides.
+        const double fmax = std::numeric_limits<float>::max();
         ok = std::isfinite(d) &&
-             (std::fabs(p.depth) <= std::numeric_limits<float>::max()
-                  ? std::fabs(p.depth - double(d)) <= tol
-                  : std::fabs(d) == std::numeric_limits<float>::max());
+             (std::fabs(p.depth - double(d)) <= tol ||
+              (std::fabs(p.depth) > fmax && std::fabs(d) == fmax));
       } else if (!hostThere) {
         ok = d == HUGE_VALF;
       } else {
