@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bsurf/box_contour.h"
 #include "bsurf/raster.h"
 
 namespace isc {
@@ -235,8 +236,12 @@ bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t) const noexcep
   t = -HUGE_VAL;
   const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
   const glm::dvec3 d(ray.d[0], ray.d[1], ray.d[2]);
-  // Unseen space, or nearer than anything drawn: from the entry.
-  if (!seen(o + ray.tEnter * d) || entersNearerThanDrawn(x, y, ray)) return true;
+  // Unseen space, nearer than anything drawn, or near where a surface
+  // meets the box (the saved ray may have entered on its other side):
+  // from the entry.
+  const glm::dvec3 entry = o + ray.tEnter * d;
+  if (!seen(entry) || entersNearerThanDrawn(x, y, ray) || (contour && contour->marked(entry)))
+    return true;
   const float zs = nearest(size_t(y) * size_t(width) + size_t(x));
   if (!(zs < 1.0f)) return false;  // only seen-empty space along the ray
   const double ts = tBefore(x, y, zs, ray) - margin;

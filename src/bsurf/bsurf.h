@@ -15,6 +15,8 @@
 
 namespace isc {
 
+class BoxContour;
+
 /// indexToClip with its depth row remapped so that the box [0, n-1]^3
 /// spans window z [0, 1] (clamped to the camera's own near and far): the
 /// 24-bit depth buffer then spends its precision on the volume only. Under
@@ -176,6 +178,9 @@ struct SurfaceStart {
   // is ruled out without setting up its ray: entries on faces the saved
   // frame saw from the front are seen (docs/bsurf.md).
   const float* entryMayBeUnseen = nullptr;
+  // Face cells near a contour of the frame's surfaces on the box: rays
+  // entering there search from their entry (entryMayBeUnseen covers them).
+  const BoxContour* contour = nullptr;
 
   /// Whether pixel i is ruled out before its ray is set up.
   bool quickRuledOut(size_t i) const noexcept {

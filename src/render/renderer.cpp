@@ -163,7 +163,7 @@ uint64_t Renderer::memoryBytes() const noexcept {
   n += mPool.memoryBytes() + bytes(mThreadStats) + bytes(mSpans);
   n += mSaved[0].memoryBytes() + mSaved[1].memoryBytes() + mGrid.memoryBytes();
   n += mPoly.memoryBytes() + bytes(mEntryCover);
-  n += mParc.memoryBytes() + bytes(mParcQuads);
+  n += mParc.memoryBytes() + bytes(mParcQuads) + mContour.memoryBytes();
   n += bytes(mHostCopy);
   return n;
 }
@@ -695,6 +695,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       f.kind.resize(pixels);
     }
     mGrid.reserve(int(mWidth), int(mHeight));
+    if (mContour.volumeId() != vol.id()) mContour.build(vol);
+    if (!(mContour.selected() == in.isos)) mContour.select(in.isos);
     mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
     mEntryCover.resize(pixels);
     if (drawBoundingSurface(key, fitted, s)) {
@@ -715,8 +717,11 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
                                  ~frontFaces(prev.indexToClip, vol.dims());
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),
                      int(mWidth), int(mHeight));
+        mContour.draw(fitted, frontFaces(fitted, vol.dims()) & ~exposed, mEntryCover.data(),
+                      int(mWidth), int(mHeight));
         start.entryMayBeUnseen = mEntryCover.data();
       }
+      start.contour = &mContour;
       poly.start = &start;
       s.full_frame = 0;
     }

@@ -10,6 +10,7 @@
 #include <glm/glm.hpp>
 
 #include "accel/parc.h"
+#include "bsurf/box_contour.h"
 #include "bsurf/bsurf.h"
 #include "bsurf/poly_pass.h"
 #include "isocast.h"
@@ -150,6 +151,7 @@ class Renderer {
   PolyPass mPoly;
   std::vector<float> mEntryCover;  // box faces the saved frame saw from behind
   // PARC: macrocell ranges and the faces for the last isovalue range.
+  BoxContour mContour;  // where the surfaces meet the box's faces
   ParcCells mParc;
   std::vector<float> mParcQuads;
   size_t mParcQuadCount = 0;
