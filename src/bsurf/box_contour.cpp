@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "bsurf/raster.h"
 #include "volume/volume.h"
@@ -11,31 +12,60 @@ namespace isc {
 
 namespace {
 
+/// The ranges of the cells of the two faces across `axis`, separably:
+/// each pair of face rows (c fixed) is read once into line[0..n_b) and
+/// line[n_b..2 n_b) (one pass, as the two rows often share memory pages),
+/// then each cell's range over its span of b (one voxel beyond it each
+/// way) into rowLo/rowHi (2 x n_c x nb), then over its span of rows into
+/// lo[side], hi[side].
 template <class T>
-void faceRanges(const Volume& v, int axis, int side, int nb, int nc, float* lo, float* hi) {
+void faceRanges(const Volume& v, int axis, int nb, int nc, float* line, float* rowLo,
+                float* rowHi, float* const lo[2], float* const hi[2]) {
   const VoxelGrid<T> g = v.grid<T>();
   const int n[3] = {g.nx, g.ny, g.nz};
   const int b = (axis + 1) % 3, c = (axis + 2) % 3;
   const int k = BoxContour::kCell;
-  int p[3];
-  p[axis] = side ? n[axis] - 1 : 0;
-  for (int j = 0; j < nc; ++j)
-    for (int i = 0; i < nb; ++i) {
-      float mn = HUGE_VALF, mx = -HUGE_VALF;
-      const int b0 = std::max(0, i * k - 1), b1 = std::min(n[b] - 1, i * k + k + 1);
-      const int c0 = std::max(0, j * k - 1), c1 = std::min(n[c] - 1, j * k + k + 1);
-      for (p[c] = c0; p[c] <= c1; ++p[c])
-        for (p[b] = b0; p[b] <= b1; ++p[b]) {
-          const float s = g.at(p[0], p[1], p[2]);
-          if (s != s) {  // NaN holds every value, as in PARC's ranges
+  const int64_t stride[3] = {g.sx, g.sy, g.sz};
+  const int64_t across = int64_t(n[axis] - 1) * stride[axis];
+  const size_t plane = size_t(n[c]) * nb;
+  for (int r = 0; r < n[c]; ++r) {
+    const unsigned char* row = g.base + int64_t(r) * stride[c];
+    for (int q = 0; q < n[b]; ++q) {
+      T s0, s1;
+      std::memcpy(&s0, row + int64_t(q) * stride[b], sizeof(T));
+      std::memcpy(&s1, row + int64_t(q) * stride[b] + across, sizeof(T));
+      line[q] = float(s0);
+      line[n[b] + q] = float(s1);
+    }
+    for (int side = 0; side < 2; ++side)
+      for (int i = 0; i < nb; ++i) {
+        float mn = HUGE_VALF, mx = -HUGE_VALF;
+        const int b0 = std::max(0, i * k - 1), b1 = std::min(n[b] - 1, i * k + k + 1);
+        for (int q = b0; q <= b1; ++q) {
+          const float f = line[side * n[b] + q];
+          if (f != f) {  // NaN holds every value, as in PARC's ranges
             mn = -HUGE_VALF;
             mx = HUGE_VALF;
           }
-          mn = std::min(mn, s);
-          mx = std::max(mx, s);
+          mn = std::min(mn, f);
+          mx = std::max(mx, f);
         }
-      lo[size_t(j) * nb + i] = mn;
-      hi[size_t(j) * nb + i] = mx;
+        rowLo[side * plane + size_t(r) * nb + i] = mn;
+        rowHi[side * plane + size_t(r) * nb + i] = mx;
+      }
+  }
+  for (int side = 0; side < 2; ++side)
+    for (int j = 0; j < nc; ++j) {
+      const int c0 = std::max(0, j * k - 1), c1 = std::min(n[c] - 1, j * k + k + 1);
+      for (int i = 0; i < nb; ++i) {
+        float mn = HUGE_VALF, mx = -HUGE_VALF;
+        for (int r = c0; r <= c1; ++r) {
+          mn = std::min(mn, rowLo[side * plane + size_t(r) * nb + i]);
+          mx = std::max(mx, rowHi[side * plane + size_t(r) * nb + i]);
+        }
+        lo[side][size_t(j) * nb + i] = mn;
+        hi[side][size_t(j) * nb + i] = mx;
+      }
     }
 }
 
@@ -55,15 +85,22 @@ void BoxContour::build(const Volume& v) {
   std::vector<uint8_t> marked(total, 0);
   std::vector<uint32_t> list;
   list.reserve(total);
-  for (int f = 0; f < 6; ++f) {
-    float* l = lo.data() + faces[f].first;
-    float* h = hi.data() + faces[f].first;
-    const int nb = faces[f].cells[0], nc = faces[f].cells[1];
+  size_t rows = 0;  // the largest face's n_c x nb
+  for (int f = 0; f < 6; ++f)
+    rows = std::max(rows, size_t(v.dim((f / 2 + 2) % 3)) * size_t(faces[f].cells[0]));
+  std::vector<float> rowLo(2 * rows), rowHi(2 * rows);
+  std::vector<float> line(2 * size_t(std::max({v.dim(0), v.dim(1), v.dim(2)})));
+  for (int a = 0; a < 3; ++a) {
+    const Face& face = faces[2 * a];  // both sides have the same cells
+    float* const l[2] = {lo.data() + faces[2 * a].first, lo.data() + faces[2 * a + 1].first};
+    float* const h[2] = {hi.data() + faces[2 * a].first, hi.data() + faces[2 * a + 1].first};
+    const int nb = face.cells[0], nc = face.cells[1];
+    float *ln = line.data(), *rl = rowLo.data(), *rh = rowHi.data();
     switch (v.type()) {
-      case ISC_VOXEL_UINT8: faceRanges<uint8_t>(v, f / 2, f % 2, nb, nc, l, h); break;
-      case ISC_VOXEL_INT16: faceRanges<int16_t>(v, f / 2, f % 2, nb, nc, l, h); break;
-      case ISC_VOXEL_UINT16: faceRanges<uint16_t>(v, f / 2, f % 2, nb, nc, l, h); break;
-      case ISC_VOXEL_FLOAT32: faceRanges<float>(v, f / 2, f % 2, nb, nc, l, h); break;
+      case ISC_VOXEL_UINT8: faceRanges<uint8_t>(v, a, nb, nc, ln, rl, rh, l, h); break;
+      case ISC_VOXEL_INT16: faceRanges<int16_t>(v, a, nb, nc, ln, rl, rh, l, h); break;
+      case ISC_VOXEL_UINT16: faceRanges<uint16_t>(v, a, nb, nc, ln, rl, rh, l, h); break;
+      case ISC_VOXEL_FLOAT32: faceRanges<float>(v, a, nb, nc, ln, rl, rh, l, h); break;
     }
   }
   mLo.swap(lo);
