@@ -207,7 +207,7 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
     }
 }
 
-bool SurfaceStart::seen(const glm::dvec3& p) const noexcept {
+bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
   // In float: a 4x4 transform and four lookups per ray, where double
   // glm code cost several times more; window units keep float exact
   // enough (pixels up to 4096, z in [0, 1]).
@@ -229,10 +229,14 @@ bool SurfaceStart::seen(const glm::dvec3& p) const noexcept {
   for (size_t j : idx)
     if (prevKind[j] == kNoBox || !(pz < prevZ[j]) || !(pz < prevHitNear[j]))
       return false;
+  if (prevLevel && level >= 0)
+    for (size_t j : idx)
+      if (prevLevel[j] != uint8_t(level)) return false;
   return true;
 }
 
-bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t) const noexcept {
+bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t,
+                          int entryLevel) const noexcept {
   t = -HUGE_VAL;
   const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
   const glm::dvec3 d(ray.d[0], ray.d[1], ray.d[2]);
@@ -240,7 +244,8 @@ bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t) const noexcep
   // meets the box (the saved ray may have entered on its other side):
   // from the entry.
   const glm::dvec3 entry = o + ray.tEnter * d;
-  if (!seen(entry) || entersNearerThanDrawn(x, y, ray) || (contour && contour->marked(entry)))
+  if (!seen(entry, entryLevel) || entersNearerThanDrawn(x, y, ray) ||
+      (contour && contour->marked(entry)))
     return true;
   const float zs = nearest(size_t(y) * size_t(width) + size_t(x));
   if (!(zs < 1.0f)) return false;  // only seen-empty space along the ray

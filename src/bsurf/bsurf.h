@@ -43,6 +43,9 @@ enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
 struct SavedFrame {
   std::vector<float> z;
   std::vector<uint8_t> kind;
+  // With clipping: the ray's level where it entered what the clip keeps
+  // (kNoLevel: no ray), for the entry-level rule (SurfaceStart::seen).
+  std::vector<uint8_t> level;
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
@@ -51,9 +54,12 @@ struct SavedFrame {
 
   /// Heap bytes held (capacities, not sizes).
   uint64_t memoryBytes() const noexcept {
-    return z.capacity() * sizeof(float) + kind.capacity() * sizeof(uint8_t);
+    return z.capacity() * sizeof(float) + kind.capacity() + level.capacity();
   }
 };
+
+/// SavedFrame::level of a pixel without a ray.
+constexpr uint8_t kNoLevel = 0xFF;
 
 /// The saved frame reduced to k x k blocks: a block is a hit if any pixel
 /// of it or of the ring of pixels around it is (at the nearest such hit),
@@ -170,6 +176,10 @@ struct SurfaceStart {
   const float* prevZ = nullptr;
   const uint8_t* prevKind = nullptr;
   const float* prevHitNear = nullptr;  // BlockGrid::hitMin: dilated hits
+  // With clipping, the saved entry levels: a ray whose entry level differs
+  // from that of a saved pixel around it entered on the other side of a
+  // surface cut by the clip, so that pixel's ray says nothing for it.
+  const uint8_t* prevLevel = nullptr;
   double margin = 0.0;
   // fitDepthToBox raised the near plane: rays may enter the box before it.
   bool nearRaised = false;
@@ -190,14 +200,16 @@ struct SurfaceStart {
   /// Whether the point p (index space, on the box) lies in space the saved
   /// frame saw empty: in front of the saved depth (and dilated hit) of all
   /// four pixel centres around its projection, none of them outside the
-  /// box.
-  bool seen(const glm::dvec3& p) const noexcept;
+  /// box, and (with prevLevel, for level >= 0) each of them entered at
+  /// `level`.
+  bool seen(const glm::dvec3& p, int level = -1) const noexcept;
 
   /// Where the search of window pixel (x, y) may start along its ray: t,
   /// or -inf (from its entry at ray.tEnter, which the saved frame did not
   /// see). False if the ray is ruled out (its entry was seen and no
-  /// surface lies along it).
-  bool startT(int x, int y, const Ray& ray, double& t) const noexcept;
+  /// surface lies along it). entryLevel: the ray's level at its entry, or
+  /// -1 (not known: the entry-level rule does not apply).
+  bool startT(int x, int y, const Ray& ray, double& t, int entryLevel = -1) const noexcept;
 
   /// The nearest z over the parts at pixel i.
   float nearest(size_t i) const noexcept {

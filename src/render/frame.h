@@ -35,6 +35,7 @@ struct Renderer::PolyFrame {
   const IsoRanges* parcIsos = nullptr;
   float* saveZ = nullptr;  // isbs: this frame's depth, for the next
   uint8_t* saveKind = nullptr;
+  uint8_t* saveLevel = nullptr;  // isbs with clipping: entry levels
   glm::dmat4 fitted{1.0};
 };
 
@@ -403,11 +404,12 @@ inline bool activeAt(const Renderer::PolyFrame& p, const Ray& ray, double t) noe
 /// Narrows the segments to what the polygon pass allows; false if it rules
 /// the pixel out. Segments left empty get tStart >= tExit.
 template <class T, class Smp>
-bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg) noexcept {
+bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg,
+                    int entryLevel = -1) noexcept {
   const Renderer::PolyFrame& p = *f.poly;
   if (p.start) {
     double t;
-    if (!p.start->startT(x, y, sg.seg[0], t)) return false;
+    if (!p.start->startT(x, y, sg.seg[0], t, entryLevel)) return false;
     for (int i = 0; i < sg.n; ++i) {
       sg.seg[i].tStart = std::max(sg.seg[i].tEnter, t);
       sg.live[i] = sg.seg[i].tStart < sg.seg[i].tExit;
@@ -545,6 +547,7 @@ struct PixelOut {
   const Ray* ray = nullptr;  // null: the ray missed the box
   double hostNdcZ = std::numeric_limits<double>::quiet_NaN();
   double tHost = HUGE_VAL;   // the host's geometry along the ray
+  int entryLevel = -1;       // with saveLevel: the level at the first segment's start
 };
 
 /// Writes pixel x of a row from its composite: colour over the background,
@@ -617,6 +620,8 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
     }
     f.poly->saveKind[i] = kind;
     f.poly->saveZ[i] = z;
+    if (f.poly->saveLevel)
+      f.poly->saveLevel[i] = px.entryLevel < 0 ? kNoLevel : uint8_t(px.entryLevel);
   }
 }
 
@@ -632,6 +637,7 @@ inline void writeEmpty(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
     f.poly->saveKind[i] = kind;
     f.poly->saveZ[i] = 1.0f;
+    if (f.poly->saveLevel) f.poly->saveLevel[i] = kNoLevel;
   }
 }
 
@@ -668,10 +674,15 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
     }
     sg.n = kept;
   }
+  // Where the clip lets the ray in, its level: saved for the next frame
+  // and compared with the saved one (SurfaceStart::seen).
+  if (f.poly->saveLevel && sg.n > 0)
+    px.entryLevel = f.params.levelOf(
+        float(fieldAt(f.sampler.g, f.sampler.cellMax, sg.seg[0], sg.seg[0].tEnter)));
   // Ruled out: nothing to search, but caps lie at segment starts whatever
   // the polygon pass says (PARC's macrocells inside the solid are
   // inactive, yet a clip through them shows a cap).
-  if (sg.n > 0 && !narrowSegments(f, x, y, sg))
+  if (sg.n > 0 && !narrowSegments(f, x, y, sg, px.entryLevel))
     for (int i = 0; i < sg.n; ++i) sg.live[i] = false;
   bool cast = false;
   for (int i = 0; i < sg.n; ++i) cast |= sg.live[i];

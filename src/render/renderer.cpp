@@ -693,6 +693,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     for (SavedFrame& f : mSaved) {
       f.z.resize(pixels);
       f.kind.resize(pixels);
+      f.level.resize(pixels);
     }
     mGrid.reserve(int(mWidth), int(mHeight));
     if (mContour.volumeId() != vol.id()) mContour.build(vol);
@@ -707,6 +708,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       start.prevZ = prev.z.data();
       start.prevKind = prev.kind.data();
       start.prevHitNear = mGrid.hitMin.data();
+      // The clip state is the saved frame's (a change makes a full frame).
+      if (clipping) start.prevLevel = prev.level.data();
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
       // saw from behind need the per-ray test before being ruled out. Not
@@ -728,6 +731,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     mSaved[mSavedCurrent].valid = false;  // until this frame completes
     poly.saveZ = next.z.data();
     poly.saveKind = next.kind.data();
+    if (clipping) poly.saveLevel = next.level.data();
     mSavedKey = key;
   } else {
     mSaved[0].valid = mSaved[1].valid = false;

@@ -293,6 +293,51 @@ TEST(BoundingSurface, SurfaceMeetingABoxFaceIsFound) {
     }
 }
 
+// The same where clip planes cut the solid, caps off: the kept slab
+// x in [11, 12] of a 24^3 volume plays the thin box, its cut of the
+// plane z = 6.3 the contour. Rays whose entry level differs from that of
+// the saved pixels around it search from their entry.
+TEST(BoundingSurface, SurfaceMeetingAClipPlaneIsFound) {
+  AnalyticVolume v = sampleWorld("plane across a clipped slab", 24, 24, 24, Mat4::identity(),
+                                 false, [](Vec3 p) { return p.z; });
+  v.iso = 6.3;
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const double planes[8] = {1, 0, 0, -11, -1, 0, 0, 12};  // 11 <= x <= 12
+  const Vec3 c(11.5, 11.5, 11.5);
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b)
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
+      RendererPtr r = makeRenderer(method, list[b], 24);
+      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 24);
+      for (isc_renderer *q : {r.get(), ref.get()}) {
+        ASSERT_EQ(setSurface(q, v.iso), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_clip_planes(q, planes, 2), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_int(q, ISC_PARAM_CAP, 0), ISC_OK);
+      }
+      size_t differing = 0, hits = 0, bsFrames = 0;
+      for (int f = 0; f < 40; ++f) {
+        const double el = (17.0 + 0.5 * f) * M_PI / 180.0, az = 0.3 * f * M_PI / 180.0;
+        const Vec3 dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        const isc_camera cam = ortho(c - dir * 50.0, c, {0, 0, 1}, 13.0, 1.0, 10, 90);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
+        const Frame fr = renderFrame(r.get(), vol.get(), 24, 24);
+        const Frame g = renderFrame(ref.get(), vol.get(), 24, 24);
+        ASSERT_EQ(fr.status, ISC_OK) << fr.message;
+        ASSERT_EQ(g.status, ISC_OK) << g.message;
+        differing += differingPixels(fr, g);
+        hits += g.stats.rays_hit;
+        bsFrames += fr.stats.full_frame == 0;
+      }
+      EXPECT_GT(hits, 40u) << "the band shows in the reference";
+      EXPECT_GT(bsFrames, 30u) << "the views must use the bounding surface";
+      EXPECT_EQ(differing, 0u);
+    }
+}
+
 // PARC samples only between its nearest and farthest faces: the same
 // lattice as brute force, so the same image, for every macrocell size.
 TEST(Parc, MatchesBruteForce) {
