@@ -108,14 +108,20 @@ void BoxContour::build(const Volume& v) {
   mMarked.swap(marked);
   mList.swap(list);
   for (int f = 0; f < 6; ++f) mFaces[f] = faces[f];
-  for (int a = 0; a < 3; ++a) mDims[a] = v.dim(a);
+  for (int a = 0; a < 3; ++a) {
+    mDims[a] = v.dim(a);
+    mTol[a] = 1e-6 * (1.0 + double(mDims[a] - 1));
+  }
+  mMarkedFaces = 0;
   mIsos = IsoRanges();
   mVolumeId = v.id();
 }
 
 void BoxContour::select(const IsoRanges& isos) noexcept {
   mList.clear();
-  for (Face& face : mFaces) {
+  mMarkedFaces = 0;
+  for (int f = 0; f < 6; ++f) {
+    Face& face = mFaces[f];
     const size_t n = size_t(face.cells[0]) * size_t(face.cells[1]);
     face.markedCount = 0;
     for (size_t i = face.first; i < face.first + n; ++i) {
@@ -125,26 +131,25 @@ void BoxContour::select(const IsoRanges& isos) noexcept {
         ++face.markedCount;
       }
     }
+    if (face.markedCount > 0) mMarkedFaces |= 1u << f;
   }
   mIsos = isos;
 }
 
 bool BoxContour::marked(const glm::dvec3& p) const noexcept {
-  if (mList.empty()) return false;
-  for (int a = 0; a < 3; ++a) {
-    const double hiA = double(mDims[a] - 1);
-    const double tol = 1e-6 * (1.0 + hiA);
-    for (int side = 0; side < 2; ++side) {
-      if (!(std::fabs(p[a] - (side ? hiA : 0.0)) <= tol)) continue;
-      const Face& face = mFaces[2 * a + side];
-      if (face.markedCount == 0) continue;
-      int cell[2];
-      for (int e = 0; e < 2; ++e) {
-        const double u = std::floor(p[(a + 1 + e) % 3] / kCell);
-        cell[e] = int(std::max(0.0, std::min(double(face.cells[e] - 1), u)));
-      }
-      if (mMarked[face.first + size_t(cell[1]) * face.cells[0] + cell[0]]) return true;
+  // Only the faces with a marked cell (called per ray: on the hip CT two
+  // of the six have any).
+  for (unsigned bits = mMarkedFaces; bits != 0; bits &= bits - 1) {
+    const int f = __builtin_ctz(bits), a = f / 2;
+    const double plane = (f & 1) ? double(mDims[a] - 1) : 0.0;
+    if (!(std::fabs(p[a] - plane) <= mTol[a])) continue;
+    const Face& face = mFaces[f];
+    int cell[2];
+    for (int e = 0; e < 2; ++e) {
+      const double u = std::floor(p[(a + 1 + e) % 3] / kCell);
+      cell[e] = int(std::max(0.0, std::min(double(face.cells[e] - 1), u)));
     }
+    if (mMarked[face.first + size_t(cell[1]) * face.cells[0] + cell[0]]) return true;
   }
   return false;
 }

@@ -55,6 +55,8 @@ class BoxContour {
   std::vector<float> mLo, mHi;
   std::vector<uint8_t> mMarked;
   std::vector<uint32_t> mList;  // marked cells, face by face (offsets as mLo)
+  unsigned mMarkedFaces = 0;    // bit f: face f has a marked cell
+  double mTol[3] = {0.0, 0.0, 0.0};  // marked(): how near a face p must lie
   IsoRanges mIsos;
 };
 
