@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 
 #include "capi_util.h"
 
@@ -248,19 +249,12 @@ TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
     }
 }
 
-// Where a surface meets a box face, rays of one saved pixel can enter on
-// either side of it: in a box 2 voxels thin the plane z = 6.3 is crossed
-// only by rays entering less than about a voxel below it, a band the
-// saved pixel centres may all miss while a new one falls in it (found by
-// traverse_diff, a 2 x 4 x 10 volume). Rays entering near such a contour
-// search from their entry, so the tilting views below match minmax.
-TEST(BoundingSurface, SurfaceMeetingABoxFaceIsFound) {
-  AnalyticVolume v = sampleWorld("plane across a thin box", 2, 24, 24, Mat4::identity(), false,
-                                 [](Vec3 p) { return p.z; });
-  v.iso = 6.3;
-  VolumePtr vol = makeVolume(v);
-  ASSERT_TRUE(vol) << isc_last_error_message();
-  const Vec3 c(0.5, 11.5, 11.5);
+/** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
+ *  per voxel of x), tilting and sliding a little each frame, orthographic
+ *  at 24 x 24 around c: isbs and isbs-full (both backends) must match
+ *  minmax on every one. `setup` prepares each renderer (clipping). */
+void expectTiltingViewsMatchMinMax(const isc_volume *vol, double iso, Vec3 c,
+                                   const std::function<void(isc_renderer *)> &setup) {
   int list[2];
   const int nb = backends(list);
   for (int b = 0; b < nb; ++b)
@@ -268,19 +262,19 @@ TEST(BoundingSurface, SurfaceMeetingABoxFaceIsFound) {
       SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
       RendererPtr r = makeRenderer(method, list[b], 24);
       RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 24);
-      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
-      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+      for (isc_renderer *q : {r.get(), ref.get()}) {
+        ASSERT_EQ(setSurface(q, iso), ISC_OK);
+        setup(q);
+      }
       size_t differing = 0, hits = 0, bsFrames = 0;
       for (int f = 0; f < 40; ++f) {
-        // Looking along +x and upwards (rays rise 0.3 to 0.7 voxel across
-        // the box), the view tilting and sliding a little each frame.
         const double el = (17.0 + 0.5 * f) * M_PI / 180.0, az = 0.3 * f * M_PI / 180.0;
         const Vec3 dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
         const isc_camera cam = ortho(c - dir * 50.0, c, {0, 0, 1}, 13.0, 1.0, 10, 90);
         ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
         ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
-        const Frame fr = renderFrame(r.get(), vol.get(), 24, 24);
-        const Frame g = renderFrame(ref.get(), vol.get(), 24, 24);
+        const Frame fr = renderFrame(r.get(), vol, 24, 24);
+        const Frame g = renderFrame(ref.get(), vol, 24, 24);
         ASSERT_EQ(fr.status, ISC_OK) << fr.message;
         ASSERT_EQ(g.status, ISC_OK) << g.message;
         differing += differingPixels(fr, g);
@@ -291,6 +285,21 @@ TEST(BoundingSurface, SurfaceMeetingABoxFaceIsFound) {
       EXPECT_GT(bsFrames, 30u) << "the views must use the bounding surface";
       EXPECT_EQ(differing, 0u);
     }
+}
+
+// Where a surface meets a box face, rays of one saved pixel can enter on
+// either side of it: in a box 2 voxels thin the plane z = 6.3 is crossed
+// only by rays entering less than about a voxel below it, a band the
+// saved pixel centres may all miss while a new one falls in it (found by
+// traverse_diff, a 2 x 4 x 10 volume). Rays entering near such a contour
+// search from their entry, so the tilting views match minmax.
+TEST(BoundingSurface, SurfaceMeetingABoxFaceIsFound) {
+  AnalyticVolume v = sampleWorld("plane across a thin box", 2, 24, 24, Mat4::identity(), false,
+                                 [](Vec3 p) { return p.z; });
+  v.iso = 6.3;
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  expectTiltingViewsMatchMinMax(vol.get(), v.iso, Vec3(0.5, 11.5, 11.5), [](isc_renderer *) {});
 }
 
 // The same where clip planes cut the solid, caps off: the kept slab
@@ -304,38 +313,10 @@ TEST(BoundingSurface, SurfaceMeetingAClipPlaneIsFound) {
   VolumePtr vol = makeVolume(v);
   ASSERT_TRUE(vol) << isc_last_error_message();
   const double planes[8] = {1, 0, 0, -11, -1, 0, 0, 12};  // 11 <= x <= 12
-  const Vec3 c(11.5, 11.5, 11.5);
-  int list[2];
-  const int nb = backends(list);
-  for (int b = 0; b < nb; ++b)
-    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
-      RendererPtr r = makeRenderer(method, list[b], 24);
-      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 24);
-      for (isc_renderer *q : {r.get(), ref.get()}) {
-        ASSERT_EQ(setSurface(q, v.iso), ISC_OK);
-        ASSERT_EQ(isc_renderer_set_clip_planes(q, planes, 2), ISC_OK);
-        ASSERT_EQ(isc_renderer_set_int(q, ISC_PARAM_CAP, 0), ISC_OK);
-      }
-      size_t differing = 0, hits = 0, bsFrames = 0;
-      for (int f = 0; f < 40; ++f) {
-        const double el = (17.0 + 0.5 * f) * M_PI / 180.0, az = 0.3 * f * M_PI / 180.0;
-        const Vec3 dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-        const isc_camera cam = ortho(c - dir * 50.0, c, {0, 0, 1}, 13.0, 1.0, 10, 90);
-        ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
-        ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
-        const Frame fr = renderFrame(r.get(), vol.get(), 24, 24);
-        const Frame g = renderFrame(ref.get(), vol.get(), 24, 24);
-        ASSERT_EQ(fr.status, ISC_OK) << fr.message;
-        ASSERT_EQ(g.status, ISC_OK) << g.message;
-        differing += differingPixels(fr, g);
-        hits += g.stats.rays_hit;
-        bsFrames += fr.stats.full_frame == 0;
-      }
-      EXPECT_GT(hits, 40u) << "the band shows in the reference";
-      EXPECT_GT(bsFrames, 30u) << "the views must use the bounding surface";
-      EXPECT_EQ(differing, 0u);
-    }
+  expectTiltingViewsMatchMinMax(vol.get(), v.iso, Vec3(11.5, 11.5, 11.5), [&](isc_renderer *q) {
+    ASSERT_EQ(isc_renderer_set_clip_planes(q, planes, 2), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(q, ISC_PARAM_CAP, 0), ISC_OK);
+  });
 }
 
 // PARC samples only between its nearest and farthest faces: the same
