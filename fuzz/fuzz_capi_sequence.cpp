@@ -927,10 +927,10 @@ void checkPicksAgainstFrame(State &s, const uint8_t *depth, size_t pitch,
         // writes the largest float). Where the tolerance itself passes
         // float's range, the two roundings may leave one depth finite and
         // the other past it: the tolerance decides.
-        const double fmax = std::numeric_limits<float>::max();
+        const double floatMax = std::numeric_limits<float>::max();
         ok = std::isfinite(d) &&
              (std::fabs(p.depth - double(d)) <= tol ||
-              (std::fabs(p.depth) > fmax && std::fabs(d) == fmax));
+              (std::fabs(p.depth) > floatMax && std::fabs(d) == floatMax));
       } else if (!hostThere) {
         ok = d == HUGE_VALF;
       } else {
