@@ -19,13 +19,13 @@ struct Material {
 };
 
 /// Index-space gradient by central differences of the trilinear field
-/// (one voxel apart; one-sided at the border through clamping).
+/// (one voxel apart; one-sided at the border through clamping), from the
+/// sampler's centralDifferences (the field at p + e_a minus at p - e_a).
 template <class Smp>
 inline glm::vec3 gradientAt(const Smp& S, float x, float y,
                             float z) noexcept {
-  return 0.5f * glm::vec3(S(x + 1.0f, y, z) - S(x - 1.0f, y, z),
-                          S(x, y + 1.0f, z) - S(x, y - 1.0f, z),
-                          S(x, y, z + 1.0f) - S(x, y, z - 1.0f));
+  const auto d = S.centralDifferences(x, y, z);
+  return 0.5f * glm::vec3(d[0], d[1], d[2]);
 }
 
 /// Shaded colour of a surface point. gradWorld need not be normalized; a

@@ -71,12 +71,12 @@ struct BrickedSamplerBase {
     return v;
   }
   /// The trilinear interpolation of Sampler<T>::at, operation for operation.
-  static float lerp3(v4f lo, v4f hi, v4f f) noexcept {
-    const v4f x = lo + f[0] * (hi - lo);  // x00, x10, x01, x11
+  static float lerp3(v4f lo, v4f hi, float fx, float fy, float fz) noexcept {
+    const v4f x = lo + fx * (hi - lo);  // x00, x10, x01, x11
     const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
     const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
-    const v4f y = xa + f[1] * (xb - xa);                       // y0, y1
-    return y[0] + f[2] * (y[1] - y[0]);
+    const v4f y = xa + fy * (xb - xa);                         // y0, y1
+    return y[0] + fz * (y[1] - y[0]);
   }
 };
 
@@ -101,13 +101,55 @@ struct BrickedSampler : BrickedSamplerBase<T> {
   }
 
   float at(v4f p) const noexcept {
-    p = vmin(vmax(p, v4f{}), this->hiV);
-    const v4i c = __builtin_convertvector(vmin(p, this->cellMaxF), v4i);
-    const v4f f = p - __builtin_convertvector(c, v4f);
+    v4i c;
+    v4f f;
+    locate(p, c, f);
     const BrickedGrid<T>& g = this->g;
-    const int64_t x0 = g.ox[c[0]], x1 = nx1[c[0]];
-    const int64_t y0 = g.oy[c[1]], y1 = ny1[c[1]];
-    const int64_t z0 = g.oz[c[2]], z1 = nz1[c[2]];
+    return interpolate(g.ox[c[0]], nx1[c[0]], g.oy[c[1]], ny1[c[1]], g.oz[c[2]], nz1[c[2]],
+                       f[0], f[1], f[2]);
+  }
+
+  /// at(p + e_a) - at(p - e_a) for each axis a (lanes x, y, z; lane 3
+  /// zero), the same floats as six at() calls: a shifted point shares the
+  /// clamped cell and fraction of p on the two other axes, so each axis is
+  /// located three times instead of six samples locating all three.
+  v4f centralDifferences(float x, float y, float z) const noexcept {
+    const v4f p = {x, y, z, 0.0f}, e = {1.0f, 1.0f, 1.0f, 0.0f};
+    v4i c[3];
+    v4f f[3];  // [0] at p - e, [1] at p, [2] at p + e (per lane)
+    locate(p - e, c[0], f[0]);
+    locate(p, c[1], f[1]);
+    locate(p + e, c[2], f[2]);
+    const BrickedGrid<T>& g = this->g;
+    int64_t lo[3][3], hi[3][3];  // [shift][axis]: the cell's low and high corner offsets
+    for (int s = 0; s < 3; ++s) {
+      lo[s][0] = g.ox[c[s][0]];
+      hi[s][0] = nx1[c[s][0]];
+      lo[s][1] = g.oy[c[s][1]];
+      hi[s][1] = ny1[c[s][1]];
+      lo[s][2] = g.oz[c[s][2]];
+      hi[s][2] = nz1[c[s][2]];
+    }
+    auto sample = [&](int sx, int sy, int sz) {
+      return interpolate(lo[sx][0], hi[sx][0], lo[sy][1], hi[sy][1], lo[sz][2], hi[sz][2],
+                         f[sx][0], f[sy][1], f[sz][2]);
+    };
+    return v4f{sample(2, 1, 1) - sample(0, 1, 1), sample(1, 2, 1) - sample(1, 0, 1),
+               sample(1, 1, 2) - sample(1, 1, 0), 0.0f};
+  }
+
+ private:
+  void locate(v4f p, v4i& c, v4f& f) const noexcept {
+    p = vmin(vmax(p, v4f{}), this->hiV);
+    c = __builtin_convertvector(vmin(p, this->cellMaxF), v4i);
+    f = p - __builtin_convertvector(c, v4f);
+  }
+
+  /// The trilinear interpolant of the cell with corner offsets x0, x1
+  /// (low and high x), y0, y1 and z0, z1.
+  float interpolate(int64_t x0, int64_t x1, int64_t y0, int64_t y1, int64_t z0, int64_t z1,
+                    float fx, float fy, float fz) const noexcept {
+    const BrickedGrid<T>& g = this->g;
     const unsigned char* b00 = g.base + (y0 + z0);
     const unsigned char* b10 = g.base + (y1 + z0);
     const unsigned char* b01 = g.base + (y0 + z1);
@@ -126,7 +168,7 @@ struct BrickedSampler : BrickedSamplerBase<T> {
       hi = v4f{Base::load(b00 + x1), Base::load(b10 + x1),
                Base::load(b01 + x1), Base::load(b11 + x1)};
     }
-    return Base::lerp3(lo, hi, f);
+    return Base::lerp3(lo, hi, fx, fy, fz);
   }
 };
 

@@ -216,10 +216,54 @@ struct Sampler {
 
   /// The field at p (lanes x, y, z), clamped to the domain.
   float at(v4f p) const noexcept {
+    v4i c;
+    v4f f;
+    locate(p, c, f);
+    return interpolate(g.base + (c[0] * g.sx + c[1] * g.sy + c[2] * g.sz), f[0], f[1], f[2]);
+  }
+
+  /// at(p + e_a) - at(p - e_a) for each axis a (lanes x, y, z; lane 3
+  /// zero), the same floats as six at() calls: a shifted point shares the
+  /// clamped cell and fraction of p on the two other axes, so each axis is
+  /// located three times instead of six samples locating all three.
+  v4f centralDifferences(float x, float y, float z) const noexcept {
+    const v4f p = {x, y, z, 0.0f}, e = {1.0f, 1.0f, 1.0f, 0.0f};
+    v4i c[3];
+    v4f f[3];  // [0] at p - e, [1] at p, [2] at p + e (per lane)
+    locate(p - e, c[0], f[0]);
+    locate(p, c[1], f[1]);
+    locate(p + e, c[2], f[2]);
+    int64_t off[3][3];  // [shift][axis]
+    const int64_t stride[3] = {g.sx, g.sy, g.sz};
+    for (int s = 0; s < 3; ++s)
+      for (int a = 0; a < 3; ++a) off[s][a] = c[s][a] * stride[a];
+    const unsigned char* b = g.base;
+    const float dx = interpolate(b + (off[2][0] + off[1][1] + off[1][2]), f[2][0], f[1][1], f[1][2]) -
+                     interpolate(b + (off[0][0] + off[1][1] + off[1][2]), f[0][0], f[1][1], f[1][2]);
+    const float dy = interpolate(b + (off[1][0] + off[2][1] + off[1][2]), f[1][0], f[2][1], f[1][2]) -
+                     interpolate(b + (off[1][0] + off[0][1] + off[1][2]), f[1][0], f[0][1], f[1][2]);
+    const float dz = interpolate(b + (off[1][0] + off[1][1] + off[2][2]), f[1][0], f[1][1], f[2][2]) -
+                     interpolate(b + (off[1][0] + off[1][1] + off[0][2]), f[1][0], f[1][1], f[0][2]);
+    return v4f{dx, dy, dz, 0.0f};
+  }
+
+ private:
+  static T load(const unsigned char* p) noexcept {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    return v;
+  }
+
+  /// p clamped to the domain: its cell (clamped to the last one) and the
+  /// fraction within it, per lane.
+  void locate(v4f p, v4i& c, v4f& f) const noexcept {
     p = vmin(vmax(p, v4f{}), hiV);
-    const v4i c = __builtin_convertvector(vmin(p, cellMaxF), v4i);
-    const v4f f = p - __builtin_convertvector(c, v4f);
-    const unsigned char* b = g.base + (c[0] * g.sx + c[1] * g.sy + c[2] * g.sz);
+    c = __builtin_convertvector(vmin(p, cellMaxF), v4i);
+    f = p - __builtin_convertvector(c, v4f);
+  }
+
+  /// The trilinear interpolant of the cell whose low corner is at b.
+  float interpolate(const unsigned char* b, float fx, float fy, float fz) const noexcept {
     const int64_t ox = next[0], oy = next[1], oz = next[2];
     // Corners in lanes (c000, c010, c001, c011) and the same +x.
     v4f lo, hi;
@@ -234,18 +278,11 @@ struct Sampler {
       hi = v4f{load(b + ox), load(b + ox + oy), load(b + ox + oz),
                load(b + ox + oy + oz)};
     }
-    const v4f x = lo + f[0] * (hi - lo);  // x00, x10, x01, x11
+    const v4f x = lo + fx * (hi - lo);  // x00, x10, x01, x11
     const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
     const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
-    const v4f y = xa + f[1] * (xb - xa);                       // y0, y1
-    return y[0] + f[2] * (y[1] - y[0]);
-  }
-
- private:
-  static T load(const unsigned char* p) noexcept {
-    T v;
-    std::memcpy(&v, p, sizeof(T));
-    return v;
+    const v4f y = xa + fy * (xb - xa);                         // y0, y1
+    return y[0] + fz * (y[1] - y[0]);
   }
 };
 
