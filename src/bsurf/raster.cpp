@@ -120,11 +120,38 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
     // several polygons must not fall outside all of them by rounding.
     ec[i] = -(ex[i] * p.x + ey[i] * p.y) + kEdgeSlack * (std::fabs(ex[i]) + std::fabs(ey[i]));
   }
+  // Each row scans only the pixels near its span, not the whole box (a
+  // wall seen at an angle is a long sliver across it): edge i bounds px
+  // from below (ex > 0) or above (ex < 0) at -(ey py + ec) / ex. The
+  // per-pixel test below still decides coverage, so the span only has to
+  // contain every pixel it accepts: it is widened by a pixel, and an edge
+  // whose bound the rounding could move by a quarter pixel (nearly
+  // horizontal, or huge coordinates) does not narrow it.
+  double invEx[8];
+  bool bounds[8];
+  for (int i = 0; i < n; ++i) {
+    const double mag = std::fabs(ex[i]) * (x1 + 1.0) + std::fabs(ey[i]) * (y1 + 1.0) +
+                       std::fabs(ec[i]);
+    bounds[i] = std::isfinite(mag) && 32.0 * 2.2205e-16 * mag < 0.25 * std::fabs(ex[i]);
+    invEx[i] = bounds[i] ? 1.0 / ex[i] : 0.0;
+  }
   int written = 0;
   for (int y = y0; y <= y1; ++y) {
     const double py = y + 0.5;
     const size_t row = size_t(y) * size_t(t.width);
-    for (int x = x0; x <= x1; ++x) {
+    double lo = x0, hi = x1;  // pixel indices (centres at + 0.5)
+    for (int i = 0; i < n; ++i) {
+      if (!bounds[i]) continue;
+      const double at = -(ey[i] * py + ec[i]) * invEx[i] - 0.5;
+      if (ex[i] > 0.0) lo = std::max(lo, at - 1.0);
+      else hi = std::min(hi, at + 1.0);
+    }
+    if (!(lo <= hi)) continue;
+    // lo, hi in [x0, x1], so non-negative: truncation is floor.
+    int xs = int(lo);
+    xs += double(xs) < lo;
+    const int xe = int(hi);
+    for (int x = xs; x <= xe; ++x) {
       const double px = x + 0.5;
       bool in = true;
       for (int i = 0; i < n; ++i) in &= ex[i] * px + ey[i] * py + ec[i] >= 0.0;

@@ -3,7 +3,9 @@
 // (24-bit depth), on several views. Also the rasterizer's own rules.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <vector>
 
@@ -122,6 +124,75 @@ TEST(Raster, SharedEdgesLeaveNoCrack) {
         EXPECT_EQ(zbuf[size_t(y) * w + x], 0.5f) << x << "," << y;
       }
     }
+}
+
+// Each row scans only the pixels near its span: on random convex quads,
+// among them long slivers at every angle, nearly horizontal edges and
+// vertices far off screen, a pixel centre farther than 1e-5 pixel inside
+// every edge is covered, one farther than that outside an edge is not (an
+// independent point-in-polygon test in long double), and the returned
+// count is the pixels written.
+TEST(Raster, RowSpansCoverExactlyTheInsidePixelCentres) {
+  const int w = 61, h = 47;
+  std::vector<float> zbuf(size_t(w) * h);
+  DepthTarget t;
+  t.nearZ = zbuf.data();
+  t.width = w;
+  t.height = h;
+  t.yEnd = h;
+  uint32_t seed = 12345;
+  auto uniform = [&](double lo, double hi) {
+    seed = seed * 1664525u + 1013904223u;
+    return lo + (hi - lo) * (seed >> 8) / double(1u << 24);
+  };
+  int covered = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    // A quad around a centre: a sliver (length up to 4 screens, width down
+    // to 1e-3 pixel) or a general convex quad, at any angle; some with an
+    // edge turned to within 1e-9 of horizontal, some reaching 1e7 off screen.
+    const glm::dvec2 c(uniform(-10, w + 10), uniform(-10, h + 10));
+    double angle = uniform(0, 2 * M_PI);
+    if (trial % 7 == 0) angle = (trial % 2 ? M_PI : 0.0) + uniform(-1e-9, 1e-9);
+    const glm::dvec2 u(std::cos(angle), std::sin(angle)), v(-u.y, u.x);
+    const double len = trial % 11 == 0 ? 1e7 : uniform(0.5, 4.0 * w);
+    const double wid = trial % 3 == 0 ? uniform(1e-3, 2.0) : uniform(0.5, 30.0);
+    const double skew = uniform(-0.4, 0.4);
+    glm::dvec3 win[4];
+    const double su[4] = {-1, 1, 1 + skew, -1 + skew}, sv[4] = {-1, -1, 1, 1};
+    for (int i = 0; i < 4; ++i) {
+      const glm::dvec2 p = c + (0.5 * len * su[i]) * u + (0.5 * wid * sv[i]) * v;
+      win[i] = glm::dvec3(p.x, p.y, 0.25);
+    }
+    std::fill(zbuf.begin(), zbuf.end(), 1.0f);
+    const int written = rasterWindowPolygon(t, win, 4);
+    int count = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const bool drawn = zbuf[size_t(y) * w + x] < 1.0f;
+        count += drawn;
+        // Signed distance to each edge, positive inside (either winding).
+        long double area = 0;
+        for (int i = 0; i < 4; ++i)
+          area += (long double)win[i].x * win[(i + 1) % 4].y -
+                  (long double)win[(i + 1) % 4].x * win[i].y;
+        long double inside = HUGE_VALL;
+        for (int i = 0; i < 4; ++i) {
+          const glm::dvec3 &a = win[i], &b = win[(i + 1) % 4];
+          const long double ex = (long double)b.x - a.x, ey = (long double)b.y - a.y;
+          const long double cr = ex * ((long double)(y + 0.5) - a.y) -
+                                 ey * ((long double)(x + 0.5) - a.x);
+          inside = std::min(inside, (area > 0 ? cr : -cr) / std::sqrt(ex * ex + ey * ey));
+        }
+        if (inside > 1e-5L) {
+          ASSERT_TRUE(drawn) << "trial " << trial << " pixel " << x << "," << y;
+        } else if (inside < -1e-5L) {
+          ASSERT_FALSE(drawn) << "trial " << trial << " pixel " << x << "," << y;
+        }
+      }
+    ASSERT_EQ(written, count) << "trial " << trial;
+    covered += count;
+  }
+  EXPECT_GT(covered, 100000);  // the quads do reach the screen
 }
 
 // Polygons crossing the near or far plane are clipped like OpenGL's.
