@@ -641,6 +641,21 @@ inline void writeEmpty(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int
   }
 }
 
+/// writeEmpty for pixels [xa, xb) of row y, a buffer at a time.
+template <class T, class Smp>
+inline void writeEmptyRun(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int xa, int xb,
+                          int y, uint8_t kind) noexcept {
+  if (rgba)
+    for (int x = xa; x < xb; ++x) std::memcpy(rgba + size_t(x) * 4, f.backgroundBytes, 4);
+  if (depth) std::fill(depth + xa, depth + xb, f.noDepth);
+  if (f.poly->saveZ) {
+    const size_t i = size_t(y) * size_t(f.width) + size_t(xa), n = size_t(xb - xa);
+    std::memset(f.poly->saveKind + i, kind, n);
+    std::fill(f.poly->saveZ + i, f.poly->saveZ + i + n, 1.0f);
+    if (f.poly->saveLevel) std::memset(f.poly->saveLevel + i, kNoLevel, n);
+  }
+}
+
 /// Everything about pixel (x, y) but the batched fast path: segments,
 /// host depth, narrowing, caps and every segment's traversal.
 template <class T, class Smp>
@@ -748,15 +763,22 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
     queued = 0;
   };
   const SurfaceStart* start = f.poly->start;
+  const size_t rowStart = size_t(y) * size_t(f.width);
   for (int x = x0; x < x1; ++x) {
-    if (start && x >= sx0 && x < sx1 &&
-        start->quickRuledOut(size_t(y) * size_t(f.width) + size_t(x))) {
-      writeEmpty(f, rgba, depth, x, y, kMiss);  // met the box, nothing on it
+    if (start && x >= sx0 && x < sx1 && start->quickRuledOut(rowStart + size_t(x))) {
+      // Met the box, nothing on it: the whole run of such pixels at once.
+      const int xEnd = std::min(x1, sx1);
+      int xb = x + 1;
+      while (xb < xEnd && start->quickRuledOut(rowStart + size_t(xb))) ++xb;
+      writeEmptyRun(f, rgba, depth, x, xb, y, kMiss);
+      x = xb - 1;
       continue;
     }
     if (x < sx0 || x >= sx1) {  // misses the box: the host's depth, if any
       if (!f.host) {
-        writeEmpty(f, rgba, depth, x, y, kNoBox);
+        const int xb = x < sx0 ? std::min(x1, sx0) : x1;
+        writeEmptyRun(f, rgba, depth, x, xb, y, kNoBox);
+        x = xb - 1;
         continue;
       }
       PixelOut px;
