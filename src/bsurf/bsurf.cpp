@@ -187,12 +187,24 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
       float zHit = HUGE_VALF, zMiss = -HUGE_VALF;
-      for (int y = r * k; y < std::min((r + 1) * k, height); ++y)
-        for (int x = c * k; x < std::min((c + 1) * k, width); ++x) {
-          const size_t i = size_t(y) * width + x;
-          zHit = std::min(zHit, hitMin[i]);
-          if (f.kind[i] == kMiss) zMiss = std::max(zMiss, f.z[i]);
-        }
+      const int yEnd = std::min((r + 1) * k, height), xEnd = std::min((c + 1) * k, width);
+      if (k == 2 && yEnd - r * k == 2 && xEnd - c * k == 2) {
+        // The default block, whole: the same pixel order, unrolled.
+        const size_t i0 = size_t(2 * r) * width + size_t(2 * c), i1 = i0 + width;
+        const float* hm = hitMin.data();
+        const float* fz = f.z.data();
+        const uint8_t* fk = f.kind.data();
+        zHit = std::min(std::min(std::min(std::min(zHit, hm[i0]), hm[i0 + 1]), hm[i1]), hm[i1 + 1]);
+        for (size_t i : {i0, i0 + 1, i1, i1 + 1})
+          if (fk[i] == kMiss) zMiss = std::max(zMiss, fz[i]);
+      } else {
+        for (int y = r * k; y < yEnd; ++y)
+          for (int x = c * k; x < xEnd; ++x) {
+            const size_t i = size_t(y) * width + x;
+            zHit = std::min(zHit, hitMin[i]);
+            if (f.kind[i] == kMiss) zMiss = std::max(zMiss, f.z[i]);
+          }
+      }
       const size_t b = size_t(r) * cols + c;
       if (zHit < HUGE_VALF) {
         kind[b] = kHit;
