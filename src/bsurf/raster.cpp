@@ -66,6 +66,9 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
   return rasterWindowPolygon(t, win, n);
 }
 
+/// Polygons whose box is narrower than this (pixels) scan it whole.
+constexpr int kSpanMinWidth = 4;
+
 int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
                         int n) noexcept {
   // Most polygons of a bounding surface are slivers between neighbours of
@@ -129,7 +132,12 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
   // horizontal, or huge coordinates) does not narrow it.
   double invEx[8];
   bool bounds[8];
+  const bool narrow = x1 - x0 < kSpanMinWidth;  // not worth narrowing
   for (int i = 0; i < n; ++i) {
+    if (narrow) {
+      bounds[i] = false;
+      continue;
+    }
     const double mag = std::fabs(ex[i]) * (x1 + 1.0) + std::fabs(ey[i]) * (y1 + 1.0) +
                        std::fabs(ec[i]);
     bounds[i] = std::isfinite(mag) && 32.0 * 2.2205e-16 * mag < 0.25 * std::fabs(ex[i]);
