@@ -884,7 +884,10 @@ struct ExactRay {
         // from the entry, min-max skipping: left to the first node tested
         // (entryBand), whose range decides it if the node is skipped.
         band(std::is_integral_v<T> && levels && ray.tStart == ray.tEnter ? -1 : entryBand()),
-        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? levels->count : 0),
+        a(ray.tStart), tMin(-HUGE_VAL),
+        // As SkipRay: a search narrowed by a bounding surface starts at the
+        // finest level (and climbs where it skips), a whole ray at the top.
+        level(!levels ? 0 : ray.tStart > ray.tEnter ? 1 : levels->count),
         walk(s.g, s.cellMax, ray, tp) {}
 
   /// Finds the next crossing (true, crossing.t and levels) or ends.
