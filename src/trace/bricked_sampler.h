@@ -103,7 +103,7 @@ struct BrickedSampler : BrickedSamplerBase<T> {
   float at(v4f p) const noexcept {
     v4i c;
     v4f f;
-    locate(p, c, f);
+    locateCell(p, this->hiV, this->cellMaxF, c, f);
     const BrickedGrid<T>& g = this->g;
     return interpolate(g.ox[c[0]], nx1[c[0]], g.oy[c[1]], ny1[c[1]], g.oz[c[2]], nz1[c[2]],
                        f[0], f[1], f[2]);
@@ -114,12 +114,9 @@ struct BrickedSampler : BrickedSamplerBase<T> {
   /// clamped cell and fraction of p on the two other axes, so each axis is
   /// located three times instead of six samples locating all three.
   v4f centralDifferences(float x, float y, float z) const noexcept {
-    const v4f p = {x, y, z, 0.0f}, e = {1.0f, 1.0f, 1.0f, 0.0f};
     v4i c[3];
     v4f f[3];  // [0] at p - e, [1] at p, [2] at p + e (per lane)
-    locate(p - e, c[0], f[0]);
-    locate(p, c[1], f[1]);
-    locate(p + e, c[2], f[2]);
+    locateShifts(x, y, z, this->hiV, this->cellMaxF, c, f);
     const BrickedGrid<T>& g = this->g;
     int64_t lo[3][3], hi[3][3];  // [shift][axis]: the cell's low and high corner offsets
     for (int s = 0; s < 3; ++s) {
@@ -139,11 +136,6 @@ struct BrickedSampler : BrickedSamplerBase<T> {
   }
 
  private:
-  void locate(v4f p, v4i& c, v4f& f) const noexcept {
-    p = vmin(vmax(p, v4f{}), this->hiV);
-    c = __builtin_convertvector(vmin(p, this->cellMaxF), v4i);
-    f = p - __builtin_convertvector(c, v4f);
-  }
 
   /// The trilinear interpolant of the cell with corner offsets x0, x1
   /// (low and high x), y0, y1 and z0, z1.

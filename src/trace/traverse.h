@@ -189,6 +189,25 @@ struct TraceParams {
   }
 };
 
+/// p clamped to [0, hi] per lane: its cell (clamped to cellMax, the last
+/// cell) and the fraction within it. Every sampler locates points so.
+inline void locateCell(v4f p, v4f hi, v4f cellMax, v4i& c, v4f& f) noexcept {
+  p = vmin(vmax(p, v4f{}), hi);
+  c = __builtin_convertvector(vmin(p, cellMax), v4i);
+  f = p - __builtin_convertvector(c, v4f);
+}
+
+/// locateCell at p - e, p and p + e (e = 1 on each axis) into c[0..2] and
+/// f[0..2]: per axis, the cells the six samples of central differences
+/// need (a point shifted along one axis shares p's on the other two).
+inline void locateShifts(float x, float y, float z, v4f hi, v4f cellMax, v4i c[3],
+                         v4f f[3]) noexcept {
+  const v4f p = {x, y, z, 0.0f}, e = {1.0f, 1.0f, 1.0f, 0.0f};
+  locateCell(p - e, hi, cellMax, c[0], f[0]);
+  locateCell(p, hi, cellMax, c[1], f[1]);
+  locateCell(p + e, hi, cellMax, c[2], f[2]);
+}
+
 /// Trilinear sampling in float with the position clamped to the domain.
 template <class T>
 struct Sampler {
@@ -218,7 +237,7 @@ struct Sampler {
   float at(v4f p) const noexcept {
     v4i c;
     v4f f;
-    locate(p, c, f);
+    locateCell(p, hiV, cellMaxF, c, f);
     return interpolate(g.base + (c[0] * g.sx + c[1] * g.sy + c[2] * g.sz), f[0], f[1], f[2]);
   }
 
@@ -227,12 +246,9 @@ struct Sampler {
   /// clamped cell and fraction of p on the two other axes, so each axis is
   /// located three times instead of six samples locating all three.
   v4f centralDifferences(float x, float y, float z) const noexcept {
-    const v4f p = {x, y, z, 0.0f}, e = {1.0f, 1.0f, 1.0f, 0.0f};
     v4i c[3];
     v4f f[3];  // [0] at p - e, [1] at p, [2] at p + e (per lane)
-    locate(p - e, c[0], f[0]);
-    locate(p, c[1], f[1]);
-    locate(p + e, c[2], f[2]);
+    locateShifts(x, y, z, hiV, cellMaxF, c, f);
     int64_t off[3][3];  // [shift][axis]
     const int64_t stride[3] = {g.sx, g.sy, g.sz};
     for (int s = 0; s < 3; ++s)
@@ -254,13 +270,6 @@ struct Sampler {
     return v;
   }
 
-  /// p clamped to the domain: its cell (clamped to the last one) and the
-  /// fraction within it, per lane.
-  void locate(v4f p, v4i& c, v4f& f) const noexcept {
-    p = vmin(vmax(p, v4f{}), hiV);
-    c = __builtin_convertvector(vmin(p, cellMaxF), v4i);
-    f = p - __builtin_convertvector(c, v4f);
-  }
 
   /// The trilinear interpolant of the cell whose low corner is at b.
   float interpolate(const unsigned char* b, float fx, float fy, float fz) const noexcept {
