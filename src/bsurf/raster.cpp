@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace isc {
 
@@ -140,7 +141,8 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
     }
     const double mag = std::fabs(ex[i]) * (x1 + 1.0) + std::fabs(ey[i]) * (y1 + 1.0) +
                        std::fabs(ec[i]);
-    bounds[i] = std::isfinite(mag) && 32.0 * 2.2205e-16 * mag < 0.25 * std::fabs(ex[i]);
+    bounds[i] = std::isfinite(mag) &&
+                32.0 * std::numeric_limits<double>::epsilon() * mag < 0.25 * std::fabs(ex[i]);
     invEx[i] = bounds[i] ? 1.0 / ex[i] : 0.0;
   }
   int written = 0;
