@@ -641,7 +641,9 @@ inline void writeEmpty(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int
   }
 }
 
-/// writeEmpty for pixels [xa, xb) of row y, a buffer at a time.
+/// writeEmpty for pixels [xa, xb) of row y, a buffer at a time. (writeEmpty
+/// stays a separate one-pixel copy: calling this with xb = xa + 1 cost 0.5%
+/// of an isbs-full bone frame's instructions.)
 template <class T, class Smp>
 inline void writeEmptyRun(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int xa, int xb,
                           int y, uint8_t kind) noexcept {

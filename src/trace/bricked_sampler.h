@@ -45,7 +45,8 @@ struct BrickedGrid {
   }
 };
 
-/// Clamping as Sampler<T> does, and its interpolation.
+/// What the bricked sampler has as Sampler<T> has it: the grid the exact mode
+/// reads, and the clamping bounds locateCell takes.
 template <class T>
 struct BrickedSamplerBase {
   BrickedGrid<T> g;
@@ -69,14 +70,6 @@ struct BrickedSamplerBase {
     T v;
     std::memcpy(&v, p, sizeof(T));
     return v;
-  }
-  /// The trilinear interpolation of Sampler<T>::at, operation for operation.
-  static float lerp3(v4f lo, v4f hi, float fx, float fy, float fz) noexcept {
-    const v4f x = lo + fx * (hi - lo);  // x00, x10, x01, x11
-    const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
-    const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
-    const v4f y = xa + fy * (xb - xa);                         // y0, y1
-    return y[0] + fz * (y[1] - y[0]);
   }
 };
 
@@ -136,7 +129,6 @@ struct BrickedSampler : BrickedSamplerBase<T> {
   }
 
  private:
-
   /// The trilinear interpolant of the cell with corner offsets x0, x1
   /// (low and high x), y0, y1 and z0, z1.
   float interpolate(int64_t x0, int64_t x1, int64_t y0, int64_t y1, int64_t z0, int64_t z1,
@@ -160,7 +152,7 @@ struct BrickedSampler : BrickedSamplerBase<T> {
       hi = v4f{Base::load(b00 + x1), Base::load(b10 + x1),
                Base::load(b01 + x1), Base::load(b11 + x1)};
     }
-    return Base::lerp3(lo, hi, fx, fy, fz);
+    return lerp3(lo, hi, fx, fy, fz);
   }
 };
 

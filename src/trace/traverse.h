@@ -208,6 +208,26 @@ inline void locateShifts(float x, float y, float z, v4f hi, v4f cellMax, v4i c[3
   locateCell(p + e, hi, cellMax, c[2], f[2]);
 }
 
+/// The trilinear interpolation every sampler performs, operation for
+/// operation (so that all give the same floats): corners lo = (c000, c010,
+/// c001, c011) and hi = the same +x; x first, then y, then z.
+inline float lerp3(v4f lo, v4f hi, float fx, float fy, float fz) noexcept {
+  const v4f x = lo + fx * (hi - lo);  // x00, x10, x01, x11
+  const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
+  const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
+  const v4f y = xa + fy * (xb - xa);                         // y0, y1
+  return y[0] + fz * (y[1] - y[0]);
+}
+
+/// The min-max level (1..count) a search of `ray` starts at: a search
+/// narrowed to start at a bounding surface expects a crossing soon, so it
+/// starts at the finest level and climbs where that skips, instead of
+/// descending from the top through nodes that hold the surface; a whole ray
+/// starts at the top. Any start finds the same crossings.
+inline int searchStartLevel(int count, const Ray& ray) noexcept {
+  return ray.tStart > ray.tEnter && count > 0 ? 1 : count;
+}
+
 /// Trilinear sampling in float with the position clamped to the domain.
 template <class T>
 struct Sampler {
@@ -270,7 +290,6 @@ struct Sampler {
     return v;
   }
 
-
   /// The trilinear interpolant of the cell whose low corner is at b.
   float interpolate(const unsigned char* b, float fx, float fy, float fz) const noexcept {
     const int64_t ox = next[0], oy = next[1], oz = next[2];
@@ -287,11 +306,7 @@ struct Sampler {
       hi = v4f{load(b + ox), load(b + ox + oy), load(b + ox + oz),
                load(b + ox + oy + oz)};
     }
-    const v4f x = lo + fx * (hi - lo);  // x00, x10, x01, x11
-    const v4f xa = __builtin_shufflevector(x, x, 0, 2, 0, 2);  // x00, x01
-    const v4f xb = __builtin_shufflevector(x, x, 1, 3, 1, 3);  // x10, x11
-    const v4f y = xa + fy * (xb - xa);                         // y0, y1
-    return y[0] + fz * (y[1] - y[0]);
+    return lerp3(lo, hi, fx, fy, fz);
   }
 };
 
@@ -472,14 +487,7 @@ struct SkipRay {
   SkipRay(const Smp& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
-        level(startLevel(l, ray)), k(lat.kFirst) {}
-
-  /// A ray narrowed to start at a bounding surface expects a crossing
-  /// soon: it starts at the finest level and climbs if that skips, instead
-  /// of descending from the top through nodes that hold the surface.
-  static int startLevel(const LevelStack<T>& l, const Ray& ray) noexcept {
-    return ray.tStart > ray.tEnter && l.count > 0 ? 1 : l.count;
-  }
+        level(searchStartLevel(l.count, ray)), k(lat.kFirst) {}
 
   float valueAt(float t, TraceCounters& c) const noexcept {
     ++c.samples;
@@ -893,10 +901,7 @@ struct ExactRay {
         // from the entry, min-max skipping: left to the first node tested
         // (entryBand), whose range decides it if the node is skipped.
         band(std::is_integral_v<T> && levels && ray.tStart == ray.tEnter ? -1 : entryBand()),
-        a(ray.tStart), tMin(-HUGE_VAL),
-        // As SkipRay: a search narrowed by a bounding surface starts at the
-        // finest level (and climbs where it skips), a whole ray at the top.
-        level(!levels ? 0 : ray.tStart > ray.tEnter ? 1 : levels->count),
+        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? searchStartLevel(levels->count, ray) : 0),
         walk(s.g, s.cellMax, ray, tp) {}
 
   /// Finds the next crossing (true, crossing.t and levels) or ends.
