@@ -522,19 +522,26 @@ struct SkipRay {
       }
       return true;
     }
-    if (!haveValue) vPrev = valueAt(lat.tAt(k), c);  // band as before a skip
-    if (band < 0) band = p.levelOf<K>(vPrev);
+    // After a skip, point k lies in the excluded box, so its level is the
+    // band: its value is needed only if the crossing is in the first step.
+    if (band < 0) {
+      vPrev = valueAt(lat.tAt(k), c);
+      band = p.levelOf<K>(vPrev);
+      haveValue = true;
+    }
     const int32_t kEnd = std::min(k + L.level[0].q, lat.kLast);
     for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
       const float v = valueAt(lat.tAt(kk), c);
       const int b = p.levelOf<K>(v);
       if (b != band) {
+        if (!haveValue) vPrev = valueAt(lat.tAt(kk - 1), c);
         crossing = {lat.tAt(kk - 1), vPrev, lat.tAt(kk), v, 0.0, band, b};
         kHit = kk;
         hit = true;
         return false;
       }
       vPrev = v;
+      haveValue = true;
     }
     k = kEnd;
     haveValue = true;
