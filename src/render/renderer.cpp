@@ -469,6 +469,7 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.levelsOrNull = nullptr;
   if (map) {
     f.levels = makeLevelStack<T>(*map, in.params.step);
+    chooseTopLevel(f.levels, f.params);
     f.levelsOrNull = &f.levels;
   }
   for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);

@@ -91,6 +91,7 @@ struct LevelView {
 template <class T>
 struct LevelStack {
   int count = 0;
+  int top = 0;  // where a whole ray starts (chooseTopLevel), <= count
   LevelView<T> level[kMaxMinMaxLevels];
 };
 
@@ -103,6 +104,7 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
   const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
   LevelStack<T> out;
   out.count = map.levelCount();
+  out.top = out.count;
   for (int l = 0; l < out.count; ++l) {
     const MinMaxLevel& lv = map.level(l);
     LevelView<T>& v = out.level[l];
@@ -223,9 +225,10 @@ inline float lerp3(v4f lo, v4f hi, float fx, float fy, float fz) noexcept {
 /// narrowed to start at a bounding surface expects a crossing soon, so it
 /// starts at the finest level and climbs where that skips, instead of
 /// descending from the top through nodes that hold the surface; a whole ray
-/// starts at the top. Any start finds the same crossings.
-inline int searchStartLevel(int count, const Ray& ray) noexcept {
-  return ray.tStart > ray.tEnter && count > 0 ? 1 : count;
+/// starts at L.top. Any start finds the same crossings.
+template <class T>
+inline int searchStartLevel(const LevelStack<T>& L, const Ray& ray) noexcept {
+  return ray.tStart > ray.tEnter && L.count > 0 ? 1 : L.top;
 }
 
 /// Trilinear sampling in float with the position clamped to the domain.
@@ -382,6 +385,30 @@ inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
   return true;
 }
 
+/// Sets L.top for the isovalues of p: below the coarsest levels where
+/// fewer than a quarter of the nodes exclude them, since a whole ray's
+/// first test there nearly always fails and only costs a descent (skin of
+/// vhm_hip_ct8: no 128^3 node and 18% of the 64^3 ones exclude iso 40).
+/// Looks at the top two levels only (a few hundred nodes per frame).
+template <class T>
+void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
+  L.top = L.count;
+  while (L.top > std::max(1, L.count - 2)) {
+    const LevelView<T>& lv = L.level[L.top - 1];
+    const int nx = int(lv.lastF[0]) + 1, ny = int(lv.lastF[1]) + 1, nz = int(lv.lastF[2]) + 1;
+    int64_t excluding = 0;
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x) {
+          const v4f centre = v4f{x + 0.5f, y + 0.5f, z + 0.5f, 0.0f} * lv.size;
+          v4i n;
+          excluding += excludes<T>(nodeAt(lv, centre, n), p) ? 1 : 0;
+        }
+    if (4 * excluding >= int64_t(nx) * ny * nz) break;
+    --L.top;
+  }
+}
+
 /// The level of every value of a node that excludes() accepted.
 template <class T>
 inline int rangeLevel(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
@@ -487,7 +514,7 @@ struct SkipRay {
   SkipRay(const Smp& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
-        level(searchStartLevel(l.count, ray)), k(lat.kFirst) {}
+        level(searchStartLevel(l, ray)), k(lat.kFirst) {}
 
   float valueAt(float t, TraceCounters& c) const noexcept {
     ++c.samples;
@@ -908,7 +935,7 @@ struct ExactRay {
         // from the entry, min-max skipping: left to the first node tested
         // (entryBand), whose range decides it if the node is skipped.
         band(std::is_integral_v<T> && levels && ray.tStart == ray.tEnter ? -1 : entryBand()),
-        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? searchStartLevel(levels->count, ray) : 0),
+        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? searchStartLevel(*levels, ray) : 0),
         walk(s.g, s.cellMax, ray, tp) {}
 
   /// Finds the next crossing (true, crossing.t and levels) or ends.

@@ -30,7 +30,7 @@ TEST(Ray, ClipsAxisAlignedAndDegenerateRays) {
 TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  int hits = 0, rays = 0;
+  int hits = 0, rays = 0, multiLevel = 0;
   for (int trial = 0; trial < 40; ++trial) {
     const int nx = 8 + int(rng() % 40), ny = 8 + int(rng() % 40),
               nz = 8 + int(rng() % 40);
@@ -40,7 +40,7 @@ TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
     const int node = 2 + int(rng() % 10);
     const MinMaxMap& map =
         vol->minMaxMap(MinMaxKey::forTraversal(node, 0.0f, step, vol->dims()));
-    const LevelStack<uint8_t> levels = makeLevelStack<uint8_t>(map, step);
+    LevelStack<uint8_t> levels = makeLevelStack<uint8_t>(map, step);
     const Sampler<uint8_t> S(*vol);
     for (isc_intersect mode : {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR,
                                ISC_INTERSECT_SECANT, ISC_INTERSECT_EXACT}) {
@@ -63,26 +63,31 @@ TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
         }
         if (!clipToBox(r, vol->dims(), 0.0, 1e9)) continue;
         ++rays;
-        TraceCounters c1, c2;
-        double t1 = -1.0, t2 = -1.0;
-        bool h1, h2;
-        if (mode == ISC_INTERSECT_EXACT) {
-          h1 = traceExact<uint8_t>(S, r, nullptr, p, c1, t1);
-          h2 = traceExact<uint8_t>(S, r, &levels, p, c2, t2);
-        } else {
-          h1 = traceSampled<uint8_t>(S, r, nullptr, p, c1, t1);
-          h2 = traceSampled<uint8_t>(S, r, &levels, p, c2, t2);
+        TraceCounters c1;
+        double t1 = -1.0;
+        const bool h1 = mode == ISC_INTERSECT_EXACT
+                            ? traceExact<uint8_t>(S, r, nullptr, p, c1, t1)
+                            : traceSampled<uint8_t>(S, r, nullptr, p, c1, t1);
+        hits += h1 ? 1 : 0;
+        // Whatever level a whole ray starts at (chooseTopLevel's choice).
+        for (levels.top = 1; levels.top <= levels.count; ++levels.top) {
+          TraceCounters c2;
+          double t2 = -1.0;
+          const bool h2 = mode == ISC_INTERSECT_EXACT
+                              ? traceExact<uint8_t>(S, r, &levels, p, c2, t2)
+                              : traceSampled<uint8_t>(S, r, &levels, p, c2, t2);
+          ASSERT_EQ(h1, h2) << "trial " << trial << " mode " << mode << " ray " << n
+                            << " top " << levels.top;
+          if (h1) {
+            ASSERT_EQ(t1, t2) << "trial " << trial << " mode " << mode;
+          }
         }
-        ASSERT_EQ(h1, h2) << "trial " << trial << " mode " << mode << " ray "
-                          << n;
-        if (h1) {
-          ++hits;
-          ASSERT_EQ(t1, t2) << "trial " << trial << " mode " << mode;
-        }
+        multiLevel += levels.count > 1 ? 1 : 0;
       }
     }
   }
   EXPECT_GT(hits, rays / 10);
+  EXPECT_GT(multiLevel, rays / 2);  // the start levels were exercised
 }
 
 }  // namespace
