@@ -389,22 +389,26 @@ inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
 /// fewer than a quarter of the nodes exclude them, since a whole ray's
 /// first test there nearly always fails and only costs a descent (skin of
 /// vhm_hip_ct8: no 128^3 node and 18% of the 64^3 ones exclude iso 40).
-/// Looks at the top two levels only (a few hundred nodes per frame).
+/// Looks at the top two levels only, at most about 4096 nodes of each (a
+/// regular subset of a larger level), so the scan stays a few microseconds.
 template <class T>
 void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
   L.top = L.count;
   while (L.top > std::max(1, L.count - 2)) {
     const LevelView<T>& lv = L.level[L.top - 1];
     const int nx = int(lv.lastF[0]) + 1, ny = int(lv.lastF[1]) + 1, nz = int(lv.lastF[2]) + 1;
-    int64_t excluding = 0;
-    for (int z = 0; z < nz; ++z)
-      for (int y = 0; y < ny; ++y)
-        for (int x = 0; x < nx; ++x) {
+    const int stride =
+        std::max(1, int(std::cbrt(double(nx) * ny * nz / 4096.0)));
+    int64_t excluding = 0, tested = 0;
+    for (int z = 0; z < nz; z += stride)
+      for (int y = 0; y < ny; y += stride)
+        for (int x = 0; x < nx; x += stride) {
           const v4f centre = v4f{x + 0.5f, y + 0.5f, z + 0.5f, 0.0f} * lv.size;
           v4i n;
           excluding += excludes<T>(nodeAt(lv, centre, n), p) ? 1 : 0;
+          ++tested;
         }
-    if (4 * excluding >= int64_t(nx) * ny * nz) break;
+    if (4 * excluding >= tested) break;
     --L.top;
   }
 }
