@@ -336,10 +336,18 @@ struct RayLanes {
 /// points a hair outside the domain to node 0, and a segment's midpoint
 /// past the far side to the last node), and its index.
 template <class T>
+inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept;
+
+template <class T>
 inline MinMaxRange<T> nodeAt(const LevelView<T>& lv, v4f p, v4i& n) noexcept {
   const v4f q = vmin(vmax(p * lv.invSize, v4f{}), lv.lastF);
   n = __builtin_convertvector(q, v4i);
-  const int64_t i = n[0] + n[1] * lv.sy + n[2] * lv.sz;
+  return nodeRange(lv, n[0] + n[1] * lv.sy + n[2] * lv.sz);
+}
+
+/// The range of node i (x + y * sy + z * sz) of lv.
+template <class T>
+inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept {
   if constexpr (std::is_same_v<T, uint8_t>) {
     // One decode for both layouts, without a branch on the level.
     const uint8_t* b = lv.bytes + (i << lv.byteShift);
@@ -403,9 +411,7 @@ void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
     for (int z = 0; z < nz; z += stride)
       for (int y = 0; y < ny; y += stride)
         for (int x = 0; x < nx; x += stride) {
-          const v4f centre = v4f{x + 0.5f, y + 0.5f, z + 0.5f, 0.0f} * lv.size;
-          v4i n;
-          excluding += excludes<T>(nodeAt(lv, centre, n), p) ? 1 : 0;
+          excluding += excludes<T>(nodeRange(lv, x + y * lv.sy + z * lv.sz), p) ? 1 : 0;
           ++tested;
         }
     if (4 * excluding >= tested) break;
