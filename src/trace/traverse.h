@@ -332,19 +332,6 @@ struct RayLanes {
   }
 };
 
-/// The node of `lv` holding point p (clamped to the grid: truncation sends
-/// points a hair outside the domain to node 0, and a segment's midpoint
-/// past the far side to the last node), and its index.
-template <class T>
-inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept;
-
-template <class T>
-inline MinMaxRange<T> nodeAt(const LevelView<T>& lv, v4f p, v4i& n) noexcept {
-  const v4f q = vmin(vmax(p * lv.invSize, v4f{}), lv.lastF);
-  n = __builtin_convertvector(q, v4i);
-  return nodeRange(lv, n[0] + n[1] * lv.sy + n[2] * lv.sz);
-}
-
 /// The range of node i (x + y * sy + z * sz) of lv.
 template <class T>
 inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept {
@@ -356,6 +343,16 @@ inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept {
   } else {
     return lv.nodes[i];
   }
+}
+
+/// The node of `lv` holding point p (clamped to the grid: truncation sends
+/// points a hair outside the domain to node 0, and a segment's midpoint
+/// past the far side to the last node), and its index.
+template <class T>
+inline MinMaxRange<T> nodeAt(const LevelView<T>& lv, v4f p, v4i& n) noexcept {
+  const v4f q = vmin(vmax(p * lv.invSize, v4f{}), lv.lastF);
+  n = __builtin_convertvector(q, v4i);
+  return nodeRange(lv, n[0] + n[1] * lv.sy + n[2] * lv.sz);
 }
 
 /// Distance along the ray from p (inside node n's core box) to where it
