@@ -16,7 +16,9 @@
 #include <new>
 #include <type_traits>
 
-#if defined(__SSE__)
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__SSE__)
 #include <xmmintrin.h>
 #endif
 
@@ -79,10 +81,11 @@ struct LevelView {
   float invSize;       // 1 / m_L
   v4f lastF;           // last node index per axis (count - 1), lane 3 zero
   int64_t sy, sz;      // node strides
+  v4i syz;             // sy in lane 0, sz in lane 2 (nodeIndex): < 2^30, as m >= 2
   int32_t byteShift;   // uint8: a node's bytes start at its index << this
   int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
-  float halfStep;      // s / 2: a segment's midpoint from its start
+  float halfQ;         // q / 2: a segment's midpoint from its start
   float size;          // m_L
   float apron;         // a_L
   float span;          // m_L + 2 a_L, the widened box's side
@@ -115,6 +118,7 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
     v.byteShift = 0;
     v.sy = lv.strideY;
     v.sz = lv.strideZ;
+    v.syz = v4i{int32_t(lv.strideY), 0, int32_t(lv.strideZ), 0};
     v.bytes = nullptr;
     v.loMask = 0xFF;
     v.hiOr = 0;
@@ -133,7 +137,7 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
     const double maxStep = 2.0 * lv.apron - 1.0 / 32.0;
     v.q = int32_t(std::max(1.0, std::floor(maxStep / step)));
     v.s = double(v.q) * step;
-    v.halfStep = float(0.5 * v.s);
+    v.halfQ = 0.5f * float(v.q);
     v.size = float(lv.size);
     v.apron = float(lv.apron);
     v.span = float(lv.size + 2 * lv.apron);
@@ -345,6 +349,21 @@ inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept {
   }
 }
 
+/// x + y * sy + z * sz for node n = (x, y, z) >= 0 of lv. With SSE2 the two
+/// products are one unsigned 32 x 32 -> 64 bit multiply (pmuludq) in the
+/// vector unit, instead of extracting each lane for a scalar multiply.
+template <class T>
+inline int64_t nodeIndex(const LevelView<T>& lv, v4i n) noexcept {
+#if defined(__SSE2__)
+  const __m128i yz = _mm_shuffle_epi32(__m128i(n), _MM_SHUFFLE(3, 2, 3, 1));  // y, -, z, -
+  const __m128i prod = _mm_mul_epu32(yz, __m128i(lv.syz));
+  const __m128i sum = _mm_add_epi64(prod, _mm_unpackhi_epi64(prod, prod));
+  return int64_t(_mm_cvtsi128_si64(sum)) + n[0];
+#else
+  return n[0] + n[1] * lv.sy + n[2] * lv.sz;
+#endif
+}
+
 /// The node of `lv` holding point p (clamped to the grid: truncation sends
 /// points a hair outside the domain to node 0, and a segment's midpoint
 /// past the far side to the last node), and its index.
@@ -352,19 +371,26 @@ template <class T>
 inline MinMaxRange<T> nodeAt(const LevelView<T>& lv, v4f p, v4i& n) noexcept {
   const v4f q = vmin(vmax(p * lv.invSize, v4f{}), lv.lastF);
   n = __builtin_convertvector(q, v4i);
-  return nodeRange(lv, n[0] + n[1] * lv.sy + n[2] * lv.sz);
+  return nodeRange(lv, nodeIndex(lv, n));
 }
 
 /// Distance along the ray from p (inside node n's core box) to where it
-/// leaves the node's widened box. Once the node's range excluded the
-/// isovalue the whole widened box holds no crossing, so a ray may jump that
-/// far, not just one test step.
+/// leaves the node's widened box, in the units of inv = the per-axis
+/// inverse speeds (huge where the ray does not move; 1/d for t, 1/(step d)
+/// for lattice steps). Once the node's range excluded the isovalue the
+/// whole widened box holds no crossing, so a ray may jump that far, not just
+/// one test step.
+template <class T>
+inline float exitDistance(const LevelView<T>& lv, v4f up, v4f inv, v4f p, v4i n) noexcept {
+  const v4f face = __builtin_convertvector(n, v4f) * lv.size - lv.apron + up * lv.span;
+  return hmin((face - p) * inv);
+}
+
+/// The same in t.
 template <class T>
 inline float exitDistance(const LevelView<T>& lv, const RayLanes& r, v4f p,
                           v4i n) noexcept {
-  const v4f face = __builtin_convertvector(n, v4f) * lv.size - lv.apron +
-                   r.up * lv.span;
-  return hmin((face - p) * r.inv);
+  return exitDistance(lv, r.up, r.inv, p, n);
 }
 
 /// Whether a node's range holds none of the isovalues (so no sample or
@@ -508,6 +534,13 @@ struct SkipRay {
   const TraceParams& p;
   const Lattice lat;
   const RayLanes lanes;
+  // The lattice in lattice steps for the node tests: point k at
+  // kOrigin + k * kStep, leaving a box at the rate kInv = 1 / kStep per axis
+  // (huge where the ray does not move), so a test neither forms t nor
+  // converts a jump's t back to k.
+  const v4f kOrigin, kStep, kInv;
+  const float kSlack;  // 1/64 voxel of slack for rounding, in lattice steps
+  const float kMaxF;
   int32_t blocked[kMaxMinMaxLevels + 1] = {};
   int level;
   int32_t k;
@@ -521,6 +554,8 @@ struct SkipRay {
   SkipRay(const Smp& s, const LevelStack<T>& l, const TraceParams& tp,
           const Ray& ray) noexcept
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
+        kOrigin(lanes.o + lat.t0 * lanes.d), kStep(lat.step * lanes.d),
+        kInv(lanes.inv * lat.invStep), kSlack(lat.invStep / 64.0f), kMaxF(float(lat.kMax)),
         level(searchStartLevel(l, ray)), k(lat.kFirst) {}
 
   float valueAt(float t, TraceCounters& c) const noexcept {
@@ -534,18 +569,16 @@ struct SkipRay {
     if (k >= lat.kLast) return false;
     if (level > 0) {
       const LevelView<T>& lv = L.level[level - 1];
-      const float tm = lat.t0 + float(k) * lat.step + lv.halfStep;
-      const v4f pm = lanes.o + tm * lanes.d;
+      const float km = float(k) + lv.halfQ;  // the segment's midpoint
+      const v4f pm = kOrigin + km * kStep;
       v4i n;
       const MinMaxRange<T> range = nodeAt(lv, pm, n);
       if (excludes<T, K>(range, p)) {
         if (band < 0) band = rangeLevel(range, p);
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
-        const float tx = std::min(
-            tm + exitDistance(lv, lanes, pm, n) - 1.0f / 64.0f, lat.tExit);
-        const int32_t kx = int32_t((tx - lat.t0) * lat.invStep);
-        k = std::max(k + lv.q, kx);
+        const float kx = std::min(km + exitDistance(lv, lanes.up, kInv, pm, n) - kSlack, kMaxF);
+        k = std::max(k + lv.q, int32_t(kx));
         haveValue = false;
         ++c.skipped;
         if (level < L.count && k >= blocked[level + 1]) ++level;
