@@ -69,7 +69,10 @@ struct TraceCounters {
   uint64_t descended = 0;
 };
 
-/// One min-max level as a traversal sees it.
+/// One min-max level as a traversal sees it. Its size is kept a power of
+/// two (128 bytes, padded) so that a test finds L.level[l] by a shift: at
+/// 112 bytes min-max frames took 1.5 to 3% more instructions (alignas(64)
+/// instead of the pad costs 1%: the stack frames are realigned).
 template <class T>
 struct LevelView {
   const MinMaxRange<T>* nodes;  // not uint8
@@ -85,16 +88,20 @@ struct LevelView {
   int32_t byteShift;   // uint8: a node's bytes start at its index << this
   int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
+  float pad_;          // unused: see above
   float halfQ;         // q / 2: a segment's midpoint from its start
   float size;          // m_L
   float apron;         // a_L
   float span;          // m_L + 2 a_L, the widened box's side
 };
 
+static_assert((sizeof(LevelView<uint8_t>) & (sizeof(LevelView<uint8_t>) - 1)) == 0);
+
 template <class T>
 struct LevelStack {
   int count = 0;
   int top = 0;  // where a whole ray starts (chooseTopLevel), <= count
+  int climbTop = 0;  // the highest level a ray climbs to (chooseTopLevel), <= count
   LevelView<T> level[kMaxMinMaxLevels];
 };
 
@@ -107,7 +114,7 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
   const auto& typed = static_cast<const MinMaxMapT<T>&>(map);
   LevelStack<T> out;
   out.count = map.levelCount();
-  out.top = out.count;
+  out.top = out.climbTop = out.count;
   for (int l = 0; l < out.count; ++l) {
     const MinMaxLevel& lv = map.level(l);
     LevelView<T>& v = out.level[l];
@@ -420,11 +427,13 @@ inline bool excludes(const MinMaxRange<T>& r, const TraceParams& p) noexcept {
 /// fewer than a quarter of the nodes exclude them, since a whole ray's
 /// first test there nearly always fails and only costs a descent (skin of
 /// vhm_hip_ct8: no 128^3 node and 18% of the 64^3 ones exclude iso 40).
+/// L.climbTop drops only the levels none of whose nodes exclude them: a
+/// climb to 64^3 still pays for skin, one to 128^3 never does.
 /// Looks at the top two levels only, at most about 4096 nodes of each (a
 /// regular subset of a larger level), so the scan stays a few microseconds.
 template <class T>
 void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
-  L.top = L.count;
+  L.top = L.climbTop = L.count;
   while (L.top > std::max(1, L.count - 2)) {
     const LevelView<T>& lv = L.level[L.top - 1];
     const int nx = int(lv.lastF[0]) + 1, ny = int(lv.lastF[1]) + 1, nz = int(lv.lastF[2]) + 1;
@@ -438,6 +447,9 @@ void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
           ++tested;
         }
     if (4 * excluding >= tested) break;
+    // A level none of whose (examined) nodes excludes them is not climbed
+    // to either: every test there would fail.
+    if (excluding == 0 && L.climbTop == L.top) --L.climbTop;
     --L.top;
   }
 }
@@ -581,7 +593,7 @@ struct SkipRay {
         k = std::max(k + lv.q, int32_t(kx));
         haveValue = false;
         ++c.skipped;
-        if (level < L.count && k >= blocked[level + 1]) ++level;
+        if (level < L.climbTop && k >= blocked[level + 1]) ++level;
       } else {
         blocked[level] = k + lv.q;
         --level;
@@ -991,7 +1003,7 @@ struct ExactRay {
       a = r.tStop;
       return false;
     }
-    const int top = levels->count;
+    const int top = levels->climbTop;
     const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
     const float of[3] = {float(r.o[0]), float(r.o[1]), float(r.o[2])};
     const RayLanes lanes(of, df);

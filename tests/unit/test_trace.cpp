@@ -69,17 +69,21 @@ TEST(Traverse, MinMaxFindsExactlyWhatBruteForceFinds) {
                             ? traceExact<uint8_t>(S, r, nullptr, p, c1, t1)
                             : traceSampled<uint8_t>(S, r, nullptr, p, c1, t1);
         hits += h1 ? 1 : 0;
-        // Whatever level a whole ray starts at (chooseTopLevel's choice).
-        for (levels.top = 1; levels.top <= levels.count; ++levels.top) {
-          TraceCounters c2;
-          double t2 = -1.0;
-          const bool h2 = mode == ISC_INTERSECT_EXACT
-                              ? traceExact<uint8_t>(S, r, &levels, p, c2, t2)
-                              : traceSampled<uint8_t>(S, r, &levels, p, c2, t2);
-          ASSERT_EQ(h1, h2) << "trial " << trial << " mode " << mode << " ray " << n
-                            << " top " << levels.top;
-          if (h1) {
-            ASSERT_EQ(t1, t2) << "trial " << trial << " mode " << mode;
+        // Whatever level a whole ray starts at and climbs to at most
+        // (chooseTopLevel's choices).
+        for (int top = 1; top <= levels.count; ++top) {
+          for (levels.top = top, levels.climbTop = top; levels.climbTop <= levels.count;
+               ++levels.climbTop) {
+            TraceCounters c2;
+            double t2 = -1.0;
+            const bool h2 = mode == ISC_INTERSECT_EXACT
+                                ? traceExact<uint8_t>(S, r, &levels, p, c2, t2)
+                                : traceSampled<uint8_t>(S, r, &levels, p, c2, t2);
+            ASSERT_EQ(h1, h2) << "trial " << trial << " mode " << mode << " ray " << n
+                              << " top " << levels.top << " climb " << levels.climbTop;
+            if (h1) {
+              ASSERT_EQ(t1, t2) << "trial " << trial << " mode " << mode;
+            }
           }
         }
         multiLevel += levels.count > 1 ? 1 : 0;
