@@ -361,7 +361,7 @@ inline MinMaxRange<T> nodeRange(const LevelView<T>& lv, int64_t i) noexcept {
 /// vector unit, instead of extracting each lane for a scalar multiply.
 template <class T>
 inline int64_t nodeIndex(const LevelView<T>& lv, v4i n) noexcept {
-#if defined(__SSE2__)
+#if defined(__SSE2__) && defined(__x86_64__)  // _mm_cvtsi128_si64 is 64-bit only
   const __m128i yz = _mm_shuffle_epi32(__m128i(n), _MM_SHUFFLE(3, 2, 3, 1));  // y, -, z, -
   const __m128i prod = _mm_mul_epu32(yz, __m128i(lv.syz));
   const __m128i sum = _mm_add_epi64(prod, _mm_unpackhi_epi64(prod, prod));
