@@ -1003,7 +1003,7 @@ struct ExactRay {
       a = r.tStop;
       return false;
     }
-    const int top = levels->climbTop;
+    const int climbTop = levels->climbTop;
     const float df[3] = {float(r.d[0]), float(r.d[1]), float(r.d[2])};
     const float of[3] = {float(r.o[0]), float(r.o[1]), float(r.o[2])};
     const RayLanes lanes(of, df);
@@ -1023,7 +1023,7 @@ struct ExactRay {
           const double tx = tm + exitDistance(lv, lanes, pm, n) - 1.0 / 64.0;
           a = forward(a, std::max(a + lv.s, tx));
           ++c.skipped;
-          if (level < top && a >= blocked[level + 1]) ++level;
+          if (level < climbTop && a >= blocked[level + 1]) ++level;
         } else {
           blocked[level] = a + lv.s;
           --level;
