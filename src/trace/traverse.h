@@ -83,12 +83,11 @@ struct LevelView {
   int32_t hiShift;
   float invSize;       // 1 / m_L
   v4f lastF;           // last node index per axis (count - 1), lane 3 zero
-  int64_t sy, sz;      // node strides
-  v4i syz;             // sy in lane 0, sz in lane 2 (nodeIndex): < 2^30, as m >= 2
+  v4i syz;             // node strides sy in lane 0, sz in lane 2: < 2^30, as m >= 2
   int32_t byteShift;   // uint8: a node's bytes start at its index << this
   int32_t q;           // test step in lattice steps (sampled modes)
   double s;            // test step in voxels
-  float pad_;          // unused: see above
+  float pad_[5];       // unused: see above
   float halfQ;         // q / 2: a segment's midpoint from its start
   float size;          // m_L
   float apron;         // a_L
@@ -123,8 +122,6 @@ LevelStack<T> makeLevelStack(const MinMaxMap& map, float step) noexcept {
     for (int a = 0; a < 3; ++a) v.lastF[a] = float(lv.count[a] - 1);
     v.lastF[3] = 0.0f;
     v.byteShift = 0;
-    v.sy = lv.strideY;
-    v.sz = lv.strideZ;
     v.syz = v4i{int32_t(lv.strideY), 0, int32_t(lv.strideZ), 0};
     v.bytes = nullptr;
     v.loMask = 0xFF;
@@ -367,7 +364,7 @@ inline int64_t nodeIndex(const LevelView<T>& lv, v4i n) noexcept {
   const __m128i sum = _mm_add_epi64(prod, _mm_unpackhi_epi64(prod, prod));
   return int64_t(_mm_cvtsi128_si64(sum)) + n[0];
 #else
-  return n[0] + n[1] * lv.sy + n[2] * lv.sz;
+  return n[0] + int64_t(n[1]) * lv.syz[0] + int64_t(n[2]) * lv.syz[2];
 #endif
 }
 
@@ -443,7 +440,7 @@ void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
     for (int z = 0; z < nz; z += stride)
       for (int y = 0; y < ny; y += stride)
         for (int x = 0; x < nx; x += stride) {
-          excluding += excludes<T>(nodeRange(lv, x + y * lv.sy + z * lv.sz), p) ? 1 : 0;
+          excluding += excludes<T>(nodeRange(lv, nodeIndex(lv, v4i{x, y, z, 0})), p) ? 1 : 0;
           ++tested;
         }
     if (4 * excluding >= tested) break;
