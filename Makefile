@@ -103,13 +103,15 @@ asan-test: deps
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j2 --timeout 900
 
-# ThreadSanitizer: the thread-rule tests (label threads) in $(TSAN_BUILD)/.
+# ThreadSanitizer: the thread-rule tests (label threads) and the thread
+# pool's unit tests in $(TSAN_BUILD)/.
 tsan-test: deps
 	cmake -S . -B $(TSAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DISC_SANITIZE=thread $(CMAKE_ARGS)
-	cmake --build $(TSAN_BUILD) -j$(JOBS) --target isocast_thread_rules_tests isocast_analytic_tests
+	cmake --build $(TSAN_BUILD) -j$(JOBS) --target isocast_thread_rules_tests isocast_analytic_tests \
+	  isocast_unit_tests
 	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-	  ctest --test-dir $(TSAN_BUILD) -R "^(ThreadRules|Threads)\." --output-on-failure -j1 --timeout 900
+	  ctest --test-dir $(TSAN_BUILD) -R "^(ThreadRules|Threads|ThreadPool)\." --output-on-failure -j1 --timeout 900
 
 # valgrind memcheck of the CLI rendering the shipped sample at a small size.
 valgrind-test: all

@@ -1,28 +1,58 @@
 /// \file thread_pool.cpp
 #include "render/thread_pool.h"
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace isc {
 
+namespace {
+
+void cpuRelax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+}  // namespace
+
 ThreadPool::~ThreadPool() { stopAll(); }
+
+template <class Done>
+bool ThreadPool::spinFor(Done done) const noexcept {
+  if (!mSpin) return done();
+  const auto end = std::chrono::steady_clock::now() + kSpin;
+  for (;;) {
+    for (int i = 0; i < 64; ++i) {
+      if (done()) return true;
+      cpuRelax();
+    }
+    if (std::chrono::steady_clock::now() >= end) return done();
+  }
+}
 
 void ThreadPool::stopAll() {
   {
     std::lock_guard<std::mutex> lock(mMutex);
-    mStop = true;
+    mStop.store(true, std::memory_order_release);
   }
   mWake.notify_all();
   for (auto& t : mWorkers) t.join();
   mWorkers.clear();
-  mStop = false;
+  mStop.store(false, std::memory_order_relaxed);
 }
 
 void ThreadPool::resize(int threads) {
   if (threads < 1) threads = 1;
   if (threads == size()) return;
   stopAll();
+  mSpin = unsigned(threads) <= std::thread::hardware_concurrency();
   mWorkers.reserve(size_t(threads - 1));
   // New workers must wait for the next run(), not replay the last one.
-  const unsigned long generation = mGeneration;
+  const unsigned long generation = mGeneration.load(std::memory_order_relaxed);
   try {
     for (int i = 1; i < threads; ++i)
       mWorkers.emplace_back([this, i, generation] { workerLoop(i, generation); });
@@ -33,38 +63,46 @@ void ThreadPool::resize(int threads) {
 }
 
 void ThreadPool::workerLoop(int index, unsigned long seen) {
+  auto woken = [&] {
+    return mStop.load(std::memory_order_acquire) ||
+           mGeneration.load(std::memory_order_acquire) != seen;
+  };
   for (;;) {
-    Task task;
-    void* context;
-    {
+    if (!spinFor(woken)) {
+      // run() publishes under the mutex, so this check and the wait
+      // cannot miss its notify.
       std::unique_lock<std::mutex> lock(mMutex);
-      mWake.wait(lock, [&] { return mStop || mGeneration != seen; });
-      if (mStop) return;
-      seen = mGeneration;
-      task = mTask;
-      context = mContext;
+      mWake.wait(lock, woken);
     }
-    task(context, index);
-    {
-      std::lock_guard<std::mutex> lock(mMutex);
-      if (--mPending == 0) mDone.notify_one();
+    if (mStop.load(std::memory_order_acquire)) return;
+    seen = mGeneration.load(std::memory_order_acquire);
+    mTask(mContext, index);
+    if (mPending.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+      // The caller checks mPending under the mutex before it blocks.
+      { std::lock_guard<std::mutex> lock(mMutex); }
+      mDone.notify_one();
     }
   }
 }
 
 void ThreadPool::run(Task task, void* context) noexcept {
-  if (!mWorkers.empty()) {
+  if (mWorkers.empty()) {
+    task(context, 0);
+    return;
+  }
+  {
     std::lock_guard<std::mutex> lock(mMutex);
     mTask = task;
     mContext = context;
-    mPending = int(mWorkers.size());
-    ++mGeneration;
+    mPending.store(int(mWorkers.size()), std::memory_order_relaxed);
+    mGeneration.fetch_add(1, std::memory_order_release);
   }
   mWake.notify_all();
   task(context, 0);
-  if (!mWorkers.empty()) {
+  auto finished = [&] { return mPending.load(std::memory_order_acquire) == 0; };
+  if (!spinFor(finished)) {
     std::unique_lock<std::mutex> lock(mMutex);
-    mDone.wait(lock, [&] { return mPending == 0; });
+    mDone.wait(lock, finished);
   }
 }
 

@@ -2,8 +2,18 @@
 /// \brief A renderer's worker threads: started once (when the thread count
 /// is set), woken per frame, never created per frame. run() allocates
 /// nothing.
+///
+/// Waking a blocked thread costs tens of microseconds here (a futex and,
+/// on a virtual machine, an idle vCPU to wake), twice per run: the worker
+/// starts late and the caller learns late that it finished. A frame of
+/// a few milliseconds makes one or two runs back to back, so both sides
+/// spin for a while (kSpin) before blocking, unless the pool has more
+/// threads than the machine has cores (a spinning thread would then take
+/// a core from one with work).
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -34,18 +44,28 @@ class ThreadPool {
   /// have finished. The task must not throw.
   void run(Task task, void* context) noexcept;
 
+  /// How long a thread spins for the next run (a worker) or for the
+  /// workers to finish (the caller) before it blocks.
+  static constexpr std::chrono::microseconds kSpin{500};
+
  private:
   void workerLoop(int index, unsigned long seen);
   void stopAll();
+  /// Spins until done() or kSpin has passed (at once if !mSpin); done().
+  template <class Done>
+  bool spinFor(Done done) const noexcept;
 
   std::vector<std::thread> mWorkers;
   std::mutex mMutex;
   std::condition_variable mWake, mDone;
+  // Written by run() before it publishes mGeneration (release), read by
+  // the workers after they see it (acquire).
   Task mTask = nullptr;
   void* mContext = nullptr;
-  unsigned long mGeneration = 0;
-  int mPending = 0;
-  bool mStop = false;
+  std::atomic<unsigned long> mGeneration{0};
+  std::atomic<int> mPending{0};
+  std::atomic<bool> mStop{false};
+  bool mSpin = false;
 };
 
 }  // namespace isc

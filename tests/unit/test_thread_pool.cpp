@@ -1,6 +1,7 @@
 /// \file test_thread_pool.cpp
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -56,6 +57,48 @@ TEST(ThreadPool, ResizedPoolDoesNotReplayThePreviousRun) {
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(first.calls.load(), 2);
   EXPECT_EQ(second.calls.load(), 3);
+}
+
+// Back-to-back runs meet spinning workers and a spinning caller; runs
+// further apart than kSpin meet blocked ones; a pool larger than the
+// machine never spins. Each run must reach every thread exactly once
+// (TSan checks the hand-over too: make tsan-test).
+TEST(ThreadPool, EveryRunReachesEveryThreadWhetherSpinningOrBlocked) {
+  const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+  for (int n : {2, cores, cores + 2}) {
+    ThreadPool pool;
+    pool.resize(n);
+    for (int rep = 0; rep < 500; ++rep) {
+      Ctx c;
+      pool.run(&task, &c);
+      ASSERT_EQ(c.calls.load(), n) << "back to back, run " << rep;
+      ASSERT_EQ(int(c.indices.size()), n);
+    }
+    for (int rep = 0; rep < 5; ++rep) {
+      std::this_thread::sleep_for(ThreadPool::kSpin * 4);
+      Ctx c;
+      pool.run(&task, &c);
+      ASSERT_EQ(c.calls.load(), n) << "after a pause, run " << rep;
+      ASSERT_EQ(int(c.indices.size()), n);
+    }
+  }
+}
+
+// The caller's wait covers a worker that finishes long after it (past
+// kSpin, so the caller blocks), and the context stays valid until then.
+void slowOnWorkers(void* p, int index) {
+  if (index > 0) std::this_thread::sleep_for(ThreadPool::kSpin * 4);
+  ++static_cast<Ctx*>(p)->calls;
+}
+
+TEST(ThreadPool, RunWaitsForASlowWorker) {
+  ThreadPool pool;
+  pool.resize(2);
+  for (int rep = 0; rep < 3; ++rep) {
+    Ctx c;
+    pool.run(&slowOnWorkers, &c);
+    EXPECT_EQ(c.calls.load(), 2);
+  }
 }
 
 }  // namespace
