@@ -6,6 +6,7 @@
 
 #include "bsurf/box_contour.h"
 #include "bsurf/raster.h"
+#include "render/thread_pool.h"
 
 namespace isc {
 
@@ -138,7 +139,33 @@ void BlockGrid::reserve(int w, int h) {
   hitMin.reserve(pixels);
 }
 
-void BlockGrid::build(const SavedFrame& f, int blockSize) {
+namespace {
+
+/// f(begin, end) over [0, n) split evenly between the pool's threads
+/// (serially without a pool or with one thread).
+template <class F>
+void splitRows(ThreadPool* pool, int n, F&& f) {
+  const int parts = pool ? std::min(pool->size(), n) : 1;
+  if (parts <= 1) {
+    f(0, n);
+    return;
+  }
+  struct Job {
+    F* f;
+    int n, parts;
+  } job{&f, n, parts};
+  pool->run(
+      [](void* p, int t) {
+        const Job& j = *static_cast<const Job*>(p);
+        if (t >= j.parts) return;
+        (*j.f)(int(int64_t(j.n) * t / j.parts), int(int64_t(j.n) * (t + 1) / j.parts));
+      },
+      &job);
+}
+
+}  // namespace
+
+void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
   k = blockSize;
   width = f.width;
   height = f.height;
@@ -151,40 +178,54 @@ void BlockGrid::build(const SavedFrame& f, int blockSize) {
   const size_t pixels = size_t(width) * size_t(height);
   rowMin.resize(pixels);
   hitMin.resize(pixels);
-  float* h = hitMin.data();  // first the undilated hit depths
-  for (size_t i = 0; i < pixels; ++i) h[i] = f.kind[i] == kHit ? f.z[i] : HUGE_VALF;
-  // Plain loops over shifted rows, so that the compiler vectorizes them.
-  for (int y = 0; y < height; ++y) {
-    const float* in = h + size_t(y) * width;
-    float* out = rowMin.data() + size_t(y) * width;
-    out[0] = width > 1 ? std::min(in[0], in[1]) : in[0];
-    for (int x = 1; x + 1 < width; ++x)
-      out[x] = std::min(std::min(in[x - 1], in[x]), in[x + 1]);
-    if (width > 1) out[width - 1] = std::min(in[width - 2], in[width - 1]);
-  }
-  for (int y = 0; y < height; ++y) {
-    const float* mid = rowMin.data() + size_t(y) * width;
-    const float* lo = y > 0 ? mid - width : mid;
-    const float* hi = y + 1 < height ? mid + width : mid;
-    float* out = h + size_t(y) * width;
-    for (int x = 0; x < width; ++x) out[x] = std::min(std::min(lo[x], mid[x]), hi[x]);
-  }
   z.resize(size_t(cols) * rows);
   kind.resize(size_t(cols) * rows);
+  float* h = hitMin.data();
+  // Pass 1, per pixel row: the undilated hit depths (in hitMin), then
+  // their minimum along the row (rowMin). Plain loops over shifted rows,
+  // so that the compiler vectorizes them.
+  splitRows(pool, height, [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      float* in = h + size_t(y) * width;
+      const size_t i0 = size_t(y) * width;
+      for (int x = 0; x < width; ++x)
+        in[x] = f.kind[i0 + x] == kHit ? f.z[i0 + x] : HUGE_VALF;
+      float* out = rowMin.data() + i0;
+      out[0] = width > 1 ? std::min(in[0], in[1]) : in[0];
+      for (int x = 1; x + 1 < width; ++x)
+        out[x] = std::min(std::min(in[x - 1], in[x]), in[x + 1]);
+      if (width > 1) out[width - 1] = std::min(in[width - 2], in[width - 1]);
+    }
+  });
   // Where the saved frame's far plane cut the box, its misses saw nothing
   // beyond that plane (saved z = 1 is the plane there): they are drawn as
   // rectangles at it, so a new ray that crosses it starts there instead of
   // being ruled out.
   const uint8_t miss = f.farCut ? kHit : kMiss;
-  if (k == 1) {
-    for (size_t i = 0; i < pixels; ++i) {
-      const bool hit = h[i] < HUGE_VALF;
-      kind[i] = hit ? uint8_t(kHit) : f.kind[i] == kNoBox ? uint8_t(kNoBox) : miss;
-      z[i] = hit ? h[i] : f.z[i];
+  // Pass 2, per block row: the column minimum of its pixel rows (into
+  // hitMin, which pass 1 no longer reads), then its blocks.
+  splitRows(pool, rows, [&](int r0, int r1) {
+    for (int y = r0 * k; y < std::min(r1 * k, height); ++y) {
+      const float* mid = rowMin.data() + size_t(y) * width;
+      const float* lo = y > 0 ? mid - width : mid;
+      const float* hi = y + 1 < height ? mid + width : mid;
+      float* out = h + size_t(y) * width;
+      for (int x = 0; x < width; ++x) out[x] = std::min(std::min(lo[x], mid[x]), hi[x]);
     }
-    return;
-  }
-  for (int r = 0; r < rows; ++r)
+    if (k == 1) {
+      for (size_t i = size_t(r0) * width; i < size_t(r1) * width; ++i) {
+        const bool hit = h[i] < HUGE_VALF;
+        kind[i] = hit ? uint8_t(kHit) : f.kind[i] == kNoBox ? uint8_t(kNoBox) : miss;
+        z[i] = hit ? h[i] : f.z[i];
+      }
+      return;
+    }
+    buildBlocks(f, r0, r1, miss);
+  });
+}
+
+void BlockGrid::buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss) {
+  for (int r = r0; r < r1; ++r)
     for (int c = 0; c < cols; ++c) {
       float zHit = HUGE_VALF, zMiss = -HUGE_VALF;
       const int yEnd = std::min((r + 1) * k, height), xEnd = std::min((c + 1) * k, width);

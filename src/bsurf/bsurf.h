@@ -15,6 +15,8 @@
 
 namespace isc {
 
+class ThreadPool;
+
 class BoxContour;
 
 /// indexToClip with its depth row remapped so that the box [0, n-1]^3
@@ -72,7 +74,11 @@ struct BlockGrid {
   std::vector<float> rowMin;  // scratch of build()
   std::vector<float> hitMin;  // per pixel, the nearest hit of its 3x3
 
-  void build(const SavedFrame& f, int k);
+  /// Builds the grid of blocks of k x k pixels from the saved frame, its
+  /// rows split between the pool's threads (serially without one).
+  void build(const SavedFrame& f, int k, ThreadPool* pool = nullptr);
+  /// build()'s blocks of block rows [r0, r1) (hitMin done for their pixels).
+  void buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss);
   /// Allocates what build() needs for any k on a width x height frame.
   void reserve(int width, int height);
   /// Heap bytes held (capacities, not sizes).

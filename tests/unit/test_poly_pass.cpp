@@ -260,6 +260,39 @@ TEST(PolyPass, BackendsAgreeOnTheBoundingSurface) {
     }
 }
 
+// BlockGrid::build split over a pool's threads builds the very grid the
+// serial build does (every block, every dilated hit), for block sizes
+// that do and do not divide the frame, with and without a far cut.
+TEST(PolyPass, BlockGridBuiltInParallelEqualsTheSerialBuild) {
+  const int w = 97, h = 61;
+  SavedFrame f = syntheticFrame(view(30, 20, w, h), w, h);
+  // Misses at varied depths, so the blocks' miss maxima matter too.
+  for (size_t i = 0; i < f.z.size(); ++i)
+    if (f.kind[i] == kMiss) f.z[i] = 0.5f + 0.4f * float(i % 17) / 17.0f;
+  for (int threads : {2, 3, 7}) {
+    ThreadPool pool;
+    pool.resize(threads);
+    for (bool farCut : {false, true})
+      for (int k : {1, 2, 3, 4, 8}) {
+        SCOPED_TRACE(testing::Message() << threads << " threads, k " << k << ", far cut " << farCut);
+        f.farCut = farCut;
+        BlockGrid serial, parallel;
+        serial.build(f, k);
+        parallel.build(f, k, &pool);
+        ASSERT_EQ(parallel.cols, serial.cols);
+        ASSERT_EQ(parallel.rows, serial.rows);
+        EXPECT_EQ(parallel.kind, serial.kind);
+        EXPECT_EQ(parallel.z, serial.z);
+        EXPECT_EQ(parallel.hitMin, serial.hitMin);
+        // The dilation really happened: some miss pixel took a hit's depth.
+        size_t dilated = 0;
+        for (size_t i = 0; i < f.z.size(); ++i)
+          dilated += f.kind[i] != kHit && serial.hitMin[i] < HUGE_VALF;
+        EXPECT_GT(dilated, 0u);
+      }
+  }
+}
+
 // PARC's faces: nearest and farthest depth agree the same way.
 TEST(PolyPass, BackendsAgreeOnParcFaces) {
   if (!GlPass::available()) GTEST_SKIP() << "built without OSMesa";
