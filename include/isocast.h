@@ -480,7 +480,10 @@ typedef enum isc_param {
    *  the test step of each level is derived from it (docs/minmax.md). */
   ISC_PARAM_MINMAX_BETA = 105,
   /** int, worker threads; 0 (default) = all cores, 1 = the calling thread
-   *  only. Bounds [0, 256]. */
+   *  only. Bounds [0, 256]. Between the stages of a frame and for up to
+   *  0.5 ms after it, workers (and the caller, waiting for them) spin
+   *  rather than sleep, unless the count exceeds the machine's cores
+   *  (since v0.4). */
   ISC_PARAM_THREADS = 106,
   /** int isc_brick_mode; default ISC_BRICK_AUTO. Bounds [0, 2]. */
   ISC_PARAM_BRICK = 107,
