@@ -139,32 +139,6 @@ void BlockGrid::reserve(int w, int h) {
   hitMin.reserve(pixels);
 }
 
-namespace {
-
-/// f(begin, end) over [0, n) split evenly between the pool's threads
-/// (serially without a pool or with one thread).
-template <class F>
-void splitRows(ThreadPool* pool, int n, F&& f) {
-  const int parts = pool ? std::min(pool->size(), n) : 1;
-  if (parts <= 1) {
-    f(0, n);
-    return;
-  }
-  struct Job {
-    F* f;
-    int n, parts;
-  } job{&f, n, parts};
-  pool->run(
-      [](void* p, int t) {
-        const Job& j = *static_cast<const Job*>(p);
-        if (t >= j.parts) return;
-        (*j.f)(int(int64_t(j.n) * t / j.parts), int(int64_t(j.n) * (t + 1) / j.parts));
-      },
-      &job);
-}
-
-}  // namespace
-
 void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
   k = blockSize;
   width = f.width;
@@ -184,7 +158,12 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
   // Pass 1, per pixel row: the undilated hit depths (in hitMin), then
   // their minimum along the row (rowMin). Plain loops over shifted rows,
   // so that the compiler vectorizes them.
-  splitRows(pool, height, [&](int y0, int y1) {
+  // Without a pool, one range: the same code, serially.
+  auto split = [pool](int n, auto&& f) {
+    if (pool) pool->runSplit(n, f);
+    else if (n > 0) f(0, n);
+  };
+  split(height, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
       float* in = h + size_t(y) * width;
       const size_t i0 = size_t(y) * width;
@@ -204,7 +183,7 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
   const uint8_t miss = f.farCut ? kHit : kMiss;
   // Pass 2, per block row: the column minimum of its pixel rows (into
   // hitMin, which pass 1 no longer reads), then its blocks.
-  splitRows(pool, rows, [&](int r0, int r1) {
+  split(rows, [&](int r0, int r1) {
     for (int y = r0 * k; y < std::min(r1 * k, height); ++y) {
       const float* mid = rowMin.data() + size_t(y) * width;
       const float* lo = y > 0 ? mid - width : mid;

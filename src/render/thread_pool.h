@@ -12,12 +12,14 @@
 /// a core from one with work).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace isc {
@@ -43,6 +45,28 @@ class ThreadPool {
   /// Runs task on every thread (the caller is thread 0); returns when all
   /// have finished. The task must not throw.
   void run(Task task, void* context) noexcept;
+
+  /// Calls f(begin, end) on [0, n) split evenly between the threads (a
+  /// range per thread, none empty; serially with one thread), as run().
+  template <class F>
+  void runSplit(int n, F&& f) noexcept {
+    const int parts = std::min(size(), n);
+    if (parts <= 1) {
+      if (n > 0) f(0, n);
+      return;
+    }
+    struct Job {
+      std::remove_reference_t<F>* f;
+      int n, parts;
+    } job{&f, n, parts};
+    run(
+        [](void* p, int t) {
+          const Job& j = *static_cast<const Job*>(p);
+          if (t >= j.parts) return;
+          (*j.f)(int(int64_t(j.n) * t / j.parts), int(int64_t(j.n) * (t + 1) / j.parts));
+        },
+        &job);
+  }
 
   /// How long a thread spins for the next run (a worker) or for the
   /// workers to finish (the caller) before it blocks.

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <thread>
 #include <set>
+#include <vector>
 #include <mutex>
 
 #include "render/thread_pool.h"
@@ -80,6 +81,26 @@ TEST(ThreadPool, EveryRunReachesEveryThreadWhetherSpinningOrBlocked) {
       pool.run(&task, &c);
       ASSERT_EQ(c.calls.load(), n) << "after a pause, run " << rep;
       ASSERT_EQ(int(c.indices.size()), n);
+    }
+  }
+}
+
+// runSplit covers [0, n) exactly once with at most one non-empty range
+// per thread, for n below, at and above the thread count.
+TEST(ThreadPool, RunSplitCoversTheRangeOnce) {
+  for (int threads : {1, 2, 3, 4}) {
+    ThreadPool pool;
+    pool.resize(threads);
+    for (int n : {0, 1, 2, 3, 5, 100}) {
+      std::vector<std::atomic<int>> hits(size_t(n) + 1);
+      std::atomic<int> calls{0};
+      pool.runSplit(n, [&](int b, int e) {
+        ++calls;
+        EXPECT_LT(b, e);
+        for (int i = b; i < e; ++i) ++hits[size_t(i)];
+      });
+      for (int i = 0; i < n; ++i) EXPECT_EQ(hits[size_t(i)].load(), 1) << threads << " " << n << " " << i;
+      EXPECT_EQ(calls.load(), std::min(threads, n)) << threads << " threads, n " << n;
     }
   }
 }
