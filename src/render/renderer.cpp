@@ -405,7 +405,7 @@ float Renderer::getFloat(int param) const {
 
 void Renderer::applyThreads() {
   int n = mThreads;
-  if (n == 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (n == 0) n = ThreadPool::availableCores();
   std::vector<ThreadStats> stats(static_cast<size_t>(n));
   mPool.resize(n);
   mThreadStats.swap(stats);

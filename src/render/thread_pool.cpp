@@ -1,8 +1,13 @@
 /// \file thread_pool.cpp
 #include "render/thread_pool.h"
 
+#include <algorithm>
+
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
+#endif
+#if defined(__linux__)
+#include <sched.h>
 #endif
 
 namespace isc {
@@ -20,6 +25,18 @@ void cpuRelax() noexcept {
 }  // namespace
 
 ThreadPool::~ThreadPool() { stopAll(); }
+
+int ThreadPool::availableCores() noexcept {
+#if defined(__linux__) && defined(CPU_COUNT)
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) {
+    const int n = CPU_COUNT(&set);
+    if (n > 0) return n;
+  }
+#endif
+  return int(std::max(1u, std::thread::hardware_concurrency()));
+}
 
 template <class Done>
 bool ThreadPool::spinFor(Done done) const noexcept {
@@ -49,7 +66,7 @@ void ThreadPool::resize(int threads) {
   if (threads < 1) threads = 1;
   if (threads == size()) return;
   stopAll();
-  mSpin = unsigned(threads) <= std::thread::hardware_concurrency();
+  mSpin = threads <= availableCores();
   mWorkers.reserve(size_t(threads - 1));
   // New workers must wait for the next run(), not replay the last one.
   const unsigned long generation = mGeneration.load(std::memory_order_relaxed);

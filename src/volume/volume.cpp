@@ -6,13 +6,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 #include "accel/minmax_map.h"
 #include "volume/bricked.h"
 #include "common/enum_bits.h"
 #include "common/error.h"
 #include "render/params.h"
+#include "render/thread_pool.h"
 
 namespace isc {
 
@@ -249,7 +249,7 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
          "volume holds that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
          key.node, (unsigned long long)need, (unsigned long long)held,
          (unsigned long long)cap);
-  const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = ThreadPool::availableCores();
   mMaps.reserve(mMaps.size() + 1);  // so push_back below cannot throw
   std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, threads);
   mMapBytes += map->memoryBytes();
@@ -290,7 +290,7 @@ const BrickedVolume& Volume::bricked(const BrickSpec& spec) const {
          "the bricked copy needs %llu bytes; with the %llu the volume holds "
          "that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
          (unsigned long long)need, (unsigned long long)held, (unsigned long long)cap);
-  const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = ThreadPool::availableCores();
   mBricked.reserve(mBricked.size() + 1);  // so push_back below cannot throw
   std::unique_ptr<BrickedVolume> b = BrickedVolume::build(*this, spec, threads);
   mBrickBytes += b->memoryBytes();

@@ -11,6 +11,10 @@
 
 #include "render/thread_pool.h"
 
+#if defined(__linux__)
+#include <sched.h>
+#endif
+
 namespace isc {
 namespace {
 
@@ -103,6 +107,32 @@ TEST(ThreadPool, RunSplitCoversTheRangeOnce) {
       EXPECT_EQ(calls.load(), std::min(threads, n)) << threads << " threads, n " << n;
     }
   }
+}
+
+// The cores available follow the affinity mask, not the host's count.
+TEST(ThreadPool, AvailableCoresFollowsTheAffinityMask) {
+  const int n = ThreadPool::availableCores();
+  EXPECT_GE(n, 1);
+  EXPECT_LE(n, int(std::max(1u, std::thread::hardware_concurrency())));
+#if defined(__linux__) && defined(CPU_COUNT)
+  cpu_set_t saved;
+  ASSERT_EQ(sched_getaffinity(0, sizeof saved, &saved), 0);
+  EXPECT_EQ(n, CPU_COUNT(&saved));
+  if (CPU_COUNT(&saved) > 1) {
+    // One CPU only, on this thread (sched_getaffinity(0) reads the
+    // calling thread's mask): availableCores() says 1.
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    for (int c = 0; c < CPU_SETSIZE; ++c)
+      if (CPU_ISSET(c, &saved)) {
+        CPU_SET(c, &one);
+        break;
+      }
+    ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+    EXPECT_EQ(ThreadPool::availableCores(), 1);
+    ASSERT_EQ(sched_setaffinity(0, sizeof saved, &saved), 0);
+  }
+#endif
 }
 
 // The caller's wait covers a worker that finishes long after it (past
