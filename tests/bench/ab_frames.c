@@ -2,13 +2,16 @@
  * libisocast (run by tests/bench/ab_frames.py, which says why).
  *
  *   ab_frames IN_FD OUT_FD VOLUME X Y Z TYPE ISO METHOD THREADS FRAMES SIZE
+ *             [i:PARAM=VALUE | f:PARAM=VALUE ...]
  *
  * Renders a turntable (azimuth 30 + 5 degrees per frame, elevation 20,
  * 30-degree perspective, linear intersection) of VOLUME (.raw or .raw.gz)
  * at one isovalue, SIZE x SIZE pixels: a warm-up frame, then FRAMES frames.
  * Before each frame it waits for a byte on IN_FD and after it writes one to
  * OUT_FD, so that two such processes render in turn. Prints each counted
- * frame's milliseconds, one per line. Only the public C API. */
+ * frame's milliseconds, one per line. i:/f: set an int or float renderer
+ * parameter by its ISC_PARAM_* number after the defaults above. Only the
+ * public C API. */
 #include <isocast.h>
 #include <math.h>
 #include <stdio.h>
@@ -30,7 +33,8 @@ static int fail(const char* what) {
 }
 
 int main(int argc, char** argv) {
-  if (argc != 13) return fail("usage: IN_FD OUT_FD VOLUME X Y Z TYPE ISO METHOD THREADS FRAMES SIZE");
+  if (argc < 13)
+    return fail("usage: IN_FD OUT_FD VOLUME X Y Z TYPE ISO METHOD THREADS FRAMES SIZE [i:P=V|f:P=V ...]");
   const int in = atoi(argv[1]), out = atoi(argv[2]);
   const uint64_t dims[3] = {strtoull(argv[4], 0, 10), strtoull(argv[5], 0, 10), strtoull(argv[6], 0, 10)};
   const char* type = argv[7];
@@ -70,6 +74,16 @@ int main(int argc, char** argv) {
       isc_renderer_set_int(r, ISC_PARAM_INTERSECT, ISC_INTERSECT_LINEAR) ||
       isc_renderer_set_int(r, ISC_PARAM_THREADS, threads))
     return fail(isc_renderer_error_message(r));
+  for (int a = 13; a < argc; ++a) {
+    char kind;
+    int param;
+    double value;
+    if (sscanf(argv[a], "%c:%d=%lf", &kind, &param, &value) != 3 || (kind != 'i' && kind != 'f'))
+      return fail("a parameter is i:PARAM=VALUE or f:PARAM=VALUE");
+    const isc_status st = kind == 'i' ? isc_renderer_set_int(r, (isc_param)param, (int)value)
+                                      : isc_renderer_set_float(r, (isc_param)param, (float)value);
+    if (st != ISC_OK) return fail(isc_renderer_error_message(r));
+  }
   unsigned char* rgba = malloc((size_t)size * size * 4);
   float* depth = malloc((size_t)size * size * 4);
   double* ms = malloc(sizeof(double) * (size_t)frames);

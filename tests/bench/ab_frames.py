@@ -12,12 +12,16 @@ method's own spread (about 1%).
 
   tests/bench/ab_frames.py BUILD_A BUILD_B [--volume PATH --dims X Y Z
       --type T] [--iso V] [--method N] [--threads N] [--frames N]
-      [--size S]
+      [--size S] [--a-param i:P=V ...] [--b-param f:P=V ...]
 
 BUILD_* are build directories holding lib/libisocast.so (e.g. build/, or
 a side build of another commit). The default volume is
 ../shared/data/vhm_hip_ct8.raw.gz at iso 40. --method takes the
 ISC_METHOD_* number: 0 brute, 1 minmax, 2 parc, 3 isbs, 4 isbs-full.
+--a-param/--b-param set a renderer parameter on one side only, by its
+ISC_PARAM_* number (i: int, f: float), so one build against itself
+compares two settings, e.g. `build build --b-param i:104=8` (node 8
+against the default 4).
 """
 import argparse
 import os
@@ -51,6 +55,8 @@ def main():
     ap.add_argument("--threads", default="2")
     ap.add_argument("--frames", default="60")
     ap.add_argument("--size", default="256")
+    ap.add_argument("--a-param", action="append", default=[])
+    ap.add_argument("--b-param", action="append", default=[])
     o = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         exe = [os.path.join(tmp, "ab_a"), os.path.join(tmp, "ab_b")]
@@ -58,9 +64,9 @@ def main():
         compile_side(o.b, exe[1])
         a_to_b, b_to_a = os.pipe(), os.pipe()
         args = [o.volume, *o.dims, o.type, o.iso, o.method, o.threads, o.frames, o.size]
-        pa = subprocess.Popen([exe[0], str(b_to_a[0]), str(a_to_b[1]), *args],
+        pa = subprocess.Popen([exe[0], str(b_to_a[0]), str(a_to_b[1]), *args, *o.a_param],
                               pass_fds=(b_to_a[0], a_to_b[1]), stdout=subprocess.PIPE)
-        pb = subprocess.Popen([exe[1], str(a_to_b[0]), str(b_to_a[1]), *args],
+        pb = subprocess.Popen([exe[1], str(a_to_b[0]), str(b_to_a[1]), *args, *o.b_param],
                               pass_fds=(a_to_b[0], b_to_a[1]), stdout=subprocess.PIPE)
         os.close(a_to_b[0])
         os.close(a_to_b[1])
