@@ -75,7 +75,7 @@ def main():
         os.close(b_to_a[1])
         out_a, out_b = pa.communicate()[0], pb.communicate()[0]
         if pa.returncode or pb.returncode:
-            sys.exit("ab_frames: a side failed")
+            sys.exit(f"ab_frames: a side failed (exit status A {pa.returncode}, B {pb.returncode})")
     a = [float(x) for x in out_a.split()]
     b = [float(x) for x in out_b.split()]
     ratio = [y / x for x, y in zip(a, b)]
