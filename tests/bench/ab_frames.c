@@ -2,14 +2,15 @@
  * libisocast (run by tests/bench/ab_frames.py, which says why).
  *
  *   ab_frames IN_FD OUT_FD VOLUME X Y Z TYPE ISO METHOD THREADS FRAMES SIZE
- *             [i:PARAM=VALUE | f:PARAM=VALUE ...]
+ *             [i:PARAM=VALUE | f:PARAM=VALUE | turn=DEG ...]
  *
  * Renders a turntable (azimuth 30 + 5 degrees per frame, elevation 20,
  * 30-degree perspective, linear intersection) of VOLUME (.raw or .raw.gz)
  * at one isovalue, SIZE x SIZE pixels: a warm-up frame, then FRAMES frames.
  * Before each frame it waits for a byte on IN_FD and after it writes one to
  * OUT_FD, so that two such processes render in turn. Prints each counted
- * frame's milliseconds, one per line. i:/f: set an int or float renderer
+ * frame's milliseconds, one per line. turn= changes the 5 degrees per
+ * frame. i:/f: set an int or float renderer
  * parameter by its ISC_PARAM_* number after the defaults above. Only the
  * public C API. */
 #include <isocast.h>
@@ -74,7 +75,9 @@ int main(int argc, char** argv) {
       isc_renderer_set_int(r, ISC_PARAM_INTERSECT, ISC_INTERSECT_LINEAR) ||
       isc_renderer_set_int(r, ISC_PARAM_THREADS, threads))
     return fail(isc_renderer_error_message(r));
+  double turn = 5.0;
   for (int a = 13; a < argc; ++a) {
+    if (sscanf(argv[a], "turn=%lf", &turn) == 1) continue;
     char kind;
     int param;
     double value;
@@ -101,7 +104,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i <= frames; ++i) {
     char token;
     if (read(in, &token, 1) != 1) return fail("lost the other side");
-    const double az = (30.0 + 5.0 * i) * M_PI / 180.0, el = 20.0 * M_PI / 180.0;
+    const double az = (30.0 + turn * i) * M_PI / 180.0, el = 20.0 * M_PI / 180.0;
     const double eye[3] = {c[0] + dist * cos(el) * sin(az), c[1] - dist * cos(el) * cos(az),
                            c[2] + dist * sin(el)};
     isc_camera cam;

@@ -12,7 +12,7 @@ method's own spread (about 1%).
 
   tests/bench/ab_frames.py BUILD_A BUILD_B [--volume PATH --dims X Y Z
       --type T] [--iso V] [--method N] [--threads N] [--frames N]
-      [--size S] [--a-param i:P=V ...] [--b-param f:P=V ...]
+      [--size S] [--turn DEG] [--a-param i:P=V ...] [--b-param f:P=V ...]
 
 BUILD_* are build directories holding lib/libisocast.so (e.g. build/, or
 a side build of another commit). The default volume is
@@ -55,6 +55,7 @@ def main():
     ap.add_argument("--threads", default="2")
     ap.add_argument("--frames", default="60")
     ap.add_argument("--size", default="256")
+    ap.add_argument("--turn", default="5", help="degrees of azimuth per frame")
     ap.add_argument("--a-param", action="append", default=[])
     ap.add_argument("--b-param", action="append", default=[])
     o = ap.parse_args()
@@ -63,7 +64,8 @@ def main():
         compile_side(o.a, exe[0])
         compile_side(o.b, exe[1])
         a_to_b, b_to_a = os.pipe(), os.pipe()
-        args = [o.volume, *o.dims, o.type, o.iso, o.method, o.threads, o.frames, o.size]
+        args = [o.volume, *o.dims, o.type, o.iso, o.method, o.threads, o.frames, o.size,
+                f"turn={o.turn}"]
         pa = subprocess.Popen([exe[0], str(b_to_a[0]), str(a_to_b[1]), *args, *o.a_param],
                               pass_fds=(b_to_a[0], a_to_b[1]), stdout=subprocess.PIPE)
         pb = subprocess.Popen([exe[1], str(a_to_b[0]), str(b_to_a[1]), *args, *o.b_param],
