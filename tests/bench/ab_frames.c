@@ -6,7 +6,8 @@
  *
  * Renders a turntable (azimuth 30 + 5 degrees per frame, elevation 20,
  * 30-degree perspective, linear intersection) of VOLUME (.raw or .raw.gz)
- * at one isovalue, SIZE x SIZE pixels: a warm-up frame, then FRAMES frames.
+ * at ISO (V, or V1+V2+...: all but the last at 30% opacity), SIZE x SIZE
+ * pixels: a warm-up frame, then FRAMES frames.
  * Before each frame it waits for a byte on IN_FD and after it writes one to
  * OUT_FD, so that two such processes render in turn. Prints each counted
  * frame's milliseconds, one per line. turn= changes the 5 degrees per
@@ -39,7 +40,22 @@ int main(int argc, char** argv) {
   const int in = atoi(argv[1]), out = atoi(argv[2]);
   const uint64_t dims[3] = {strtoull(argv[4], 0, 10), strtoull(argv[5], 0, 10), strtoull(argv[6], 0, 10)};
   const char* type = argv[7];
-  const float iso = (float)atof(argv[8]);
+  /* ISO: one value, or several joined by '+' (all but the last at 30%
+     opacity, as bench --table1's skin+bone). */
+  isc_isosurface surf[8];
+  uint32_t nsurf = 0;
+  for (const char* q = argv[8]; *q && nsurf < 8;) {
+    char* end;
+    surf[nsurf].value = strtof(q, &end);
+    if (end == q) return fail("bad ISO");
+    surf[nsurf].rgba[0] = 1.0f, surf[nsurf].rgba[1] = 0.94f, surf[nsurf].rgba[2] = 0.86f;
+    surf[nsurf].rgba[3] = 0.3f;
+    ++nsurf;
+    q = *end == '+' ? end + 1 : end;
+    if (*end && *end != '+') return fail("bad ISO");
+  }
+  if (nsurf == 0) return fail("bad ISO");
+  surf[nsurf - 1].rgba[3] = 1.0f;
   const int method = atoi(argv[9]), threads = atoi(argv[10]), frames = atoi(argv[11]);
   const int size = atoi(argv[12]);
   isc_voxel_type vt;
@@ -70,8 +86,7 @@ int main(int argc, char** argv) {
   isc_volume* v = isc_volume_create(&d);
   isc_renderer* r = isc_renderer_create((uint32_t)size, (uint32_t)size);
   if (!v || !r) return fail(isc_last_error_message());
-  const isc_isosurface s = {iso, {1.0f, 0.94f, 0.86f, 1.0f}};
-  if (isc_renderer_set_isosurfaces(r, &s, 1) || isc_renderer_set_int(r, ISC_PARAM_METHOD, method) ||
+  if (isc_renderer_set_isosurfaces(r, surf, nsurf) || isc_renderer_set_int(r, ISC_PARAM_METHOD, method) ||
       isc_renderer_set_int(r, ISC_PARAM_INTERSECT, ISC_INTERSECT_LINEAR) ||
       isc_renderer_set_int(r, ISC_PARAM_THREADS, threads))
     return fail(isc_renderer_error_message(r));
