@@ -714,7 +714,11 @@ bool traceSampled(const Smp& S, const Ray& ray,
 /// dependency chains overlap in the CPU (same results as one ray at a time,
 /// bit for bit). At each crossing, onCrossing(i, ray) is called; if it
 /// returns true the ray resumes past it, else it is done.
-constexpr int kBatch = 4;
+// 3, not 4 or 8: frame by frame against 4 (tests/bench/ab_frames.py, 2
+// threads, four rounds) 3 took 0.93 to 0.99 of the time on the CT scenes
+// for 0.2 to 1.4% more instructions; 8 took 1.03 to 1.07, and 2 was
+// mixed (0.97 to 1.07).
+constexpr int kBatch = 3;
 
 template <class T, class Smp, int K, class OnCrossing>
 void traceSampledBatch(const Smp& S, const Ray* rays, int n,
