@@ -479,12 +479,12 @@ typedef enum isc_param {
    *  means m/2. Bounds [0, 64]. Skipping stays conservative for any beta:
    *  the test step of each level is derived from it (docs/minmax.md). */
   ISC_PARAM_MINMAX_BETA = 105,
-  /** int, worker threads; 0 (default) = all cores this process may run
-   *  on (its CPU affinity on Linux), 1 = the calling thread only. Bounds
-   *  [0, 256]. Between the stages of a frame and for up to
-   *  0.5 ms after it, workers (and the caller, waiting for them) spin
-   *  rather than sleep, unless the count exceeds the machine's cores
-   *  (since v0.4). */
+  /** int, worker threads; 0 (default) = all cores that the thread
+   *  creating the renderer or setting this may run on (its CPU affinity
+   *  on Linux, normally the process's); 1 = the calling thread only.
+   *  Bounds [0, 256]. Between the stages of a frame and for up to 0.5 ms
+   *  after it, workers (and the caller, waiting for them) spin rather
+   *  than sleep, unless the count exceeds those cores (since v0.4). */
   ISC_PARAM_THREADS = 106,
   /** int isc_brick_mode; default ISC_BRICK_AUTO. Bounds [0, 2]. */
   ISC_PARAM_BRICK = 107,

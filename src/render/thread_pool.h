@@ -35,9 +35,9 @@ class ThreadPool {
 
   /// Total threads including the caller's (>= 1). Joins or starts workers.
   void resize(int threads);
-  /// The cores this process may run on (its CPU affinity mask on Linux,
-  /// else std::thread::hardware_concurrency()), at least 1. A container
-  /// pinned to 2 CPUs of a 64-core host gets 2, not 64.
+  /// The cores the calling thread may run on (its CPU affinity mask on
+  /// Linux, normally the process's; else std::thread::hardware_concurrency()),
+  /// at least 1. A container pinned to 2 CPUs of a 64-core host gets 2.
   static int availableCores() noexcept;
   int size() const noexcept { return int(mWorkers.size()) + 1; }
   /// Heap bytes of the worker handles (not the threads' stacks, which the
