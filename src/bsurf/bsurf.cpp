@@ -139,7 +139,7 @@ void BlockGrid::reserve(int w, int h) {
   hitMin.reserve(pixels);
 }
 
-void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
+void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool& pool) {
   k = blockSize;
   width = f.width;
   height = f.height;
@@ -158,12 +158,7 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
   // Pass 1, per pixel row: the undilated hit depths (in hitMin), then
   // their minimum along the row (rowMin). Plain loops over shifted rows,
   // so that the compiler vectorizes them.
-  // Without a pool, one range: the same code, serially.
-  auto split = [pool](int n, auto&& f) {
-    if (pool) pool->runSplit(n, f);
-    else if (n > 0) f(0, n);
-  };
-  split(height, [&](int y0, int y1) {
+  pool.runSplit(height, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
       float* in = h + size_t(y) * width;
       const size_t i0 = size_t(y) * width;
@@ -183,7 +178,7 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool* pool) {
   const uint8_t miss = f.farCut ? kHit : kMiss;
   // Pass 2, per block row: the column minimum of its pixel rows (into
   // hitMin, which pass 1 no longer reads), then its blocks.
-  split(rows, [&](int r0, int r1) {
+  pool.runSplit(rows, [&](int r0, int r1) {
     for (int y = r0 * k; y < std::min(r1 * k, height); ++y) {
       const float* mid = rowMin.data() + size_t(y) * width;
       const float* lo = y > 0 ? mid - width : mid;

@@ -75,8 +75,8 @@ struct BlockGrid {
   std::vector<float> hitMin;  // per pixel, the nearest hit of its 3x3
 
   /// Builds the grid of blocks of k x k pixels from the saved frame, its
-  /// rows split between the pool's threads (serially without one).
-  void build(const SavedFrame& f, int k, ThreadPool* pool = nullptr);
+  /// rows split between the pool's threads (ThreadPool::runSplit).
+  void build(const SavedFrame& f, int k, ThreadPool& pool);
   /// build()'s blocks of block rows [r0, r1) (hitMin done for their pixels).
   void buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss);
   /// Allocates what build() needs for any k on a width x height frame.

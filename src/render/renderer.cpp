@@ -429,7 +429,7 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   const double c = std::max(-1.0, std::min(1.0, 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0)));
   if (std::acos(c) * (180.0 / M_PI) > double(mBsurfMaxAngle) + 1e-9) return false;
   const auto t0 = Clock::now();
-  mGrid.build(prev, mBsurfBlock, &mPool);
+  mGrid.build(prev, mBsurfBlock, mPool);
   s.ms_surface = msSince(t0);
   mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
   const PolyPass::Result res = mPoly.drawMesh(

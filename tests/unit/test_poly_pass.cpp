@@ -237,7 +237,7 @@ TEST(PolyPass, BackendsAgreeOnTheBoundingSurface) {
       const glm::dmat4 prev = view(v[0], v[1], w, h), next = view(v[2], v[3], w, h);
       const SavedFrame f = syntheticFrame(prev, w, h);
       BlockGrid grid;
-      grid.build(f, k);
+      grid.build(f, k, pool);
       const glm::dmat4 m = next * glm::inverse(prev);
       const PolyPass::Result rc = cpu.drawMesh(grid, m, ISC_POLY_CPU, pool);
       const PolyPass::Result rg = gl.drawMesh(grid, m, ISC_POLY_GL, pool);
@@ -269,6 +269,7 @@ TEST(PolyPass, BlockGridBuiltInParallelEqualsTheSerialBuild) {
   // Misses at varied depths, so the blocks' miss maxima matter too.
   for (size_t i = 0; i < f.z.size(); ++i)
     if (f.kind[i] == kMiss) f.z[i] = 0.5f + 0.4f * float(i % 17) / 17.0f;
+  ThreadPool oneThread;  // size 1: runSplit calls on the caller's thread
   for (int threads : {2, 3, 7}) {
     ThreadPool pool;
     pool.resize(threads);
@@ -277,8 +278,8 @@ TEST(PolyPass, BlockGridBuiltInParallelEqualsTheSerialBuild) {
         SCOPED_TRACE(testing::Message() << threads << " threads, k " << k << ", far cut " << farCut);
         f.farCut = farCut;
         BlockGrid serial, parallel;
-        serial.build(f, k);
-        parallel.build(f, k, &pool);
+        serial.build(f, k, oneThread);
+        parallel.build(f, k, pool);
         ASSERT_EQ(parallel.cols, serial.cols);
         ASSERT_EQ(parallel.rows, serial.rows);
         EXPECT_EQ(parallel.kind, serial.kind);
