@@ -102,38 +102,14 @@ void AtomicFile::finish() {
 }
 
 void AtomicFile::commit() {
-  if (finished_) {
-    finished_ = false;
-    if (!tmp_path_.empty()) {
-      if (std::rename(tmp_path_.c_str(), path_.c_str()) != 0) {
-        int saved = errno;
-        unlink(tmp_path_.c_str());
-        tmp_path_.clear();
-        errno = saved;
-        throw Error("cannot write '" + path_ + "': " + errno_text());
-      }
-      tmp_path_.clear();
-    }
-    committed_ = true;
-    return;
+  if (!finished_) {
+    if (!file_) throw Error("internal: commit of a closed output '" + path_ + "'");
+    finish();  // throws (and removes the temporary) if the data cannot be written
   }
-  if (!file_) throw Error("internal: commit of a closed output '" + path_ + "'");
-  bool ok = std::fflush(file_) == 0 && !std::ferror(file_);
-  int saved = errno;
-  if (std::fclose(file_) != 0 && ok) {
-    ok = false;
-    saved = errno;
-  }
-  file_ = nullptr;
-  if (!ok) {
-    if (!tmp_path_.empty()) unlink(tmp_path_.c_str());
-    tmp_path_.clear();
-    errno = saved;
-    throw Error("cannot write '" + path_ + "': " + errno_text());
-  }
+  finished_ = false;
   if (!tmp_path_.empty()) {
     if (std::rename(tmp_path_.c_str(), path_.c_str()) != 0) {
-      saved = errno;
+      int saved = errno;
       unlink(tmp_path_.c_str());
       tmp_path_.clear();
       errno = saved;
@@ -141,7 +117,6 @@ void AtomicFile::commit() {
     }
     tmp_path_.clear();
   }
-  committed_ = true;
 }
 
 void AtomicFile::discard() {

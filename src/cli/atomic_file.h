@@ -48,7 +48,6 @@ class AtomicFile {
   std::string path_;      // the target
   std::string tmp_path_;  // the temporary ("" in direct mode)
   std::FILE *file_ = nullptr;
-  bool committed_ = false;
   bool finished_ = false;
 };
 
