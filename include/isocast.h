@@ -809,9 +809,12 @@ typedef struct isc_frame_stats {
   double ms_raycast;
   /** The whole render call, including building lazily built structures. */
   double ms_total;
-  /** Rays traced (pixels whose ray met the volume box). */
+  /** Rays traced (pixels whose ray met the volume box; with the min-max
+   *  map, minmax and isbs-full also leave out rays that miss every node
+   *  holding an isovalue). */
   uint64_t rays_cast;
-  /** Pixels not traced (ray missing the box, or ruled out). */
+  /** Pixels not traced (ray missing the box or every node holding an
+   *  isovalue, or ruled out by the polygon pass). */
   uint64_t rays_ruled_out;
   /** Rays that hit a surface. */
   uint64_t rays_hit;

@@ -69,6 +69,10 @@ struct FrameT {
   Smp sampler;
   LevelStack<T> levels;
   const LevelStack<T>* levelsOrNull;
+  // With the map: the box outside which the field holds no isovalue
+  // (activeBounds); searches are cut to it. activeNone: no crossing at all.
+  bool activeClip = false, activeNone = false;
+  double activeLo[3], activeHi[3];
   TraceParams params;
   int dims[3];
   // Homogeneous index-space points of the near and far plane at window
@@ -143,6 +147,23 @@ bool setupRay(const FrameT<T, Smp>& f, int x, int y, Ray& ray) noexcept {
   ray.tEnter = ray.tStart = 0.0;
   ray.tExit = ray.tStop = ray.tExit - t0;
   return true;
+}
+
+/// Cuts ray's search [tStart, tStop] to the frame's active box (nothing
+/// outside it can be crossed); false if nothing is left to search. A search
+/// from a bounding surface is left as it is: it starts near a crossing, and
+/// the cut would cost more than it saves (isbs-full skin: 1.9% more
+/// instructions).
+template <class T, class Smp>
+inline bool clipToActive(const FrameT<T, Smp>& f, Ray& ray) noexcept {
+  if (!f.activeClip || ray.nearSurface) return true;
+  double t0, t1;
+  if (f.activeNone ||
+      !slabSpan(ray, f.activeLo, f.activeHi, ray.tStart, ray.tStop, t0, t1))
+    return false;
+  ray.tStart = t0;
+  ray.tStop = t1;
+  return t0 < t1;
 }
 
 /// Cuts [ray.tEnter, ray.tExit] to what the clip planes and box keep.
@@ -412,6 +433,7 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg,
     if (!p.start->startT(x, y, sg.seg[0], t, entryLevel)) return false;
     for (int i = 0; i < sg.n; ++i) {
       sg.seg[i].tStart = std::max(sg.seg[i].tEnter, t);
+      sg.seg[i].nearSurface = sg.seg[i].tStart > sg.seg[i].tEnter;
       sg.live[i] = sg.seg[i].tStart < sg.seg[i].tExit;
     }
     return true;
@@ -701,6 +723,8 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
   // inactive, yet a clip through them shows a cap).
   if (sg.n > 0 && !narrowSegments(f, x, y, sg, px.entryLevel))
     for (int i = 0; i < sg.n; ++i) sg.live[i] = false;
+  for (int i = 0; i < sg.n; ++i)
+    if (sg.live[i] && !clipToActive(f, sg.seg[i])) sg.live[i] = false;
   bool cast = false;
   for (int i = 0; i < sg.n; ++i) cast |= sg.live[i];
   for (int i = 0; i < sg.n; ++i) {
@@ -801,6 +825,7 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       double t;
       const bool live = start->startT(x, y, ray, t);
       ray.tStart = std::max(ray.tEnter, t);
+      ray.nearSurface = ray.tStart > ray.tEnter;
       if (!live || !(ray.tStart < ray.tExit)) {  // ruled out
         writeEmpty(f, rgba, depth, x, y, kMiss);
         continue;
@@ -814,6 +839,10 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
         continue;
       }
       ray = sg.seg[0];
+    }
+    if (!clipToActive(f, ray)) {  // nothing it could cross
+      writeEmpty(f, rgba, depth, x, y, kMiss);
+      continue;
     }
     ++st.raysCast;
     batchX[queued++] = x;

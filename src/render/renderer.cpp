@@ -471,6 +471,18 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
     f.levels = makeLevelStack<T>(*map, in.params.step);
     chooseTopLevel(f.levels, f.params);
     f.levelsOrNull = &f.levels;
+    if (mActive.map != map || mActive.volume != vol.id() || mActive.state != mStateVersion) {
+      mActive.any = activeBounds(f.levels, f.params, mActive.lo, mActive.hi);
+      mActive.map = map;
+      mActive.volume = vol.id();
+      mActive.state = mStateVersion;
+    }
+    f.activeClip = true;
+    f.activeNone = !mActive.any;
+    for (int a = 0; a < 3; ++a) {
+      f.activeLo[a] = mActive.lo[a];
+      f.activeHi[a] = mActive.hi[a];
+    }
   }
   for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);
   const double w = mWidth, h = mHeight;

@@ -156,6 +156,15 @@ class Renderer {
   std::vector<float> mParcQuads;
   size_t mParcQuadCount = 0;
   IsoRanges mParcIsos;  // the ranges mParcQuads were made for
+  // activeBounds for the map, volume and state (surfaces) it was found
+  // for: a scan of up to 32k nodes, done again only when one changes.
+  struct ActiveBox {
+    const MinMaxMap* map = nullptr;
+    uint64_t volume = 0, state = 0;
+    bool any = false;
+    double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {0.0, 0.0, 0.0};
+  };
+  ActiveBox mActive;
   // The last frame's host depth, for pick (a copy, rows as given).
   std::vector<float> mHostCopy;
   bool mHostValid = false, mHostEye = false, mHostBottomUp = false;

@@ -20,22 +20,26 @@ struct Ray {
   double tExit;
   double tStart;
   double tStop;
+  // The search starts at a bounding surface (tStart), so it expects a
+  // crossing soon (searchStartLevel).
+  bool nearSurface = false;
 };
 
-/// Clips [tMin, tMax] to the box [0, dims-1]; false if nothing is left.
-/// A zero direction component keeps the ray only if its origin lies
-/// within that axis' slab (no 0 * inf NaNs).
-inline bool clipToBox(Ray& r, const int dims[3], double tMin,
-                      double tMax) noexcept {
-  double t0 = tMin, t1 = tMax;
+/// The part [t0, t1] of [tMin, tMax] where o + t d lies in the box
+/// [lo, hi] (per axis); false if nothing is left. A zero direction
+/// component keeps the ray only if its origin lies within that axis' slab
+/// (no 0 * inf NaNs).
+inline bool slabSpan(const Ray& r, const double lo[3], const double hi[3], double tMin,
+                     double tMax, double& t0, double& t1) noexcept {
+  t0 = tMin;
+  t1 = tMax;
   for (int a = 0; a < 3; ++a) {
-    const double hi = double(dims[a] - 1);
     if (r.d[a] == 0.0) {
-      if (r.o[a] < 0.0 || r.o[a] > hi) return false;
+      if (r.o[a] < lo[a] || r.o[a] > hi[a]) return false;
       continue;
     }
     const double inv = 1.0 / r.d[a];
-    double ta = (0.0 - r.o[a]) * inv, tb = (hi - r.o[a]) * inv;
+    double ta = (lo[a] - r.o[a]) * inv, tb = (hi[a] - r.o[a]) * inv;
     if (ta > tb) {
       const double s = ta;
       ta = tb;
@@ -44,7 +48,16 @@ inline bool clipToBox(Ray& r, const int dims[3], double tMin,
     t0 = ta > t0 ? ta : t0;
     t1 = tb < t1 ? tb : t1;
   }
-  if (!(t0 <= t1)) return false;
+  return t0 <= t1;
+}
+
+/// Clips [tMin, tMax] to the box [0, dims-1]; false if nothing is left.
+inline bool clipToBox(Ray& r, const int dims[3], double tMin,
+                      double tMax) noexcept {
+  const double lo[3] = {0.0, 0.0, 0.0};
+  const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1)};
+  double t0, t1;
+  if (!slabSpan(r, lo, hi, tMin, tMax, t0, t1)) return false;
   r.tEnter = r.tStart = t0;
   r.tExit = r.tStop = t1;
   return true;

@@ -236,7 +236,7 @@ inline float lerp3(v4f lo, v4f hi, float fx, float fy, float fz) noexcept {
 /// starts at L.top. Any start finds the same crossings.
 template <class T>
 inline int searchStartLevel(const LevelStack<T>& L, const Ray& ray) noexcept {
-  return ray.tStart > ray.tEnter && L.count > 0 ? 1 : L.top;
+  return ray.nearSurface && L.count > 0 ? 1 : L.top;
 }
 
 /// Trilinear sampling in float with the position clamped to the domain.
@@ -449,6 +449,56 @@ void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
     if (excluding == 0 && L.climbTop == L.top) --L.climbTop;
     --L.top;
   }
+}
+
+/// Index-space bounds [lo, hi] (per axis) outside which the field holds
+/// none of the isovalues of p: the union of the core boxes of the nodes of
+/// one level whose range holds one, widened by a voxel so that a point
+/// computed a rounding error inside still lies outside the true union.
+/// Every point outside lies in the core box of a node whose range excludes
+/// the isovalues, so the field along a ray's part before (or after) the
+/// box never reaches an isovalue: its lattice samples there are all on one
+/// side, and a search may start at the box's entry and stop at its exit
+/// with the same crossings (docs/minmax.md). The level scanned is the
+/// finest with at most kActiveScanNodes nodes. False if no node holds an
+/// isovalue (no crossing anywhere).
+constexpr int64_t kActiveScanNodes = int64_t(1) << 15;
+
+template <class T>
+bool activeBounds(const LevelStack<T>& L, const TraceParams& p, double lo[3],
+                  double hi[3]) noexcept {
+  if (L.count == 0) {  // no map: nothing to bound
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = -HUGE_VAL;
+      hi[a] = HUGE_VAL;
+    }
+    return true;
+  }
+  int l = 0;
+  auto nodes = [&](int i) {
+    const LevelView<T>& lv = L.level[i];
+    return (int64_t(lv.lastF[0]) + 1) * (int64_t(lv.lastF[1]) + 1) * (int64_t(lv.lastF[2]) + 1);
+  };
+  while (l + 1 < L.count && nodes(l) > kActiveScanNodes) ++l;
+  const LevelView<T>& lv = L.level[l];
+  const int nx = int(lv.lastF[0]) + 1, ny = int(lv.lastF[1]) + 1, nz = int(lv.lastF[2]) + 1;
+  int n0[3] = {nx, ny, nz}, n1[3] = {-1, -1, -1};
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        if (excludes<T>(nodeRange(lv, nodeIndex(lv, v4i{x, y, z, 0})), p)) continue;
+        const int c[3] = {x, y, z};
+        for (int a = 0; a < 3; ++a) {
+          n0[a] = std::min(n0[a], c[a]);
+          n1[a] = std::max(n1[a], c[a]);
+        }
+      }
+  if (n1[0] < 0) return false;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = double(n0[a]) * lv.size - 1.0;
+    hi[a] = double(n1[a] + 1) * lv.size + 1.0;
+  }
+  return true;
 }
 
 /// The level of every value of a node that excludes() accepted.

@@ -76,28 +76,35 @@ size_t voxelSize(isc_voxel_type t) {
   return t == ISC_VOXEL_UINT8 ? 1 : (t == ISC_VOXEL_FLOAT32 ? 4 : 2);
 }
 
-RandomCase makeCase(Rng &rng, int index) {
+// sparse: one or two compact blobs in a constant background (below or,
+// inverted, above the isovalue) filling a small part of a larger volume,
+// so that the min-max map's active box cuts most rays short or drops them
+// (activeBounds); one case in ten takes an isovalue no voxel reaches.
+RandomCase makeCase(Rng &rng, int index, bool sparse = false) {
   RandomCase c;
   c.index = index;
   c.type = static_cast<isc_voxel_type>(rng.range(1, 4));
-  for (int k = 0; k < 3; ++k) c.dims[k] = rng.range(2, 40);
-  if (rng.chance(0.1)) c.dims[rng.range(0, 2)] = 2;  // thin slabs
+  for (int k = 0; k < 3; ++k) c.dims[k] = sparse ? rng.range(16, 64) : rng.range(2, 40);
+  if (!sparse && rng.chance(0.1)) c.dims[rng.range(0, 2)] = 2;  // thin slabs
   const int nx = c.dims[0], ny = c.dims[1], nz = c.dims[2];
   const size_t n = size_t(nx) * ny * nz;
 
   // A normalised field in [0, 1].
   std::vector<double> f(n);
-  int kind = rng.range(0, 3);
-  double noise = rng.chance(0.5) ? rng.uniform(0, 0.3) : 0.0;
+  int kind = sparse ? 0 : rng.range(0, 3);
+  double noise = !sparse && rng.chance(0.5) ? rng.uniform(0, 0.3) : 0.0;
   struct Blob { Vec3 c; double s, a; };
-  std::vector<Blob> blobs(rng.range(1, 4));
+  std::vector<Blob> blobs(sparse ? rng.range(1, 2) : rng.range(1, 4));
   for (Blob &b : blobs)
     b = {{rng.uniform(0, nx - 1), rng.uniform(0, ny - 1), rng.uniform(0, nz - 1)},
-         rng.uniform(1.0, 12.0), rng.uniform(-1, 1)};
+         sparse ? rng.uniform(2.0, 6.0) : rng.uniform(1.0, 12.0),
+         sparse ? 1.0 : rng.uniform(-1, 1)};
+  const bool inverted = sparse && rng.chance(0.5);
   double fr[3] = {rng.uniform(0.05, 0.8), rng.uniform(0.05, 0.8), rng.uniform(0.05, 0.8)};
   double ph[3] = {rng.uniform(0, 6.3), rng.uniform(0, 6.3), rng.uniform(0, 6.3)};
   int levels = rng.range(2, 5);
   c.field = kind == 0 ? "blobs" : kind == 1 ? "waves" : kind == 2 ? "noise" : "plateaus";
+  if (sparse) c.field = inverted ? "sparse blobs, inverted" : "sparse blobs";
   if (noise > 0) c.field += "+noise";
   size_t idx = 0;
   for (int k = 0; k < nz; ++k)
@@ -108,8 +115,10 @@ RandomCase makeCase(Rng &rng, int index) {
         if (kind == 0 || kind == 3) {
           for (const Blob &b : blobs) {
             Vec3 d = p - b.c;
-            v += b.a * std::exp(-dot(d, d) / (2 * b.s * b.s));
+            const double e = std::exp(-dot(d, d) / (2 * b.s * b.s));
+            v += b.a * (sparse && e < 1e-3 ? 0.0 : e);  // sparse: exactly flat outside
           }
+          if (inverted) v = -v;
         } else if (kind == 1) {
           v = std::sin(fr[0] * i + ph[0]) * std::sin(fr[1] * j + ph[1]) +
               std::sin(fr[2] * k + ph[2]);
@@ -169,7 +178,12 @@ RandomCase makeCase(Rng &rng, int index) {
   double vmin = *std::min_element(c.values.begin(), c.values.end());
   double vmax = *std::max_element(c.values.begin(), c.values.end());
   double pick = rng.uniform();
-  if (pick < 0.4) {
+  if (sparse) {
+    const bool none = rng.chance(0.1);
+    c.iso = none ? float(vmax + 1.0 + 0.1 * std::fabs(vmax)) : float(rng.uniform(
+        vmin + 0.1 * (vmax - vmin), vmax - 0.1 * (vmax - vmin)));
+    c.isoKind = none ? "above every voxel" : "within the blobs' range";
+  } else if (pick < 0.4) {
     c.iso = float(rng.uniform(vmin, vmax));
     c.isoKind = "uniform";
   } else if (pick < 0.7) {
@@ -389,6 +403,44 @@ TEST(MinmaxVsBrute, RandomVolumesIdentical) {
               cases, t.renders, (unsigned long long)t.hits, (unsigned long long)t.pixels,
               t.badRenders);
   EXPECT_GT(t.hits, t.pixels / 10) << "too few hits: the comparison would be vacuous";
+  EXPECT_EQ(t.badRenders, 0);
+}
+
+// Surfaces in a small part of the volume: the active box (activeBounds)
+// cuts most searches and drops whole rays, and still no pixel may differ.
+// Minmax must cast fewer rays than brute force, or the cut was not tried.
+TEST(MinmaxVsBrute, ActiveBoxCutsAreInvisible) {
+  Rng rng(0xAC71BE0Full);
+  Tally t;
+  uint64_t bruteRays = 0, minmaxRays = 0;
+  const int cases = 60;
+  for (int i = 0; i < cases; ++i) {
+    RandomCase c = makeCase(rng, i, true);
+    VolumePtr vol = createVolume(c);
+    ASSERT_TRUE(vol) << c.describe() << ": " << isc_last_error_message();
+    RendererPtr r(isc_renderer_create(c.w, c.h));
+    ASSERT_TRUE(r) << isc_last_error_message();
+    ASSERT_EQ(isc_renderer_set_camera(r.get(), &c.cam), ISC_OK) << c.describe();
+    ASSERT_EQ(setSurface(r.get(), c.iso), ISC_OK) << c.describe();
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, c.step), ISC_OK) << c.describe();
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_MINMAX_NODE, c.node), ISC_OK) << c.describe();
+    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_MINMAX_BETA, c.beta), ISC_OK) << c.describe();
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_SECANT_STEPS, c.secant), ISC_OK) << c.describe();
+    ASSERT_NO_FATAL_FAILURE(compareMethods(r.get(), vol.get(), c.w, c.h, c.describe(), &t));
+    for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX}) {
+      ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+      Frame f = renderFrame(r.get(), vol.get(), c.w, c.h);
+      ASSERT_EQ(f.status, ISC_OK) << c.describe() << ": " << f.message;
+      (method == ISC_METHOD_BRUTE ? bruteRays : minmaxRays) += f.stats.rays_cast;
+    }
+  }
+  std::printf("[minmax vs brute, sparse] %d cases, %d renders compared, %llu of %llu pixels "
+              "hit, %d renders differ; rays cast: brute %llu, minmax %llu\n",
+              cases, t.renders, (unsigned long long)t.hits, (unsigned long long)t.pixels,
+              t.badRenders, (unsigned long long)bruteRays, (unsigned long long)minmaxRays);
+  EXPECT_GT(t.hits, t.pixels / 50) << "too few hits: the comparison would be vacuous";
+  EXPECT_LT(minmaxRays, bruteRays * 3 / 4) << "the active box cut too few rays to be tested";
   EXPECT_EQ(t.badRenders, 0);
 }
 
