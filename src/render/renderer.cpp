@@ -472,7 +472,8 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
     chooseTopLevel(f.levels, f.params);
     f.levelsOrNull = &f.levels;
     if (mActive.map != map || mActive.volume != vol.id() || mActive.state != mStateVersion) {
-      mActive.any = activeBounds(f.levels, f.params, mActive.lo, mActive.hi);
+      mActive.any = activeBounds(f.levels, f.params, mActive.lo, mActive.hi,
+                                 [&](int n, auto&& body) { mPool.runSplit(n, body); });
       mActive.map = map;
       mActive.volume = vol.id();
       mActive.state = mStateVersion;

@@ -460,13 +460,17 @@ void chooseTopLevel(LevelStack<T>& L, const TraceParams& p) noexcept {
 /// box never reaches an isovalue: its lattice samples there are all on one
 /// side, and a search may start at the box's entry and stop at its exit
 /// with the same crossings (docs/minmax.md). The level scanned is the
-/// finest with at most kActiveScanNodes nodes. False if no node holds an
+/// finest with at most kActiveScanNodes nodes (a coarser one cuts too
+/// little: at 4096 nodes, 32^3 cells on the hip CT, skin gained nothing),
+/// in kActiveChunks slabs of z that split(n, f) hands out as f(begin, end)
+/// (ThreadPool::runSplit, or serially). False if no node holds an
 /// isovalue (no crossing anywhere).
 constexpr int64_t kActiveScanNodes = int64_t(1) << 15;
+constexpr int kActiveChunks = 16;
 
-template <class T>
-bool activeBounds(const LevelStack<T>& L, const TraceParams& p, double lo[3],
-                  double hi[3]) noexcept {
+template <class T, class Split>
+bool activeBounds(const LevelStack<T>& L, const TraceParams& p, double lo[3], double hi[3],
+                  Split&& split) noexcept {
   if (L.count == 0) {  // no map: nothing to bound
     for (int a = 0; a < 3; ++a) {
       lo[a] = -HUGE_VAL;
@@ -474,29 +478,43 @@ bool activeBounds(const LevelStack<T>& L, const TraceParams& p, double lo[3],
     }
     return true;
   }
-  int l = 0;
   auto nodes = [&](int i) {
     const LevelView<T>& lv = L.level[i];
     return (int64_t(lv.lastF[0]) + 1) * (int64_t(lv.lastF[1]) + 1) * (int64_t(lv.lastF[2]) + 1);
   };
+  int l = 0;
   while (l + 1 < L.count && nodes(l) > kActiveScanNodes) ++l;
   const LevelView<T>& lv = L.level[l];
   const int nx = int(lv.lastF[0]) + 1, ny = int(lv.lastF[1]) + 1, nz = int(lv.lastF[2]) + 1;
-  int n0[3] = {nx, ny, nz}, n1[3] = {-1, -1, -1};
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y)
-      for (int x = 0; x < nx; ++x) {
-        if (excludes<T>(nodeRange(lv, nodeIndex(lv, v4i{x, y, z, 0})), p)) continue;
-        const int c[3] = {x, y, z};
-        for (int a = 0; a < 3; ++a) {
-          n0[a] = std::min(n0[a], c[a]);
-          n1[a] = std::max(n1[a], c[a]);
-        }
-      }
-  if (n1[0] < 0) return false;
+  int n0[kActiveChunks][3], n1[kActiveChunks][3];  // node bounds per chunk
+  split(kActiveChunks, [&](int c0, int c1) {
+    for (int c = c0; c < c1; ++c) {
+      int* b0 = n0[c];
+      int* b1 = n1[c];
+      b0[0] = nx, b0[1] = ny, b0[2] = nz;
+      b1[0] = b1[1] = b1[2] = -1;
+      for (int z = int(int64_t(nz) * c / kActiveChunks);
+           z < int(int64_t(nz) * (c + 1) / kActiveChunks); ++z)
+        for (int y = 0; y < ny; ++y)
+          for (int x = 0; x < nx; ++x) {
+            if (excludes<T>(nodeRange(lv, nodeIndex(lv, v4i{x, y, z, 0})), p)) continue;
+            const int n[3] = {x, y, z};
+            for (int a = 0; a < 3; ++a) {
+              b0[a] = std::min(b0[a], n[a]);
+              b1[a] = std::max(b1[a], n[a]);
+            }
+          }
+    }
+  });
+  for (int c = 1; c < kActiveChunks; ++c)
+    for (int a = 0; a < 3; ++a) {
+      n0[0][a] = std::min(n0[0][a], n0[c][a]);
+      n1[0][a] = std::max(n1[0][a], n1[c][a]);
+    }
+  if (n1[0][0] < 0) return false;
   for (int a = 0; a < 3; ++a) {
-    lo[a] = double(n0[a]) * lv.size - 1.0;
-    hi[a] = double(n1[a] + 1) * lv.size + 1.0;
+    lo[a] = double(n0[0][a]) * lv.size - 1.0;
+    hi[a] = double(n1[0][a] + 1) * lv.size + 1.0;
   }
   return true;
 }

@@ -112,6 +112,79 @@ TEST(MinMaxMap, SegmentsStayInsideTheWidenedBox) {
     }
 }
 
+// activeBounds: every cell whose corners lie on both sides of the isovalue
+// lies inside the box (so nothing outside it can be crossed), the box cuts
+// these sparse volumes, the chunks may be handed out in any order, and an
+// isovalue no voxel reaches has no box at all.
+TEST(MinMaxMap, ActiveBoundsHoldEveryStraddlingCell) {
+  std::mt19937 rng(11);
+  int cut = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n[3] = {20 + int(rng() % 50), 20 + int(rng() % 50), 20 + int(rng() % 50)};
+    int b0[3], b1[3];  // a random box of noise in a zero background
+    for (int a = 0; a < 3; ++a) {
+      b0[a] = int(rng() % uint32_t(n[a] - 4));
+      b1[a] = b0[a] + 1 + int(rng() % uint32_t(std::min(12, n[a] - b0[a] - 1)));
+    }
+    std::vector<uint8_t> vox(size_t(n[0]) * n[1] * n[2], 0);
+    auto at = [&](int i, int j, int k) -> uint8_t& {
+      return vox[(size_t(k) * n[1] + j) * n[0] + i];
+    };
+    for (int k = b0[2]; k <= b1[2]; ++k)
+      for (int j = b0[1]; j <= b1[1]; ++j)
+        for (int i = b0[0]; i <= b1[0]; ++i) at(i, j, k) = uint8_t(rng() % 256);
+    const auto vol = test::makeVolume(vox.data(), ISC_VOXEL_UINT8, n[0], n[1], n[2]);
+    const int node = 2 + int(rng() % 7);
+    const MinMaxMap& map =
+        vol->minMaxMap(MinMaxKey::forTraversal(node, 0.0f, 1.0f, vol->dims()));
+    const LevelStack<uint8_t> levels = makeLevelStack<uint8_t>(map, 1.0f);
+    TraceParams p;
+    const float iso = float(20 + rng() % 200);
+    p.setIsovalues(&iso, 1, 0.0f);
+    double lo[3], hi[3], lo2[3], hi2[3];
+    const bool any = activeBounds(levels, p, lo, hi, [](int c, auto&& f) { f(0, c); });
+    const bool any2 = activeBounds(levels, p, lo2, hi2, [](int c, auto&& f) {
+      for (int i = c - 1; i >= 0; --i) f(i, i + 1);
+    });
+    ASSERT_EQ(any, any2);
+    int straddling = 0;
+    for (int k = 0; k + 1 < n[2]; ++k)
+      for (int j = 0; j + 1 < n[1]; ++j)
+        for (int i = 0; i + 1 < n[0]; ++i) {
+          int above = 0;
+          for (int q = 0; q < 8; ++q)
+            above += at(i + (q & 1), j + (q >> 1 & 1), k + (q >> 2)) >= iso;
+          if (above == 0 || above == 8) continue;
+          ++straddling;
+          ASSERT_TRUE(any) << "trial " << trial;
+          const int c[3] = {i, j, k};
+          for (int a = 0; a < 3; ++a) {
+            ASSERT_LE(lo[a], c[a] - 1.0) << "trial " << trial << " axis " << a;
+            ASSERT_GE(hi[a], c[a] + 2.0) << "trial " << trial << " axis " << a;
+          }
+        }
+    if (!any) continue;
+    bool cuts = false;
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(lo[a], lo2[a]);
+      EXPECT_EQ(hi[a], hi2[a]);
+      cuts |= lo[a] > 0.0 || hi[a] < n[a] - 1.0;
+    }
+    cut += cuts && straddling > 0;
+  }
+  EXPECT_GE(cut, 15) << "the box should cut most of these volumes";
+  // No voxel reaches 255.5: no node holds it, so no box.
+  const std::vector<uint8_t> flat(16 * 16 * 16, 200);
+  const auto vol = test::makeVolume(flat.data(), ISC_VOXEL_UINT8, 16, 16, 16);
+  const MinMaxMap& map = vol->minMaxMap(MinMaxKey::forTraversal(4, 0.0f, 1.0f, vol->dims()));
+  const LevelStack<uint8_t> levels = makeLevelStack<uint8_t>(map, 1.0f);
+  TraceParams p;
+  const float iso = 255.5f;
+  p.setIsovalues(&iso, 1, 0.0f);
+  double lo[3], hi[3];
+  EXPECT_FALSE(activeBounds(levels, p, lo, hi, [](int c, auto&& f) { f(0, c); }));
+}
+
 TEST(MinMaxMap, MemoryIsCountedByTheVolume) {
   std::mt19937 rng(3);
   const std::vector<uint8_t> vox = test::randomVoxels(rng, 64, 64, 64);
