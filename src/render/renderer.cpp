@@ -46,17 +46,17 @@ glm::dmat4 toMat(const double* m) {
 
 namespace {
 
-/// Per window row, the pixels whose rays may meet the box [0, n-1]^3: the
-/// box projects to the convex hull of its 8 projected corners, so a row's
-/// pixels are those whose centres, widened by 1.5 pixels against rounding,
-/// meet that hull. Every pixel when a corner lies at or behind the eye.
-void screenSpans(const glm::dmat4& indexToClip, const int dims[3], int w,
-                 int h, int* spans) {
+/// Per window row, the pixels whose rays may meet the index-space box
+/// [lo, hi]: the box projects to the convex hull of its 8 projected
+/// corners, so a row's pixels are those whose centres, widened by 1.5
+/// pixels against rounding, meet that hull. Every pixel when a corner lies
+/// at or behind the eye.
+void screenSpans(const glm::dmat4& indexToClip, const glm::dvec3& lo, const glm::dvec3& hi,
+                 int w, int h, int* spans) {
   glm::dvec2 pts[8];
   for (int c = 0; c < 8; ++c) {
-    const glm::dvec4 p = indexToClip * glm::dvec4((c & 1) ? dims[0] - 1 : 0,
-                                                  (c & 2) ? dims[1] - 1 : 0,
-                                                  (c & 4) ? dims[2] - 1 : 0, 1.0);
+    const glm::dvec4 p = indexToClip * glm::dvec4((c & 1) ? hi.x : lo.x, (c & 2) ? hi.y : lo.y,
+                                                  (c & 4) ? hi.z : lo.z, 1.0);
     if (!(p.w > 1e-12 * (std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z))) ||
         !std::isfinite(p.x / p.w) || !std::isfinite(p.y / p.w)) {
       for (int y = 0; y < h; ++y) {
@@ -540,7 +540,21 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.hostEye = fb.host_depth_mode == ISC_DEPTH_EYE;
   f.stats = mThreadStats.data();
   f.poly = &poly;
-  screenSpans(f.indexToClip, f.dims, f.width, f.height, mSpans.data());
+  // The box's pixels; a min-max frame that saves nothing for the next and
+  // draws no caps (a cap may lie outside the active box) needs only the
+  // active box's: the rays of the others cross nothing.
+  glm::dvec3 spanLo(0.0), spanHi(f.dims[0] - 1, f.dims[1] - 1, f.dims[2] - 1);
+  const bool activeSpans = f.activeClip && !poly.saveZ && !(f.clipping && f.cap);
+  if (activeSpans)
+    for (int a = 0; a < 3; ++a) {
+      spanLo[a] = std::max(spanLo[a], f.activeLo[a]);
+      spanHi[a] = std::min(spanHi[a], f.activeHi[a]);
+    }
+  if (activeSpans && (f.activeNone || !(spanLo.x <= spanHi.x && spanLo.y <= spanHi.y &&
+                                        spanLo.z <= spanHi.z)))
+    std::fill(mSpans.begin(), mSpans.end(), 0);
+  else
+    screenSpans(f.indexToClip, spanLo, spanHi, f.width, f.height, mSpans.data());
   if (pick) {
     // A pixel the frame culls as missing the box shows nothing, so the pick
     // misses too (they differ only where rounding decides, e.g. a volume
