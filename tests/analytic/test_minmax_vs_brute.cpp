@@ -379,6 +379,21 @@ void compareMethods(isc_renderer *r, const isc_volume *vol, uint32_t w, uint32_t
   }
 }
 
+// A one-thread renderer with the case's camera, surface, step, node size,
+// beta and secant steps.
+void caseRenderer(const RandomCase &c, RendererPtr *out) {
+  RendererPtr r(isc_renderer_create(c.w, c.h));
+  ASSERT_TRUE(r) << isc_last_error_message();
+  ASSERT_EQ(isc_renderer_set_camera(r.get(), &c.cam), ISC_OK) << c.describe();
+  ASSERT_EQ(setSurface(r.get(), c.iso), ISC_OK) << c.describe();
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, c.step), ISC_OK) << c.describe();
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_MINMAX_NODE, c.node), ISC_OK) << c.describe();
+  ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_MINMAX_BETA, c.beta), ISC_OK) << c.describe();
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_SECANT_STEPS, c.secant), ISC_OK) << c.describe();
+  *out = std::move(r);
+}
+
 TEST(MinmaxVsBrute, RandomVolumesIdentical) {
   Rng rng(0x15C0CA57ull);
   Tally t;
@@ -387,15 +402,8 @@ TEST(MinmaxVsBrute, RandomVolumesIdentical) {
     RandomCase c = makeCase(rng, i);
     VolumePtr vol = createVolume(c);
     ASSERT_TRUE(vol) << c.describe() << ": " << isc_last_error_message();
-    RendererPtr r(isc_renderer_create(c.w, c.h));
-    ASSERT_TRUE(r) << isc_last_error_message();
-    ASSERT_EQ(isc_renderer_set_camera(r.get(), &c.cam), ISC_OK) << c.describe();
-    ASSERT_EQ(setSurface(r.get(), c.iso), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1), ISC_OK);
-    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, c.step), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_MINMAX_NODE, c.node), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_MINMAX_BETA, c.beta), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_SECANT_STEPS, c.secant), ISC_OK) << c.describe();
+    RendererPtr r;
+    ASSERT_NO_FATAL_FAILURE(caseRenderer(c, &r));
     ASSERT_NO_FATAL_FAILURE(compareMethods(r.get(), vol.get(), c.w, c.h, c.describe(), &t));
   }
   std::printf("[minmax vs brute] %d cases, %d renders compared, %llu of %llu pixels hit, %d "
@@ -418,15 +426,8 @@ TEST(MinmaxVsBrute, ActiveBoxCutsAreInvisible) {
     RandomCase c = makeCase(rng, i, true);
     VolumePtr vol = createVolume(c);
     ASSERT_TRUE(vol) << c.describe() << ": " << isc_last_error_message();
-    RendererPtr r(isc_renderer_create(c.w, c.h));
-    ASSERT_TRUE(r) << isc_last_error_message();
-    ASSERT_EQ(isc_renderer_set_camera(r.get(), &c.cam), ISC_OK) << c.describe();
-    ASSERT_EQ(setSurface(r.get(), c.iso), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 1), ISC_OK);
-    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, c.step), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_MINMAX_NODE, c.node), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_MINMAX_BETA, c.beta), ISC_OK) << c.describe();
-    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_SECANT_STEPS, c.secant), ISC_OK) << c.describe();
+    RendererPtr r;
+    ASSERT_NO_FATAL_FAILURE(caseRenderer(c, &r));
     ASSERT_NO_FATAL_FAILURE(compareMethods(r.get(), vol.get(), c.w, c.h, c.describe(), &t));
     for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX}) {
       ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, method), ISC_OK);
