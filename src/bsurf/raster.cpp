@@ -69,6 +69,8 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
 
 /// Polygons whose box is narrower than this (pixels) scan it whole.
 constexpr int kSpanMinWidth = 4;
+/// How far (pixels) a row's span reaches past its edges' bounds.
+constexpr double kSpanPad = 0.25;
 
 int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
                         int n) noexcept {
@@ -128,9 +130,12 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
   // wall seen at an angle is a long sliver across it): edge i bounds px
   // from below (ex > 0) or above (ex < 0) at -(ey py + ec) / ex. The
   // per-pixel test below still decides coverage, so the span only has to
-  // contain every pixel it accepts: it is widened by a pixel, and an edge
-  // whose bound the rounding could move by a quarter pixel (nearly
-  // horizontal, or huge coordinates) does not narrow it.
+  // contain every pixel it accepts. An edge narrows it only where
+  // 32 eps mag < |ex| / 4 (not nearly horizontal, no huge coordinates):
+  // then the bound and the test's own sum each round by less than 3 eps
+  // mag / |ex| < 0.024 pixel, and widening the span by kSpanPad = 0.25
+  // pixel keeps every pixel the test accepts. (A whole pixel of widening
+  // tested three pixels a row for the one or two most slivers cover.)
   double invEx[8];
   bool bounds[8];
   const bool narrow = x1 - x0 < kSpanMinWidth;  // not worth narrowing
@@ -153,8 +158,8 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
     for (int i = 0; i < n; ++i) {
       if (!bounds[i]) continue;
       const double at = -(ey[i] * py + ec[i]) * invEx[i] - 0.5;
-      if (ex[i] > 0.0) lo = std::max(lo, at - 1.0);
-      else hi = std::min(hi, at + 1.0);
+      if (ex[i] > 0.0) lo = std::max(lo, at - kSpanPad);
+      else hi = std::min(hi, at + kSpanPad);
     }
     if (!(lo <= hi)) continue;
     // lo, hi in [x0, x1], so non-negative: truncation is floor.

@@ -114,6 +114,10 @@ struct FrameT {
   int tilesX, tileCount;
   const int* spans;  // per window row y: pixels [spans[2y], spans[2y+1]) may
                      // see the box (screenSpans)
+  const int* activeSpans;  // the same for the active box, within spans; the
+                           // rays of the pixels between cross nothing
+  const int* innerSpans;   // null, or per row the pixels whose rays surely
+                           // meet the box
   std::atomic<int> nextTile{0};
   ThreadStats* stats;
   const Renderer::PolyFrame* poly;
@@ -762,6 +766,9 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
   const bool batched = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT &&
                        !f.clipping && !f.host;
   const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
+  const int ax0 = f.activeSpans[2 * y], ax1 = f.activeSpans[2 * y + 1];
+  const int ix0 = f.innerSpans ? f.innerSpans[2 * y] : 0;
+  const int ix1 = f.innerSpans ? f.innerSpans[2 * y + 1] : 0;
   Ray batch[kBatch];
   int batchX[kBatch];
   Composite acc[kBatch];
@@ -810,6 +817,18 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       PixelOut px;
       px.hostNdcZ = hostNdcZ(f, x, y);
       writePixel(f, rgba, depth, x, y, px, Composite(), st);
+      continue;
+    }
+    if (x < ax0 || x >= ax1) {  // crosses nothing: only its kind to save
+      const int xEnd = x < ax0 ? std::min(x1, ax0) : x1;
+      if (x >= ix0 && x < ix1) {  // surely meets the box: a miss, no ray needed
+        const int xb = std::min(xEnd, ix1);
+        writeEmptyRun(f, rgba, depth, x, xb, y, kMiss);
+        x = xb - 1;
+        continue;
+      }
+      Ray r;
+      writeEmpty(f, rgba, depth, x, y, setupRay(f, x, y, r) ? kMiss : kNoBox);
       continue;
     }
     if (!batched) {

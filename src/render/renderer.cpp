@@ -51,9 +51,16 @@ namespace {
 /// corners, so a row's pixels are those whose centres, widened by 1.5
 /// pixels against rounding, meet that hull. Every pixel when a corner lies
 /// at or behind the eye.
+///
+/// inner (optional): per row, pixels whose rays surely meet the box, those
+/// whose centres lie 1.5 pixels inside the hull; none unless the whole box
+/// lies between the near and far planes (else a ray may meet it only
+/// beyond them, where its ray is not set up).
 void screenSpans(const glm::dmat4& indexToClip, const glm::dvec3& lo, const glm::dvec3& hi,
-                 int w, int h, int* spans) {
+                 int w, int h, int* spans, int* inner = nullptr) {
   glm::dvec2 pts[8];
+  bool inDepth = true;
+  if (inner) std::fill(inner, inner + 2 * size_t(h), 0);
   for (int c = 0; c < 8; ++c) {
     const glm::dvec4 p = indexToClip * glm::dvec4((c & 1) ? hi.x : lo.x, (c & 2) ? hi.y : lo.y,
                                                   (c & 4) ? hi.z : lo.z, 1.0);
@@ -65,6 +72,7 @@ void screenSpans(const glm::dmat4& indexToClip, const glm::dvec3& lo, const glm:
       }
       return;
     }
+    inDepth &= std::fabs(p.z) <= p.w;
     pts[c] = glm::dvec2((p.x / p.w + 1.0) * 0.5 * w, (p.y / p.w + 1.0) * 0.5 * h);
   }
   // Convex hull (monotone chain), counter-clockwise.
@@ -111,6 +119,32 @@ void screenSpans(const glm::dmat4& indexToClip, const glm::dvec3& lo, const glm:
     spans[2 * y + 1] =
         int(std::max(0.0, std::min(double(w), std::ceil(x1 - 0.5) + 2.0)));
   }
+  if (!inner || !inDepth || n < 3) return;
+  // Inside means 1.5 pixels to the left of every counter-clockwise edge;
+  // on the centre line of row y each edge bounds x from one side.
+  for (int y = 0; y < h; ++y) {
+    const double yc = y + 0.5;
+    double x0 = 0.0, x1 = w;
+    for (int i = 0; i < n && x0 < x1; ++i) {
+      const glm::dvec2 a = hull[i], e = hull[(i + 1) % n] - a;
+      const double len = std::sqrt(e.x * e.x + e.y * e.y);
+      // left of the edge by 1.5: e.x (yc - a.y) - e.y (x - a.x) >= 1.5 len
+      const double c = e.x * (yc - a.y) - 1.5 * len;
+      if (e.y == 0.0) {
+        if (!(c >= 0.0)) x1 = x0;
+      } else if (e.y > 0.0) {
+        x1 = std::min(x1, a.x + c / e.y);
+      } else {
+        x0 = std::max(x0, a.x + c / e.y);
+      }
+    }
+    if (!(x0 < x1)) continue;
+    // Pixels whose centres x + 0.5 lie in [x0, x1].
+    const int ix0 = int(std::ceil(x0 - 0.5)), ix1 = int(std::floor(x1 - 0.5)) + 1;
+    if (ix0 >= ix1) continue;
+    inner[2 * y] = std::max(ix0, 0);
+    inner[2 * y + 1] = std::min(ix1, w);
+  }
 }
 
 }  // namespace
@@ -148,8 +182,11 @@ void Renderer::setViewport(uint32_t width, uint32_t height) {
       height > ISC_MAX_VIEWPORT)
     fail(ISC_ERROR_INVALID_ARGUMENT, "viewport %ux%u is outside [1, %u]",
          width, height, ISC_MAX_VIEWPORT);
-  std::vector<int> spans(size_t(height) * 2);  // may throw: nothing changed
+  // May throw: nothing changed.
+  std::vector<int> spans(size_t(height) * 2), activeSpans(spans.size()), inner(spans.size());
   mSpans.swap(spans);
+  mActiveSpans.swap(activeSpans);
+  mInnerSpans.swap(inner);
   mWidth = width;
   mHeight = height;
 }
@@ -160,7 +197,8 @@ uint64_t Renderer::memoryBytes() const noexcept {
   };
   uint64_t n = sizeof(Renderer);
   n += bytes(mSurfaces) + bytes(mLevels) + bytes(mClipPlanes);
-  n += mPool.memoryBytes() + bytes(mThreadStats) + bytes(mSpans);
+  n += mPool.memoryBytes() + bytes(mThreadStats) + bytes(mSpans) +
+       bytes(mActiveSpans) + bytes(mInnerSpans);
   n += mSaved[0].memoryBytes() + mSaved[1].memoryBytes() + mGrid.memoryBytes();
   n += mPoly.memoryBytes() + bytes(mEntryCover);
   n += mParc.memoryBytes() + bytes(mParcQuads) + mContour.memoryBytes();
@@ -540,21 +578,50 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.hostEye = fb.host_depth_mode == ISC_DEPTH_EYE;
   f.stats = mThreadStats.data();
   f.poly = &poly;
-  // The box's pixels; a min-max frame that saves nothing for the next and
-  // draws no caps (a cap may lie outside the active box) needs only the
-  // active box's: the rays of the others cross nothing.
-  glm::dvec3 spanLo(0.0), spanHi(f.dims[0] - 1, f.dims[1] - 1, f.dims[2] - 1);
-  const bool activeSpans = f.activeClip && !poly.saveZ && !(f.clipping && f.cap);
-  if (activeSpans)
+  // Per row, the pixels whose rays may meet the box (spans) and the active
+  // box (activeSpans); the rays of the others cross nothing. A cap may lie
+  // outside the active box, so frames that draw caps have no active spans.
+  // A frame that saves nothing for the next needs only the active box's
+  // pixels. One that saves its depth (isbs, isbs-full) needs the box's too:
+  // a pixel outside the active box still saves its kind (miss or no box),
+  // and, with clip planes or host depth, its entry level or host geometry,
+  // which only its own trace finds.
+  const glm::dvec3 boxLo(0.0), boxHi(f.dims[0] - 1, f.dims[1] - 1, f.dims[2] - 1);
+  const bool active = f.activeClip && !(f.clipping && f.cap) &&
+                      !(poly.saveZ && (f.clipping || f.host));
+  glm::dvec3 activeLo = boxLo, activeHi = boxHi;
+  bool activeEmpty = false;
+  if (active) {
     for (int a = 0; a < 3; ++a) {
-      spanLo[a] = std::max(spanLo[a], f.activeLo[a]);
-      spanHi[a] = std::min(spanHi[a], f.activeHi[a]);
+      activeLo[a] = std::max(activeLo[a], f.activeLo[a]);
+      activeHi[a] = std::min(activeHi[a], f.activeHi[a]);
     }
-  if (activeSpans && (f.activeNone || !(spanLo.x <= spanHi.x && spanLo.y <= spanHi.y &&
-                                        spanLo.z <= spanHi.z)))
-    std::fill(mSpans.begin(), mSpans.end(), 0);
-  else
-    screenSpans(f.indexToClip, spanLo, spanHi, f.width, f.height, mSpans.data());
+    activeEmpty = f.activeNone || !(activeLo.x <= activeHi.x && activeLo.y <= activeHi.y &&
+                                    activeLo.z <= activeHi.z);
+  }
+  auto spansOf = [&](const glm::dvec3& lo, const glm::dvec3& hi, bool empty, int* out,
+                     int* inner) {
+    if (empty)
+      std::fill(out, out + 2 * size_t(f.height), 0);
+    else
+      screenSpans(f.indexToClip, lo, hi, f.width, f.height, out, inner);
+  };
+  if (active && !poly.saveZ) {
+    spansOf(activeLo, activeHi, activeEmpty, mSpans.data(), nullptr);
+    f.activeSpans = mSpans.data();
+    f.innerSpans = nullptr;
+  } else if (!active) {
+    spansOf(boxLo, boxHi, false, mSpans.data(), nullptr);
+    f.activeSpans = mSpans.data();
+    f.innerSpans = nullptr;
+  } else {
+    // The pixels between the two spans save a miss without a ray where
+    // their rays surely meet the box (innerSpans).
+    spansOf(boxLo, boxHi, false, mSpans.data(), mInnerSpans.data());
+    spansOf(activeLo, activeHi, activeEmpty, mActiveSpans.data(), nullptr);
+    f.activeSpans = mActiveSpans.data();
+    f.innerSpans = mInnerSpans.data();
+  }
   if (pick) {
     // A pixel the frame culls as missing the box shows nothing, so the pick
     // misses too (they differ only where rounding decides, e.g. a volume

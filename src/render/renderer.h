@@ -140,7 +140,9 @@ class Renderer {
   int mParcCell = 4;
   ThreadPool mPool;
   std::vector<ThreadStats> mThreadStats;
-  std::vector<int> mSpans;  // per row, the pixel span the box may cover
+  std::vector<int> mSpans;        // per row, the pixel span the box may cover
+  std::vector<int> mActiveSpans;  // the same for the active box (saving frames)
+  std::vector<int> mInnerSpans;   // and the pixels surely on the box
 
   // Image-space bounding surface: the frame saved for the next one (two,
   // so that a frame reads one while writing the other).
