@@ -11,16 +11,12 @@
 #include "render/camera.h"
 #include "render/params.h"
 #include "render/renderer.h"
+#include "unit_util.h"
 
 namespace isc {
 namespace {
 
-glm::dmat4 mat(const double* m) {
-  glm::dmat4 r;
-  for (int c = 0; c < 4; ++c)
-    for (int row = 0; row < 4; ++row) r[c][row] = m[c * 4 + row];
-  return r;
-}
+using test::mat;
 
 TEST(Camera, LookAtPutsTheCenterOnTheAxisAtTheRightDepth) {
   isc_camera cam;

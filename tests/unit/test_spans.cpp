@@ -11,16 +11,12 @@
 #include "render/camera.h"
 #include "render/spans.h"
 #include "trace/ray.h"
+#include "unit_util.h"
 
 namespace isc {
 namespace {
 
-glm::dmat4 mat(const double* m) {
-  glm::dmat4 r;
-  for (int c = 0; c < 4; ++c)
-    for (int row = 0; row < 4; ++row) r[c][row] = m[c * 4 + row];
-  return r;
-}
+using test::mat;
 
 // The ray of pixel (x, y) from the near to the far plane, as a frame sets
 // it up (setupRay), clipped to the box [0, dims - 1].

@@ -1,5 +1,6 @@
 /// \file unit_util.h
-/// \brief Small helpers for the unit tests: random volumes as isc::Volume.
+/// \brief Small helpers for the unit tests: random volumes as isc::Volume,
+/// the API's column-major matrices as GLM ones.
 #pragma once
 
 #include <cstdint>
@@ -7,10 +8,20 @@
 #include <random>
 #include <vector>
 
+#include <glm/glm.hpp>
+
 #include "isocast.h"
 #include "volume/volume.h"
 
 namespace isc::test {
+
+/// A column-major 4x4 (isc_camera's view and projection) as a GLM matrix.
+inline glm::dmat4 mat(const double* m) {
+  glm::dmat4 r;
+  for (int c = 0; c < 4; ++c)
+    for (int row = 0; row < 4; ++row) r[c][row] = m[c * 4 + row];
+  return r;
+}
 
 /// A smooth random field plus noise, as uint8 voxels.
 inline std::vector<uint8_t> randomVoxels(std::mt19937& rng, int nx, int ny,
