@@ -59,8 +59,14 @@ struct Segments {
   bool live[2] = {true, true};  // false: narrowed to nothing
 };
 
-/// Pixels per side of the tiles threads take in turn.
-constexpr int kFrameTile = 16;
+/// The tiles threads take in turn: 64 x 4 pixels, not 16 x 16. A tile row
+/// then covers whole cache lines of the one-byte kinds a saving frame
+/// writes (16 pixels shared each line with three tiles of the same band,
+/// which the other thread was often writing), and a row's runs of empty
+/// pixels are longer. Frame by frame (tests/bench/ab_frames.py, 2 threads):
+/// isbs-full bone 0.955 at 512^2 and 0.975 at 256^2, skin 0.984; min-max
+/// skin 0.983 to 0.987, bone 0.979. 32 x 8 gained nothing (0.99 to 1.01).
+constexpr int kFrameTileX = 64, kFrameTileY = 4;
 
 /// Everything a tile task needs, for voxel type T read through Smp
 /// (Sampler<T>, or a bricked sampler from trace/bricked_sampler.h).
@@ -877,9 +883,9 @@ void tileTask(void* context, int thread) {
   for (;;) {
     const int tile = f.nextTile.fetch_add(1, std::memory_order_relaxed);
     if (tile >= f.tileCount) return;
-    const int x0 = (tile % f.tilesX) * kFrameTile, y0 = (tile / f.tilesX) * kFrameTile;
-    const int x1 = std::min(x0 + kFrameTile, f.width);
-    const int y1 = std::min(y0 + kFrameTile, f.height);
+    const int x0 = (tile % f.tilesX) * kFrameTileX, y0 = (tile / f.tilesX) * kFrameTileY;
+    const int x1 = std::min(x0 + kFrameTileX, f.width);
+    const int y1 = std::min(y0 + kFrameTileY, f.height);
     for (int y = y0; y < y1; ++y) traceRow(f, y, x0, x1, st);
   }
 }

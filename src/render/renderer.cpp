@@ -523,8 +523,8 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
     return;
   }
   f.spans = mSpans.data();
-  f.tilesX = (f.width + kFrameTile - 1) / kFrameTile;
-  f.tileCount = f.tilesX * ((f.height + kFrameTile - 1) / kFrameTile);
+  f.tilesX = (f.width + kFrameTileX - 1) / kFrameTileX;
+  f.tileCount = f.tilesX * ((f.height + kFrameTileY - 1) / kFrameTileY);
   mPool.run(&tileTask<T, Smp>, &f);
 }
 

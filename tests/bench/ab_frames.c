@@ -16,6 +16,7 @@
  * public C API. */
 #include <isocast.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   if (argc < 13)
     return fail("usage: IN_FD OUT_FD VOLUME X Y Z TYPE ISO METHOD THREADS FRAMES SIZE [i:P=V|f:P=V ...]");
   const int in = atoi(argv[1]), out = atoi(argv[2]);
+  signal(SIGPIPE, SIG_IGN);
   const uint64_t dims[3] = {strtoull(argv[4], 0, 10), strtoull(argv[5], 0, 10), strtoull(argv[6], 0, 10)};
   const char* type = argv[7];
   /* ISO: one value, or several joined by '+' (all but the last at 30%
@@ -129,7 +131,9 @@ int main(int argc, char** argv) {
     const double t0 = now_ms();
     if (isc_renderer_render(r, v, &fb, NULL) != ISC_OK) return fail(isc_renderer_error_message(r));
     if (i > 0) ms[i - 1] = now_ms() - t0;
-    if (write(out, &token, 1) != 1) return fail("lost the other side");
+    /* After the second side's last frame nobody waits: the first may be
+       gone, so that write may fail (SIGPIPE is ignored below). */
+    if (write(out, &token, 1) != 1 && i < frames) return fail("lost the other side");
   }
   for (int i = 0; i < frames; ++i) printf("%.4f\n", ms[i]);
   isc_renderer_destroy(r);
