@@ -498,22 +498,16 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
     else
       screenSpans(f.indexToClip, lo, hi, f.width, f.height, out, inner);
   };
-  if (active && !poly.saveZ) {
+  // Both kinds of span: the pixels between them save a miss without a ray
+  // where their rays surely meet the box (innerSpans).
+  const bool both = active && poly.saveZ;
+  if (active && !poly.saveZ)
     spansOf(activeLo, activeHi, activeEmpty, mSpans.data(), nullptr);
-    f.activeSpans = mSpans.data();
-    f.innerSpans = nullptr;
-  } else if (!active) {
-    spansOf(boxLo, boxHi, false, mSpans.data(), nullptr);
-    f.activeSpans = mSpans.data();
-    f.innerSpans = nullptr;
-  } else {
-    // The pixels between the two spans save a miss without a ray where
-    // their rays surely meet the box (innerSpans).
-    spansOf(boxLo, boxHi, false, mSpans.data(), mInnerSpans.data());
-    spansOf(activeLo, activeHi, activeEmpty, mActiveSpans.data(), nullptr);
-    f.activeSpans = mActiveSpans.data();
-    f.innerSpans = mInnerSpans.data();
-  }
+  else
+    spansOf(boxLo, boxHi, false, mSpans.data(), both ? mInnerSpans.data() : nullptr);
+  if (both) spansOf(activeLo, activeHi, activeEmpty, mActiveSpans.data(), nullptr);
+  f.activeSpans = both ? mActiveSpans.data() : mSpans.data();
+  f.innerSpans = both ? mInnerSpans.data() : nullptr;
   if (pick) {
     // A pixel the frame culls as missing the box shows nothing, so the pick
     // misses too (they differ only where rounding decides, e.g. a volume

@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
     if (isc_renderer_render(r, v, &fb, NULL) != ISC_OK) return fail(isc_renderer_error_message(r));
     if (i > 0) ms[i - 1] = now_ms() - t0;
     /* After the second side's last frame nobody waits: the first may be
-       gone, so that write may fail (SIGPIPE is ignored below). */
+       gone, so that write may fail (SIGPIPE is ignored above). */
     if (write(out, &token, 1) != 1 && i < frames) return fail("lost the other side");
   }
   for (int i = 0; i < frames; ++i) printf("%.4f\n", ms[i]);
