@@ -256,6 +256,13 @@ bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
   for (size_t j : idx)
     if (prevKind[j] == kNoBox || !(pz < prevZ[j]) || !(pz < prevHitNear[j]))
       return false;
+  // A block's rectangle lies at the nearest of its pixels' dilated hits,
+  // which may be nearer than the four above: behind it, the mesh's fronts
+  // no longer bound where the ray leaves seen space (docs/bsurf.md).
+  if (blockZ) {
+    const size_t b = size_t(py) / size_t(blockK) * size_t(blockCols) + size_t(px) / size_t(blockK);
+    if (blockKind[b] == kNoBox || !(pz < blockZ[b])) return false;
+  }
   if (prevLevel && level >= 0)
     for (size_t j : idx)
       if (prevLevel[j] != uint8_t(level)) return false;

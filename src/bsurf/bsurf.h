@@ -92,9 +92,11 @@ struct BlockGrid {
   }
 
   /// The walls over the whole depth range on the viewport's border, for
-  /// block (r, c) if it lies there. Returns their count.
+  /// block (r, c) if it lies there; with bothSides each also in the
+  /// opposite winding, so that culling keeps one (a ray may enter the
+  /// saved frustum through them from either side). Returns their count.
   template <class Sink>
-  int emitBorder(int r, int c, Sink& sink) const {
+  int emitBorder(int r, int c, Sink& sink, bool bothSides = false) const {
     if (c != 0 && c != cols - 1 && r != 0 && r != rows - 1) return 0;
     const double x0 = double(c) * k, x1 = std::min(double(c + 1) * k, double(width));
     const double y0 = double(r) * k, y1 = std::min(double(r + 1) * k, double(height));
@@ -102,6 +104,10 @@ struct BlockGrid {
     auto wall = [&](double ax, double ay, double bx, double by) {
       const glm::dvec3 v[4] = {{ax, ay, 0.0}, {bx, by, 0.0}, {bx, by, 1.0}, {ax, ay, 1.0}};
       sink(v);
+      if (bothSides) {
+        const glm::dvec3 w[4] = {v[3], v[2], v[1], v[0]};
+        sink(w);
+      }
       ++n;
     };
     if (c == 0) wall(x0, y0, x0, y1);
@@ -115,10 +121,21 @@ struct BlockGrid {
   /// window coordinates (x, y in pixels, z window): per hit block a
   /// rectangle at its depth; between neighbours of different depth, at
   /// least one a hit, a wall joining the two depths; on the viewport's
-  /// border a wall over the whole depth range. Returns the quad count.
+  /// border a wall over the whole depth range (both windings). Every
+  /// quad but the border walls is wound so that its normal (right-handed,
+  /// in these coordinates) points away from the space the saved frame saw
+  /// empty: seen from that side, its front, it turns counter-clockwise on
+  /// a screen whose map from these coordinates keeps orientation
+  /// (PolyPass::drawMesh culls the others). Returns the quad count (each
+  /// border wall once).
   template <class Sink>
   int emit(int r0, int r1, Sink& sink) const {
     int quads = 0;
+    // The normal of wall(a, b, za, zb) points to the right of the
+    // direction a -> b (x right, y up) when za < zb, else to the left.
+    // The saved frame saw empty the side of the farther depth, so with za
+    // the block's own depth, a wall to its right runs down and one above
+    // it runs right.
     auto wall = [&](double x0, double y0, double x1, double y1, double za,
                     double zb) {
       if (za == zb) return;
@@ -140,9 +157,9 @@ struct BlockGrid {
           sink(v);
           ++quads;
         }
-        if (kind[b] != kNoBox) quads += emitBorder(r, c, sink);
+        if (kind[b] != kNoBox) quads += emitBorder(r, c, sink, true);
         if (c + 1 < cols && (hit || kind[b + 1] == kHit))
-          wall(x1, y0, x1, y1, wallDepth(b), wallDepth(b + 1));
+          wall(x1, y1, x1, y0, wallDepth(b), wallDepth(b + 1));
         if (r + 1 < rows && (hit || kind[b + cols] == kHit))
           wall(x0, y1, x1, y1, wallDepth(b), wallDepth(b + cols));
       }
@@ -182,6 +199,11 @@ struct SurfaceStart {
   const float* prevZ = nullptr;
   const uint8_t* prevKind = nullptr;
   const float* prevHitNear = nullptr;  // BlockGrid::hitMin: dilated hits
+  // The mesh's blocks (BlockGrid z, kind, k, cols): a seen point also lies
+  // in front of its block's rectangle, on the side the mesh's fronts face.
+  const float* blockZ = nullptr;
+  const uint8_t* blockKind = nullptr;
+  int blockK = 1, blockCols = 0;
   // With clipping, the saved entry levels: a ray whose entry level differs
   // from that of a saved pixel around it entered on the other side of a
   // surface cut by the clip, so that pixel's ray says nothing for it.
@@ -206,7 +228,8 @@ struct SurfaceStart {
   /// Whether the point p (index space, on the box) lies in space the saved
   /// frame saw empty: in front of the saved depth (and dilated hit) of all
   /// four pixel centres around its projection, none of them outside the
-  /// box, and (with prevLevel, for level >= 0) each of them entered at
+  /// box, in front of the depth of the mesh block it projects into (if
+  /// blockZ), and (with prevLevel, for level >= 0) each of them entered at
   /// `level`.
   bool seen(const glm::dvec3& p, int level = -1) const noexcept;
 

@@ -103,8 +103,8 @@ PolyPass::Result PolyPass::runCpu(Work& work, int items, ThreadPool& pool,
 }
 
 PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
-                                    isc_poly_backend backend,
-                                    ThreadPool& pool) {
+                                    isc_poly_backend backend, ThreadPool& pool,
+                                    bool bothSides) {
   // Vertices come in the saved frame's window coordinates; fold the
   // window-to-clip step into m.
   glm::dmat4 winToClip(1.0);
@@ -113,10 +113,19 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
   winToClip[2][2] = 2.0;
   winToClip[3] = glm::dvec4(-1.0, -1.0, -1.0, 1.0);
   const glm::dmat4 full = m * winToClip;
+  // Only the side of each quad facing the space the saved frame saw empty
+  // is drawn (the border walls both): a ray leaves that space through a
+  // quad's front, and one that reached a back had crossed a front before
+  // (docs/bsurf.md). The map keeps orientation iff det(full) > 0 (its
+  // Jacobian's determinant is det(full) / w^4), so the fronts turn
+  // counter-clockwise on screen then (BlockGrid::emit), clockwise if not.
+  const double det = glm::determinant(full);
+  const int front = bothSides ? 0 : det > 0.0 ? 1 : det < 0.0 ? -1 : 0;
   if (backend == ISC_POLY_GL) {
     Result r;
     const auto t0 = Clock::now();
     mGl.begin(mWidth, mHeight, &full[0][0], 1.0, false);
+    mGl.cullBack(front);
     const double beginMs = msSince(t0);
     double flushMs = 0.0;
     mChunk.resize(kChunkQuads * 12);
@@ -148,6 +157,7 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
   // CPU: each block's four corners are transformed once, at the depth its
   // walls meet it (BlockGrid::wallDepth), and shared by its rectangle and
   // the walls to its right and upper neighbours.
+  std::atomic<uint64_t> culledTotal{0};
   Corner* const cornerBase = mCorners.data();
   const size_t perPart = size_t(2) * grid.cols * 5;
   auto work = [&, cornerBase, perPart](int item, const DepthTarget& t) -> uint64_t {
@@ -175,8 +185,19 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
       }
       return q;
     };
-    auto draw = [&](const Corner& a, const Corner& b, const Corner& c, const Corner& d) {
+    uint64_t culled = 0;
+    // keep: the sign of the front's signed area on screen (0: both
+    // sides). A clipped quad is drawn whole: more quads only start rays
+    // earlier.
+    auto draw = [&](const Corner& a, const Corner& b, const Corner& c, const Corner& d,
+                    int keep) {
       if (a.inside && b.inside && c.inside && d.inside) {
+        const double area = (a.win.x - c.win.x) * (b.win.y - d.win.y) -
+                            (b.win.x - d.win.x) * (a.win.y - c.win.y);  // twice it
+        if (keep != 0 && (keep > 0 ? !(area > 0.0) : !(area < 0.0))) {
+          ++culled;
+          return;
+        }
         const glm::dvec3 win[4] = {a.win, b.win, c.win, d.win};
         rasterWindowPolygon(t, win, 4);
       } else {
@@ -201,18 +222,20 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
                         grid.wallDepth(b) != grid.wallDepth(b + grid.cols);
         if (hit || right || up) {
           const Corner* q = corners(r, c);
+          // The rectangle and the upper wall in emit()'s winding, the
+          // right wall in the opposite one (running up).
           if (hit) {
-            draw(q[0], q[1], q[2], q[3]);
+            draw(q[0], q[1], q[2], q[3], front);
             ++quads;
           }
           if (right) {
             const Corner* n = corners(r, c + 1);
-            draw(q[1], q[2], n[3], n[0]);
+            draw(q[1], q[2], n[3], n[0], -front);
             ++quads;
           }
           if (up) {
             const Corner* n = corners(r + 1, c);
-            draw(q[3], q[2], n[1], n[0]);
+            draw(q[3], q[2], n[1], n[0], front);
             ++quads;
           }
         }
@@ -220,10 +243,13 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
           quads += uint64_t(grid.emitBorder(r, c, border));
       }
     }
+    culledTotal.fetch_add(culled, std::memory_order_relaxed);
     return quads;
   };
-  return runCpu(work, (grid.rows + kRowsPerItem - 1) / kRowsPerItem, pool,
+  Result r = runCpu(work, (grid.rows + kRowsPerItem - 1) / kRowsPerItem, pool,
                 false);
+  r.culled = culledTotal.load();
+  return r;
 }
 
 PolyPass::Result PolyPass::drawQuads(const float* quads, size_t count,

@@ -27,15 +27,17 @@ class PolyPass {
     double msSurface = 0.0;  // building the polygons
     double msPolygon = 0.0;  // drawing them (and the GL read-back)
     uint64_t polygons = 0;
+    uint64_t culled = 0;  // drawMesh, CPU backend: quads seen from behind
   };
 
   /// Sizes the buffers (allocates; called on the first frame that needs
   /// them after a viewport change).
   void resize(int width, int height, int parts, bool withFar);
 
-  /// The bounding surface of grid, its vertices mapped to clip space by m.
+  /// The bounding surface of grid, its vertices mapped to clip space by m:
+  /// each quad's front only (BlockGrid::emit), unless bothSides (tests).
   Result drawMesh(const BlockGrid& grid, const glm::dmat4& m,
-                  isc_poly_backend backend, ThreadPool& pool);
+                  isc_poly_backend backend, ThreadPool& pool, bool bothSides = false);
   /// count quads (4 vertices of 3 floats each) mapped by m: nearest and
   /// farthest window z per pixel.
   Result drawQuads(const float* quads, size_t count, const glm::dmat4& m,

@@ -1,6 +1,7 @@
 /// \file gl_pass.cpp
 /// \brief OSMesa + OpenGL 1.x: glMatrixMode/glLoadMatrixd, vertex arrays,
-/// glDepthFunc, glColorMask, glReadPixels(GL_DEPTH_COMPONENT, GL_FLOAT).
+/// glDepthFunc, glColorMask, glFrontFace/glCullFace,
+/// glReadPixels(GL_DEPTH_COMPONENT, GL_FLOAT).
 #include "gl/gl_pass.h"
 
 #include "common/error.h"
@@ -60,6 +61,16 @@ void GlPass::begin(int width, int height, const double matrix[16],
   glEnableClientState(GL_VERTEX_ARRAY);
 }
 
+void GlPass::cullBack(int frontSign) noexcept {
+  if (frontSign == 0) {
+    glDisable(GL_CULL_FACE);
+    return;
+  }
+  glFrontFace(frontSign > 0 ? GL_CCW : GL_CW);
+  glCullFace(GL_BACK);
+  glEnable(GL_CULL_FACE);
+}
+
 void GlPass::drawQuads(const float* xyz, size_t count) noexcept {
   if (count == 0) return;
   glVertexPointer(3, GL_FLOAT, 0, xyz);
@@ -90,6 +101,7 @@ bool GlPass::available() noexcept { return false; }
 void GlPass::begin(int, int, const double*, double, bool) {
   fail(ISC_ERROR_UNSUPPORTED, "this library was built without OSMesa");
 }
+void GlPass::cullBack(int) noexcept {}
 void GlPass::drawQuads(const float*, size_t) noexcept {}
 void GlPass::readDepth(float*) noexcept {}
 void GlPass::finish() noexcept {}

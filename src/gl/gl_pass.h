@@ -28,6 +28,10 @@ class GlPass {
   /// and sets the test to LESS (greater == false) or GREATER.
   void begin(int width, int height, const double matrix[16], double clearDepth,
              bool greater);
+  /// Culls the quads drawn after it (until the next begin()) whose window
+  /// winding is clockwise (frontSign > 0) or counter-clockwise (< 0); 0
+  /// draws both sides, as begin() leaves it.
+  void cullBack(int frontSign) noexcept;
   /// Draws quads: xyz holds 4 * count vertices of 3 floats.
   void drawQuads(const float* xyz, size_t count) noexcept;
   /// Reads the depth buffer (row 0 at the bottom) into width*height floats.

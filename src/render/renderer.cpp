@@ -689,6 +689,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       start.prevZ = prev.z.data();
       start.prevKind = prev.kind.data();
       start.prevHitNear = mGrid.hitMin.data();
+      start.blockZ = mGrid.z.data();
+      start.blockKind = mGrid.kind.data();
+      start.blockK = mGrid.k;
+      start.blockCols = mGrid.cols;
       // The clip state is the saved frame's (a change makes a full frame).
       if (clipping) start.prevLevel = prev.level.data();
       // Entries on faces the saved frame saw from the front are seen, if

@@ -260,6 +260,47 @@ TEST(PolyPass, BackendsAgreeOnTheBoundingSurface) {
     }
 }
 
+// Each quad of the mesh is drawn from its front only: a ray leaves the
+// space the saved frame saw empty through a front, and one that reached a
+// back crossed a front first, so the nearest depth is the one of drawing
+// both sides (docs/bsurf.md), while turned views skip many walls.
+TEST(PolyPass, DrawingFrontsOnlyKeepsTheNearestDepth) {
+  const int w = 96, h = 80;
+  ThreadPool pool;
+  pool.resize(2);
+  PolyPass fronts, both;
+  fronts.resize(w, h, 2, false);
+  both.resize(w, h, 2, false);
+  const double views[][4] = {{30, 20, 35, 25}, {30, 20, 50, 10}, {-20, 40, -10, 35},
+                             {100, 5, 130, -10}, {10, -30, 10, -30}};
+  for (const auto& v : views)
+    for (int k : {1, 2, 4}) {
+      SCOPED_TRACE(testing::Message() << "view " << v[0] << "," << v[1] << " -> " << v[2] << "," << v[3]
+                                      << " k " << k);
+      const glm::dmat4 prev = view(v[0], v[1], w, h), next = view(v[2], v[3], w, h);
+      const SavedFrame f = syntheticFrame(prev, w, h);
+      BlockGrid grid;
+      grid.build(f, k, pool);
+      const glm::dmat4 m = next * glm::inverse(prev);
+      const PolyPass::Result rf = fronts.drawMesh(grid, m, ISC_POLY_CPU, pool);
+      const PolyPass::Result rb = both.drawMesh(grid, m, ISC_POLY_CPU, pool, true);
+      EXPECT_EQ(rf.polygons, rb.polygons);
+      EXPECT_EQ(rb.culled, 0u);
+      if (v[0] != v[2] || v[1] != v[3]) {
+        EXPECT_GT(rf.culled, rf.polygons / 8);
+      }
+      size_t covered = 0;
+      for (size_t i = 0; i < size_t(w) * h; ++i) {
+        float zf = fronts.nearZ(0)[i], zb = both.nearZ(0)[i];
+        for (int p = 1; p < fronts.parts(); ++p) zf = std::min(zf, fronts.nearZ(p)[i]);
+        for (int p = 1; p < both.parts(); ++p) zb = std::min(zb, both.nearZ(p)[i]);
+        ASSERT_EQ(zf, zb) << "pixel " << i % w << "," << i / w;
+        covered += zb < 1.0f;
+      }
+      EXPECT_GT(covered, size_t(w) * h / 10);
+    }
+}
+
 // BlockGrid::build split over a pool's threads builds the very grid the
 // serial build does (every block, every dilated hit), for block sizes
 // that do and do not divide the frame, with and without a far cut.
