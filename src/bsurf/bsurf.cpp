@@ -269,6 +269,24 @@ bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
   return true;
 }
 
+bool SurfaceStart::movesAway(const Ray& ray) const noexcept {
+  // Saved clip z and w at the origin (a, c) and their rates along d (b,
+  // e): z/w = (a + b t) / (c + e t) has the derivative's sign of
+  // b c - a e at every t, so it grows along the whole ray where w > 0.
+  const glm::mat4& m = prevIndexToClipF;
+  const float o[3] = {float(ray.o[0]), float(ray.o[1]), float(ray.o[2])};
+  const float d[3] = {float(ray.d[0]), float(ray.d[1]), float(ray.d[2])};
+  float a = m[3][2], c = m[3][3], b = 0.0f, e = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    a += m[k][2] * o[k];
+    c += m[k][3] * o[k];
+    b += m[k][2] * d[k];
+    e += m[k][3] * d[k];
+  }
+  // Clearly positive: float rounding must not decide it.
+  return b * c - a * e > 1e-4f * (std::fabs(b * c) + std::fabs(a * e));
+}
+
 bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t,
                           int entryLevel) const noexcept {
   t = -HUGE_VAL;
@@ -277,11 +295,18 @@ bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t,
   // Unseen space, nearer than anything drawn, or near where a surface
   // meets the box (the saved ray may have entered on its other side):
   // from the entry.
-  const glm::dvec3 entry = o + ray.tEnter * d;
-  if (!seen(entry, entryLevel) || entersNearerThanDrawn(x, y, ray) ||
-      (contour && contour->marked(entry)))
-    return true;
-  const float zs = nearest(size_t(y) * size_t(width) + size_t(x));
+  const size_t i = size_t(y) * size_t(width) + size_t(x);
+  if (entersNearerThanDrawn(x, y, ray)) return true;
+  // An entry on a face the saved frame saw from the front, off the marked
+  // contour cells, is seen as for the quick rule-out. If it lies behind
+  // the mesh, the ray crossed a drawn front before it (it cannot have come
+  // from beyond the saved far plane while it moves away from the saved
+  // eye), so the start below is still at most the entry (docs/bsurf.md).
+  if (!(entryMayBeUnseen && !(entryMayBeUnseen[i] < 2.0f) && movesAway(ray))) {
+    const glm::dvec3 entry = o + ray.tEnter * d;
+    if (!seen(entry, entryLevel) || (contour && contour->marked(entry))) return true;
+  }
+  const float zs = nearest(i);
   if (!(zs < 1.0f)) return false;  // only seen-empty space along the ray
   const double ts = tBefore(x, y, zs, ray) - margin;
   if (std::isfinite(ts)) t = ts;

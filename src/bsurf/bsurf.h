@@ -233,6 +233,10 @@ struct SurfaceStart {
   /// `level`.
   bool seen(const glm::dvec3& p, int level = -1) const noexcept;
 
+  /// Whether the saved frame's window z grows along the whole ray (where
+  /// the saved w > 0): the ray moves away from the saved eye.
+  bool movesAway(const Ray& ray) const noexcept;
+
   /// Where the search of window pixel (x, y) may start along its ray: t,
   /// or -inf (from its entry at ray.tEnter, which the saved frame did not
   /// see). False if the ray is ruled out (its entry was seen and no

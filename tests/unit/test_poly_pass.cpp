@@ -301,6 +301,54 @@ TEST(PolyPass, DrawingFrontsOnlyKeepsTheNearestDepth) {
     }
 }
 
+// SurfaceStart::movesAway says whether the saved frame's window z grows
+// along a ray: rays from eyes turned 0 to 180 degrees about the volume's
+// centre, aimed at points of the box, against the z of two points on each.
+TEST(SurfaceStart, MovesAwayTellsRaysThatRecedeFromTheSavedEye) {
+  const glm::dmat4 prev = view(30, 20, 96, 80);
+  SurfaceStart s;
+  s.prevIndexToClipF = glm::mat4(prev);
+  const glm::dvec3 c(31.5, 23.5, 19.5);
+  int away = 0, toward = 0;
+  for (double turn : {0.0, 20.0, 45.0, 80.0, 100.0, 135.0, 180.0})
+    for (double el : {20.0, -30.0, 70.0}) {
+      const double az = glm::radians(30.0 + turn), e = glm::radians(el);
+      const glm::dvec3 eye = c + 150.0 * glm::dvec3(std::cos(e) * std::sin(az),
+                                                    -std::cos(e) * std::cos(az), std::sin(e));
+      for (int corner = 0; corner < 9; ++corner) {
+        const glm::dvec3 target = corner == 8 ? c
+                                              : glm::dvec3((corner & 1) ? kDims[0] - 1 : 0,
+                                                           (corner & 2) ? kDims[1] - 1 : 0,
+                                                           (corner & 4) ? kDims[2] - 1 : 0);
+        const glm::dvec3 d = glm::normalize(target - eye);
+        Ray r;
+        for (int a = 0; a < 3; ++a) {
+          r.o[a] = eye[a];
+          r.d[a] = d[a];
+        }
+        // Window z at the target and a little before it (both in the box's
+        // neighbourhood, in front of the saved eye).
+        auto zAt = [&](double t) {
+          const glm::dvec4 h = prev * glm::dvec4(eye + t * d, 1.0);
+          EXPECT_GT(h.w, 0.0);
+          return h.z / h.w;
+        };
+        const double t1 = glm::length(target - eye);
+        const double dz = zAt(t1) - zAt(t1 - 10.0);
+        SCOPED_TRACE(testing::Message() << "turn " << turn << " el " << el << " corner " << corner);
+        if (dz > 1e-4) {
+          EXPECT_TRUE(s.movesAway(r));
+          ++away;
+        } else if (dz < -1e-4) {
+          EXPECT_FALSE(s.movesAway(r));
+          ++toward;
+        }
+      }
+    }
+  EXPECT_GT(away, 50);
+  EXPECT_GT(toward, 20);
+}
+
 // BlockGrid::build split over a pool's threads builds the very grid the
 // serial build does (every block, every dilated hit), for block sizes
 // that do and do not divide the frame, with and without a far cut.
