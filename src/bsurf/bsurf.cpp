@@ -160,10 +160,11 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool& pool) {
   // so that the compiler vectorizes them.
   pool.runSplit(height, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
-      float* in = h + size_t(y) * width;
+      float* __restrict in = h + size_t(y) * width;
       const size_t i0 = size_t(y) * width;
-      for (int x = 0; x < width; ++x)
-        in[x] = f.kind[i0 + x] == kHit ? f.z[i0 + x] : HUGE_VALF;
+      const uint8_t* __restrict kinds = f.kind.data() + i0;
+      const float* __restrict zs = f.z.data() + i0;
+      for (int x = 0; x < width; ++x) in[x] = kinds[x] == kHit ? zs[x] : HUGE_VALF;
       float* out = rowMin.data() + i0;
       out[0] = width > 1 ? std::min(in[0], in[1]) : in[0];
       for (int x = 1; x + 1 < width; ++x)
@@ -199,27 +200,51 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool& pool) {
 }
 
 void BlockGrid::buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss) {
-  for (int r = r0; r < r1; ++r)
-    for (int c = 0; c < cols; ++c) {
+  for (int r = r0; r < r1; ++r) {
+    int c0 = 0;  // blocks [0, c0) done by the default-block path below
+    if (k == 2 && 2 * r + 1 < height) {
+      // The default block, whole, in chunks of a row pair: each pixel
+      // column's nearest hit and farthest miss, then each pair of columns
+      // (plain loops that the compiler vectorizes; min and max are exact,
+      // so the order does not matter).
+      constexpr int kChunk = 128;  // blocks
+      const int whole = width / 2;
+      for (int cb = 0; cb < whole; cb += kChunk) {
+        const int n = std::min(kChunk, whole - cb);
+        const size_t i0 = size_t(2 * r) * width + size_t(2 * cb), i1 = i0 + width;
+        const float* __restrict h0 = hitMin.data() + i0;
+        const float* __restrict h1 = hitMin.data() + i1;
+        const float* __restrict z0 = f.z.data() + i0;
+        const float* __restrict z1 = f.z.data() + i1;
+        const uint8_t* __restrict k0 = f.kind.data() + i0;
+        const uint8_t* __restrict k1 = f.kind.data() + i1;
+        float hitCol[2 * kChunk], missCol[2 * kChunk];
+        for (int x = 0; x < 2 * n; ++x) {
+          hitCol[x] = std::min(h0[x], h1[x]);
+          missCol[x] = std::max(k0[x] == kMiss ? z0[x] : -HUGE_VALF,
+                                k1[x] == kMiss ? z1[x] : -HUGE_VALF);
+        }
+        float* __restrict bz = z.data() + size_t(r) * cols + size_t(cb);
+        uint8_t* __restrict bk = kind.data() + size_t(r) * cols + size_t(cb);
+        for (int c = 0; c < n; ++c) {
+          const float zHit = std::min(hitCol[2 * c], hitCol[2 * c + 1]);
+          const float zMiss = std::max(missCol[2 * c], missCol[2 * c + 1]);
+          const bool isHit = zHit < HUGE_VALF, isMiss = zMiss > -HUGE_VALF;
+          bk[c] = isHit ? uint8_t(kHit) : isMiss ? miss : uint8_t(kNoBox);
+          bz[c] = isHit ? zHit : isMiss ? zMiss : 1.0f;
+        }
+      }
+      c0 = whole;
+    }
+    for (int c = c0; c < cols; ++c) {
       float zHit = HUGE_VALF, zMiss = -HUGE_VALF;
       const int yEnd = std::min((r + 1) * k, height), xEnd = std::min((c + 1) * k, width);
-      if (k == 2 && yEnd - r * k == 2 && xEnd - c * k == 2) {
-        // The default block, whole: the same pixel order, unrolled.
-        const size_t i0 = size_t(2 * r) * width + size_t(2 * c), i1 = i0 + width;
-        const float* hm = hitMin.data();
-        const float* fz = f.z.data();
-        const uint8_t* fk = f.kind.data();
-        zHit = std::min(std::min(std::min(std::min(zHit, hm[i0]), hm[i0 + 1]), hm[i1]), hm[i1 + 1]);
-        for (size_t i : {i0, i0 + 1, i1, i1 + 1})
-          if (fk[i] == kMiss) zMiss = std::max(zMiss, fz[i]);
-      } else {
-        for (int y = r * k; y < yEnd; ++y)
-          for (int x = c * k; x < xEnd; ++x) {
-            const size_t i = size_t(y) * width + x;
-            zHit = std::min(zHit, hitMin[i]);
-            if (f.kind[i] == kMiss) zMiss = std::max(zMiss, f.z[i]);
-          }
-      }
+      for (int y = r * k; y < yEnd; ++y)
+        for (int x = c * k; x < xEnd; ++x) {
+          const size_t i = size_t(y) * width + x;
+          zHit = std::min(zHit, hitMin[i]);
+          if (f.kind[i] == kMiss) zMiss = std::max(zMiss, f.z[i]);
+        }
       const size_t b = size_t(r) * cols + c;
       if (zHit < HUGE_VALF) {
         kind[b] = kHit;
@@ -232,6 +257,7 @@ void BlockGrid::buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss) {
         z[b] = 1.0f;
       }
     }
+  }
 }
 
 bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {

@@ -352,6 +352,46 @@ TEST(SurfaceStart, MovesAwayTellsRaysThatRecedeFromTheSavedEye) {
 // BlockGrid::build split over a pool's threads builds the very grid the
 // serial build does (every block, every dilated hit), for block sizes
 // that do and do not divide the frame, with and without a far cut.
+// BlockGrid::build against its definition, pixel by pixel: a block is a
+// hit at the nearest hit of its pixels' 3 x 3 neighbourhoods, else a miss
+// at its farthest miss, else outside the box. Widths odd and even, and one
+// wider than the build's chunk of 128 blocks.
+TEST(PolyPass, BlockGridHoldsEachBlocksNearestDilatedHitAndFarthestMiss) {
+  ThreadPool pool;
+  pool.resize(2);
+  for (int w : {97, 96, 300})
+    for (int k : {1, 2, 3, 4}) {
+      const int h = 61;
+      SCOPED_TRACE(testing::Message() << "width " << w << ", k " << k);
+      SavedFrame f = syntheticFrame(view(30, 20, w, h), w, h);
+      for (size_t i = 0; i < f.z.size(); ++i)
+        if (f.kind[i] == kMiss) f.z[i] = 0.5f + 0.4f * float(i % 17) / 17.0f;
+      BlockGrid g;
+      g.build(f, k, pool);
+      ASSERT_EQ(g.cols, (w + k - 1) / k);
+      ASSERT_EQ(g.rows, (h + k - 1) / k);
+      for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+          float zHit = HUGE_VALF, zMiss = -HUGE_VALF;
+          for (int y = r * k; y < std::min(h, (r + 1) * k); ++y)
+            for (int x = c * k; x < std::min(w, (c + 1) * k); ++x) {
+              const size_t i = size_t(y) * w + x;
+              if (f.kind[i] == kMiss) zMiss = std::max(zMiss, f.z[i]);
+              for (int ny = std::max(0, y - 1); ny <= std::min(h - 1, y + 1); ++ny)
+                for (int nx = std::max(0, x - 1); nx <= std::min(w - 1, x + 1); ++nx) {
+                  const size_t j = size_t(ny) * w + nx;
+                  if (f.kind[j] == kHit) zHit = std::min(zHit, f.z[j]);
+                }
+            }
+          const size_t b = size_t(r) * g.cols + c;
+          const uint8_t kind = zHit < HUGE_VALF ? kHit : zMiss > -HUGE_VALF ? kMiss : kNoBox;
+          ASSERT_EQ(g.kind[b], kind) << "block " << c << "," << r;
+          ASSERT_EQ(g.z[b], kind == kHit ? zHit : kind == kMiss ? zMiss : 1.0f)
+              << "block " << c << "," << r;
+        }
+    }
+}
+
 TEST(PolyPass, BlockGridBuiltInParallelEqualsTheSerialBuild) {
   const int w = 97, h = 61;
   SavedFrame f = syntheticFrame(view(30, 20, w, h), w, h);
