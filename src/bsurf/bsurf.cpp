@@ -4,6 +4,10 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "bsurf/box_contour.h"
 #include "bsurf/raster.h"
 #include "render/thread_pool.h"
@@ -131,6 +135,34 @@ void drawBoxFaces(const glm::dmat4& m, const int dims[3], unsigned faces,
   }
 }
 
+namespace {
+
+/// out[x] = kind[x] == want ? z[x] : other, for x < n. With SSE2 sixteen
+/// pixels at a time (the compiler does not vectorize a float select on a
+/// byte's test).
+void selectByKind(const uint8_t* __restrict kind, const float* __restrict z, uint8_t want,
+                  float other, float* __restrict out, int n) noexcept {
+  int x = 0;
+#if defined(__SSE2__)
+  const __m128i w = _mm_set1_epi8(char(want));
+  const __m128 o = _mm_set1_ps(other);
+  for (; x + 16 <= n; x += 16) {
+    const __m128i m8 = _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(kind + x)), w);
+    const __m128i m16[2] = {_mm_unpacklo_epi8(m8, m8), _mm_unpackhi_epi8(m8, m8)};
+    for (int h = 0; h < 2; ++h)
+      for (int q = 0; q < 2; ++q) {
+        const __m128 m = _mm_castsi128_ps(q == 0 ? _mm_unpacklo_epi16(m16[h], m16[h])
+                                                 : _mm_unpackhi_epi16(m16[h], m16[h]));
+        const int i = x + 8 * h + 4 * q;
+        _mm_storeu_ps(out + i, _mm_or_ps(_mm_and_ps(m, _mm_loadu_ps(z + i)), _mm_andnot_ps(m, o)));
+      }
+  }
+#endif
+  for (; x < n; ++x) out[x] = kind[x] == want ? z[x] : other;
+}
+
+}  // namespace
+
 void BlockGrid::reserve(int w, int h) {
   const size_t pixels = size_t(w) * size_t(h);
   z.reserve(pixels);
@@ -160,11 +192,9 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool& pool) {
   // so that the compiler vectorizes them.
   pool.runSplit(height, [&](int y0, int y1) {
     for (int y = y0; y < y1; ++y) {
-      float* __restrict in = h + size_t(y) * width;
+      float* in = h + size_t(y) * width;
       const size_t i0 = size_t(y) * width;
-      const uint8_t* __restrict kinds = f.kind.data() + i0;
-      const float* __restrict zs = f.z.data() + i0;
-      for (int x = 0; x < width; ++x) in[x] = kinds[x] == kHit ? zs[x] : HUGE_VALF;
+      selectByKind(f.kind.data() + i0, f.z.data() + i0, kHit, HUGE_VALF, in, width);
       float* out = rowMin.data() + i0;
       out[0] = width > 1 ? std::min(in[0], in[1]) : in[0];
       for (int x = 1; x + 1 < width; ++x)
@@ -214,15 +244,12 @@ void BlockGrid::buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss) {
         const size_t i0 = size_t(2 * r) * width + size_t(2 * cb), i1 = i0 + width;
         const float* __restrict h0 = hitMin.data() + i0;
         const float* __restrict h1 = hitMin.data() + i1;
-        const float* __restrict z0 = f.z.data() + i0;
-        const float* __restrict z1 = f.z.data() + i1;
-        const uint8_t* __restrict k0 = f.kind.data() + i0;
-        const uint8_t* __restrict k1 = f.kind.data() + i1;
-        float hitCol[2 * kChunk], missCol[2 * kChunk];
+        float hitCol[2 * kChunk], missCol[2 * kChunk], miss1[2 * kChunk];
+        selectByKind(f.kind.data() + i0, f.z.data() + i0, kMiss, -HUGE_VALF, missCol, 2 * n);
+        selectByKind(f.kind.data() + i1, f.z.data() + i1, kMiss, -HUGE_VALF, miss1, 2 * n);
         for (int x = 0; x < 2 * n; ++x) {
           hitCol[x] = std::min(h0[x], h1[x]);
-          missCol[x] = std::max(k0[x] == kMiss ? z0[x] : -HUGE_VALF,
-                                k1[x] == kMiss ? z1[x] : -HUGE_VALF);
+          missCol[x] = std::max(missCol[x], miss1[x]);
         }
         float* __restrict bz = z.data() + size_t(r) * cols + size_t(cb);
         uint8_t* __restrict bk = kind.data() + size_t(r) * cols + size_t(cb);
