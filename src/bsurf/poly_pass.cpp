@@ -187,8 +187,7 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
     };
     uint64_t culled = 0;
     // keep: the sign of the front's signed area on screen (0: both
-    // sides). A clipped quad is drawn whole: more quads only start rays
-    // earlier.
+    // sides); a clipped quad's after clipping.
     auto draw = [&](const Corner& a, const Corner& b, const Corner& c, const Corner& d,
                     int keep) {
       if (a.inside && b.inside && c.inside && d.inside) {
@@ -202,7 +201,7 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
         rasterWindowPolygon(t, win, 4);
       } else {
         const glm::dvec4 clip[4] = {a.clip, b.clip, c.clip, d.clip};
-        rasterPolygon(t, clip, 4);
+        rasterPolygon(t, clip, 4, keep);
       }
     };
     uint64_t quads = 0;

@@ -47,7 +47,7 @@ bool pixelBox(const DepthTarget& t, double minX, double maxX, double minY,
 }  // namespace
 
 int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
-                  int n) noexcept {
+                  int n, int keep) noexcept {
   glm::dvec4 bufA[8], bufB[8];
   bool inside = true;  // the common case: nothing to clip
   for (int i = 0; i < n; ++i) inside &= insideDepth(clip[i]);
@@ -63,6 +63,12 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
   for (int i = 0; i < n; ++i) {
     if (!(poly[i].w > 0.0)) return 0;  // only where z = w = 0: the eye itself
     win[i] = toWindow(t, poly[i]);
+  }
+  if (keep != 0) {
+    double area = 0.0;
+    for (int i = 0; i < n; ++i)
+      area += win[i].x * win[(i + 1) % n].y - win[(i + 1) % n].x * win[i].y;
+    if (keep > 0 ? !(area > 0.0) : !(area < 0.0)) return 0;
   }
   return rasterWindowPolygon(t, win, n);
 }

@@ -30,9 +30,12 @@ struct DepthTarget {
 
 /// Rasterizes the convex polygon clip[0..n) (n <= 4, clip-space xyzw),
 /// clipped to -w <= z <= w. Window z = 0.5 z/w + 0.5; window x = (x/w + 1)
-/// width / 2. Returns the number of pixels written.
+/// width / 2. keep > 0 draws it only if, clipped, it turns
+/// counter-clockwise on screen (x right, y up), keep < 0 only if
+/// clockwise, 0 either way (back-face culling, as OpenGL culls after
+/// clipping). Returns the number of pixels written.
 int rasterPolygon(const DepthTarget& target, const glm::dvec4* clip,
-                  int n) noexcept;
+                  int n, int keep = 0) noexcept;
 
 /// The same for a convex polygon already in window coordinates (in front
 /// of the eye and between the near and far planes).
