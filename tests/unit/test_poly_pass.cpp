@@ -93,6 +93,34 @@ Comparison compare(const float* a, const float* b, size_t n) {
   return c;
 }
 
+/// A view change: the saved view's azimuth and elevation, then the new one's.
+using Turn = double[4];
+
+/// For each turn and block size k in {1, 2, 4}: f(grid, m), the block grid
+/// of the synthetic saved frame of a w x h view and the map from the saved
+/// clip space to the new one.
+template <size_t N, class F>
+void forEachTurn(const Turn (&turns)[N], int w, int h, ThreadPool& pool, F&& f) {
+  for (const Turn& v : turns)
+    for (int k : {1, 2, 4}) {
+      SCOPED_TRACE(testing::Message() << "view " << v[0] << "," << v[1] << " -> " << v[2] << ","
+                                      << v[3] << " k " << k);
+      const glm::dmat4 prev = view(v[0], v[1], w, h), next = view(v[2], v[3], w, h);
+      const SavedFrame saved = syntheticFrame(prev, w, h);
+      BlockGrid grid;
+      grid.build(saved, k, pool);
+      f(grid, next * glm::inverse(prev), v, k);
+    }
+}
+
+/// The nearest z per pixel over a CPU pass's buffers.
+std::vector<float> nearestZ(const PolyPass& pass, size_t pixels) {
+  std::vector<float> z(pass.nearZ(0), pass.nearZ(0) + pixels);
+  for (int p = 1; p < pass.parts(); ++p)
+    for (size_t i = 0; i < pixels; ++i) z[i] = std::min(z[i], pass.nearZ(p)[i]);
+  return z;
+}
+
 }  // namespace
 
 // Coverage is inclusive and shared edges leave no crack: two triangles of a
@@ -229,35 +257,22 @@ TEST(PolyPass, BackendsAgreeOnTheBoundingSurface) {
   PolyPass cpu, gl;
   cpu.resize(w, h, 2, false);
   gl.resize(w, h, 1, false);
-  const double views[][4] = {{30, 20, 35, 25}, {30, 20, 50, 10}, {-20, 40, -10, 35}, {100, 5, 130, -10}};
-  for (const auto& v : views)
-    for (int k : {1, 2, 4}) {
-      SCOPED_TRACE(testing::Message() << "view " << v[0] << "," << v[1] << " -> " << v[2] << "," << v[3]
-                                      << " k " << k);
-      const glm::dmat4 prev = view(v[0], v[1], w, h), next = view(v[2], v[3], w, h);
-      const SavedFrame f = syntheticFrame(prev, w, h);
-      BlockGrid grid;
-      grid.build(f, k, pool);
-      const glm::dmat4 m = next * glm::inverse(prev);
-      const PolyPass::Result rc = cpu.drawMesh(grid, m, ISC_POLY_CPU, pool);
-      const PolyPass::Result rg = gl.drawMesh(grid, m, ISC_POLY_GL, pool);
-      EXPECT_EQ(rc.polygons, rg.polygons);
-      std::vector<float> cpuZ(size_t(w) * h);
-      for (size_t i = 0; i < cpuZ.size(); ++i) {
-        float z = cpu.nearZ(0)[i];
-        for (int p = 1; p < cpu.parts(); ++p) z = std::min(z, cpu.nearZ(p)[i]);
-        cpuZ[i] = z;
-      }
-      const Comparison c = compare(cpuZ.data(), gl.nearZ(0), cpuZ.size());
-      std::printf("view %g,%g -> %g,%g k %d: %zu pixels both, %zu one only, %zu apart (%zu with the CPU "
-                  "farther), max |dz| %.3g\n",
-                  v[0], v[1], v[2], v[3], k, c.both, c.onlyOne, c.apart, c.cpuFarther, c.maxDiff);
-      EXPECT_GT(c.both, size_t(w) * h / 10);
-      EXPECT_LE(c.onlyOne, c.covered / 200 + 2);
-      // Only pixel centres within rounding of a steep wall's edge may
-      // differ (measured: at most 6 of about 4000 per view).
-      EXPECT_LE(c.apart, c.both / 500 + 2);
-    }
+  const Turn turns[] = {{30, 20, 35, 25}, {30, 20, 50, 10}, {-20, 40, -10, 35}, {100, 5, 130, -10}};
+  forEachTurn(turns, w, h, pool, [&](const BlockGrid& grid, const glm::dmat4& m, const Turn& v, int k) {
+    const PolyPass::Result rc = cpu.drawMesh(grid, m, ISC_POLY_CPU, pool);
+    const PolyPass::Result rg = gl.drawMesh(grid, m, ISC_POLY_GL, pool);
+    EXPECT_EQ(rc.polygons, rg.polygons);
+    const std::vector<float> cpuZ = nearestZ(cpu, size_t(w) * h);
+    const Comparison c = compare(cpuZ.data(), gl.nearZ(0), cpuZ.size());
+    std::printf("view %g,%g -> %g,%g k %d: %zu pixels both, %zu one only, %zu apart (%zu with the CPU "
+                "farther), max |dz| %.3g\n",
+                v[0], v[1], v[2], v[3], k, c.both, c.onlyOne, c.apart, c.cpuFarther, c.maxDiff);
+    EXPECT_GT(c.both, size_t(w) * h / 10);
+    EXPECT_LE(c.onlyOne, c.covered / 200 + 2);
+    // Only pixel centres within rounding of a steep wall's edge may
+    // differ (measured: at most 6 of about 4000 per view).
+    EXPECT_LE(c.apart, c.both / 500 + 2);
+  });
 }
 
 // Each quad of the mesh is drawn from its front only: a ray leaves the
@@ -271,34 +286,24 @@ TEST(PolyPass, DrawingFrontsOnlyKeepsTheNearestDepth) {
   PolyPass fronts, both;
   fronts.resize(w, h, 2, false);
   both.resize(w, h, 2, false);
-  const double views[][4] = {{30, 20, 35, 25}, {30, 20, 50, 10}, {-20, 40, -10, 35},
-                             {100, 5, 130, -10}, {10, -30, 10, -30}};
-  for (const auto& v : views)
-    for (int k : {1, 2, 4}) {
-      SCOPED_TRACE(testing::Message() << "view " << v[0] << "," << v[1] << " -> " << v[2] << "," << v[3]
-                                      << " k " << k);
-      const glm::dmat4 prev = view(v[0], v[1], w, h), next = view(v[2], v[3], w, h);
-      const SavedFrame f = syntheticFrame(prev, w, h);
-      BlockGrid grid;
-      grid.build(f, k, pool);
-      const glm::dmat4 m = next * glm::inverse(prev);
-      const PolyPass::Result rf = fronts.drawMesh(grid, m, ISC_POLY_CPU, pool);
-      const PolyPass::Result rb = both.drawMesh(grid, m, ISC_POLY_CPU, pool, true);
-      EXPECT_EQ(rf.polygons, rb.polygons);
-      EXPECT_EQ(rb.culled, 0u);
-      if (v[0] != v[2] || v[1] != v[3]) {
-        EXPECT_GT(rf.culled, rf.polygons / 8);
-      }
-      size_t covered = 0;
-      for (size_t i = 0; i < size_t(w) * h; ++i) {
-        float zf = fronts.nearZ(0)[i], zb = both.nearZ(0)[i];
-        for (int p = 1; p < fronts.parts(); ++p) zf = std::min(zf, fronts.nearZ(p)[i]);
-        for (int p = 1; p < both.parts(); ++p) zb = std::min(zb, both.nearZ(p)[i]);
-        ASSERT_EQ(zf, zb) << "pixel " << i % w << "," << i / w;
-        covered += zb < 1.0f;
-      }
-      EXPECT_GT(covered, size_t(w) * h / 10);
+  const Turn turns[] = {{30, 20, 35, 25}, {30, 20, 50, 10}, {-20, 40, -10, 35},
+                        {100, 5, 130, -10}, {10, -30, 10, -30}};
+  forEachTurn(turns, w, h, pool, [&](const BlockGrid& grid, const glm::dmat4& m, const Turn& v, int) {
+    const PolyPass::Result rf = fronts.drawMesh(grid, m, ISC_POLY_CPU, pool);
+    const PolyPass::Result rb = both.drawMesh(grid, m, ISC_POLY_CPU, pool, true);
+    EXPECT_EQ(rf.polygons, rb.polygons);
+    EXPECT_EQ(rb.culled, 0u);
+    if (v[0] != v[2] || v[1] != v[3]) {
+      EXPECT_GT(rf.culled, rf.polygons / 8);
     }
+    const std::vector<float> zf = nearestZ(fronts, size_t(w) * h), zb = nearestZ(both, size_t(w) * h);
+    size_t covered = 0;
+    for (size_t i = 0; i < zb.size(); ++i) {
+      ASSERT_EQ(zf[i], zb[i]) << "pixel " << i % w << "," << i / w;
+      covered += zb[i] < 1.0f;
+    }
+    EXPECT_GT(covered, size_t(w) * h / 10);
+  });
 }
 
 // SurfaceStart::movesAway says whether the saved frame's window z grows
