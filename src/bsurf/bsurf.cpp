@@ -340,6 +340,25 @@ bool SurfaceStart::movesAway(const Ray& ray) const noexcept {
   return b * c - a * e > 1e-4f * (std::fabs(b * c) + std::fabs(a * e));
 }
 
+bool SurfaceStart::allRaysMoveAway(const glm::dmat4& m, int w, int h) const noexcept {
+  const glm::dmat4 inv = glm::inverse(m);
+  for (int corner = 0; corner < 4; ++corner) {
+    // Pixel centres span NDC [-1 + 1/w, 1 - 1/w] (and likewise in y).
+    const double x = ((corner & 1) ? 1.0 : -1.0) * (1.0 - 1.0 / w);
+    const double y = ((corner & 2) ? 1.0 : -1.0) * (1.0 - 1.0 / h);
+    const glm::dvec4 hn = inv * glm::dvec4(x, y, -1.0, 1.0), hf = inv * glm::dvec4(x, y, 1.0, 1.0);
+    if (!(hn.w > 0.0) || !(hf.w > 0.0)) return false;
+    const glm::dvec3 pn = glm::dvec3(hn) / hn.w, d = glm::dvec3(hf) / hf.w - pn;
+    Ray r{};
+    for (int a = 0; a < 3; ++a) {
+      r.o[a] = pn[a];
+      r.d[a] = d[a];
+    }
+    if (!std::isfinite(glm::dot(d, d)) || !movesAway(r)) return false;
+  }
+  return true;
+}
+
 bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t,
                           int entryLevel) const noexcept {
   t = -HUGE_VAL;
@@ -353,9 +372,10 @@ bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t,
   // An entry on a face the saved frame saw from the front, off the marked
   // contour cells, is seen as for the quick rule-out. If it lies behind
   // the mesh, the ray crossed a drawn front before it (it cannot have come
-  // from beyond the saved far plane while it moves away from the saved
-  // eye), so the start below is still at most the entry (docs/bsurf.md).
-  if (!(entryMayBeUnseen && !(entryMayBeUnseen[i] < 2.0f) && movesAway(ray))) {
+  // from beyond the saved far plane: entryMayBeUnseen is set only when
+  // every ray moves away from the saved eye), so the start below is still
+  // at most the entry (docs/bsurf.md).
+  if (!(entryMayBeUnseen && !(entryMayBeUnseen[i] < 2.0f))) {
     const glm::dvec3 entry = o + ray.tEnter * d;
     if (!seen(entry, entryLevel) || (contour && contour->marked(entry))) return true;
   }

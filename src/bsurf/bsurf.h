@@ -214,7 +214,9 @@ struct SurfaceStart {
   // When set, a pixel the surface does not cover and whose entry cannot
   // lie on a face the saved frame saw from behind (entryMayBeUnseen >= 2)
   // is ruled out without setting up its ray: entries on faces the saved
-  // frame saw from the front are seen (docs/bsurf.md).
+  // frame saw from the front are seen (docs/bsurf.md). Set only when
+  // every ray moves away from the saved eye (allRaysMoveAway): a ray that
+  // got behind the mesh before its entry then crossed a drawn front.
   const float* entryMayBeUnseen = nullptr;
   // Face cells near a contour of the frame's surfaces on the box: rays
   // entering there search from their entry (entryMayBeUnseen covers them).
@@ -236,6 +238,11 @@ struct SurfaceStart {
   /// Whether the saved frame's window z grows along the whole ray (where
   /// the saved w > 0): the ray moves away from the saved eye.
   bool movesAway(const Ray& ray) const noexcept;
+  /// movesAway for every pixel's ray of a width x height frame under
+  /// indexToClip (the new camera, fitted): all the rays meet at the
+  /// camera's centre, so the sign movesAway tests is affine across the
+  /// viewport and the four corner pixels' rays decide it.
+  bool allRaysMoveAway(const glm::dmat4& indexToClip, int width, int height) const noexcept;
 
   /// Where the search of window pixel (x, y) may start along its ray: t,
   /// or -inf (from its entry at ray.tEnter, which the saved frame did not

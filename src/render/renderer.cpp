@@ -700,7 +700,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       // saw from behind need the per-ray test before being ruled out. Not
       // with clipping or host depth: rays then enter or end elsewhere.
       if (!clipping && !fb.host_depth &&
-          boxInsideView(prev.indexToClip, vol.dims(), int(mWidth), int(mHeight))) {
+          boxInsideView(prev.indexToClip, vol.dims(), int(mWidth), int(mHeight)) &&
+          start.allRaysMoveAway(fitted, int(mWidth), int(mHeight))) {
         const unsigned exposed = frontFaces(fitted, vol.dims()) &
                                  ~frontFaces(prev.indexToClip, vol.dims());
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),

@@ -143,7 +143,7 @@ TEST(BoundingSurface, MaxAngleAndLargeSteps) {
                                             ISC_POLY_CPU, 45.0, 4, 30.0f);
   EXPECT_EQ(limited.fullFrames, 4u) << "45-degree turns exceed the 30-degree limit";
   EXPECT_EQ(limited.differing, 0u) << "full frames are minmax frames";
-  for (double step : {20.0, 45.0, 90.0}) {
+  for (double step : {20.0, 45.0, 90.0, 120.0, 150.0}) {
     const TurntableResult t = turntable(vol.get(), 400.0, ISC_METHOD_ISBS_FULL, ISC_METHOD_MINMAX,
                                         ISC_POLY_CPU, step, 6, 180.0f);
     EXPECT_EQ(t.fullFrames, 1u);

@@ -357,6 +357,45 @@ TEST(SurfaceStart, MovesAwayTellsRaysThatRecedeFromTheSavedEye) {
 // BlockGrid::build split over a pool's threads builds the very grid the
 // serial build does (every block, every dilated hit), for block sizes
 // that do and do not divide the frame, with and without a far cut.
+// SurfaceStart::allRaysMoveAway, from the four corner pixels' rays, holds
+// only if every pixel's ray moves away from the saved eye: it gates the
+// quick rule-out. It holds for small turns and not for a half turn.
+TEST(SurfaceStart, AllRaysMoveAwayOnlyIfEveryPixelsRayDoes) {
+  const int w = 48, h = 40;
+  SurfaceStart s;
+  s.prevIndexToClipF = glm::mat4(view(30, 20, w, h));
+  int held = 0, failed = 0;
+  for (double turn : {0.0, 10.0, 30.0, 60.0, 90.0, 120.0, 180.0})
+    for (double el : {20.0, 60.0, -40.0}) {
+      SCOPED_TRACE(testing::Message() << "turn " << turn << " el " << el);
+      const glm::dmat4 next = view(30 + turn, el, w, h);
+      const bool all = s.allRaysMoveAway(next, w, h);
+      (all ? held : failed)++;
+      if (turn <= 10.0 && el == 20.0) {
+        EXPECT_TRUE(all);
+      }
+      if (turn == 180.0) {
+        EXPECT_FALSE(all);
+      }
+      if (!all) continue;
+      const glm::dmat4 inv = glm::inverse(next);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const double nx = (x + 0.5) / w * 2.0 - 1.0, ny = (y + 0.5) / h * 2.0 - 1.0;
+          const glm::dvec4 hn = inv * glm::dvec4(nx, ny, -1.0, 1.0), hf = inv * glm::dvec4(nx, ny, 1.0, 1.0);
+          const glm::dvec3 pn = glm::dvec3(hn) / hn.w, d = glm::dvec3(hf) / hf.w - pn;
+          Ray r{};
+          for (int a = 0; a < 3; ++a) {
+            r.o[a] = pn[a];
+            r.d[a] = d[a];
+          }
+          ASSERT_TRUE(s.movesAway(r)) << "pixel " << x << "," << y;
+        }
+    }
+  EXPECT_GT(held, 3);
+  EXPECT_GT(failed, 3);
+}
+
 // BlockGrid::build against its definition, pixel by pixel: a block is a
 // hit at the nearest hit of its pixels' 3 x 3 neighbourhoods, else a miss
 // at its farthest miss, else outside the box. Widths odd and even, and one
