@@ -362,21 +362,20 @@ bool SurfaceStart::allRaysMoveAway(const glm::dmat4& m, int w, int h) const noex
 bool SurfaceStart::startT(int x, int y, const Ray& ray, double& t,
                           int entryLevel) const noexcept {
   t = -HUGE_VAL;
-  const glm::dvec3 o(ray.o[0], ray.o[1], ray.o[2]);
-  const glm::dvec3 d(ray.d[0], ray.d[1], ray.d[2]);
   // Unseen space, nearer than anything drawn, or near where a surface
   // meets the box (the saved ray may have entered on its other side):
   // from the entry.
   const size_t i = size_t(y) * size_t(width) + size_t(x);
   if (entersNearerThanDrawn(x, y, ray)) return true;
-  // An entry on a face the saved frame saw from the front, off the marked
-  // contour cells, is seen as for the quick rule-out. If it lies behind
-  // the mesh, the ray crossed a drawn front before it (it cannot have come
-  // from beyond the saved far plane: entryMayBeUnseen is set only when
-  // every ray moves away from the saved eye), so the start below is still
-  // at most the entry (docs/bsurf.md).
-  if (!(entryMayBeUnseen && !(entryMayBeUnseen[i] < 2.0f))) {
-    const glm::dvec3 entry = o + ray.tEnter * d;
+  // An entry on a face the saved frame saw from the front is seen, as for
+  // the quick rule-out. If it lies behind the mesh, the ray crossed a
+  // drawn front before it (it cannot have come from beyond the saved far
+  // plane: entryMayBeUnseen is set only when every ray moves away from
+  // the saved eye), so the start below is still at most the entry
+  // (docs/bsurf.md).
+  if (!entryOnSeenFace(i)) {
+    const glm::dvec3 entry(ray.o[0] + ray.tEnter * ray.d[0], ray.o[1] + ray.tEnter * ray.d[1],
+                           ray.o[2] + ray.tEnter * ray.d[2]);
     if (!seen(entry, entryLevel) || (contour && contour->marked(entry))) return true;
   }
   const float zs = nearest(i);

@@ -222,9 +222,14 @@ struct SurfaceStart {
   // entering there search from their entry (entryMayBeUnseen covers them).
   const BoxContour* contour = nullptr;
 
+  /// Whether pixel i's ray enters through a face the saved frame saw from
+  /// the front, off the marked contour cells: its entry is seen.
+  bool entryOnSeenFace(size_t i) const noexcept {
+    return entryMayBeUnseen && !(entryMayBeUnseen[i] < 2.0f);
+  }
   /// Whether pixel i is ruled out before its ray is set up.
   bool quickRuledOut(size_t i) const noexcept {
-    return entryMayBeUnseen && !(nearest(i) < 1.0f) && !(entryMayBeUnseen[i] < 2.0f);
+    return entryOnSeenFace(i) && !(nearest(i) < 1.0f);
   }
 
   /// Whether the point p (index space, on the box) lies in space the saved
