@@ -13,11 +13,12 @@ namespace isc {
 namespace {
 
 /// The ranges of the cells of the two faces across `axis`, separably:
-/// each pair of face rows (c fixed) is read once into line[0..n_b) and
-/// line[n_b..2 n_b) (one pass, as the two rows often share memory pages),
-/// then each cell's range over its span of b (one voxel beyond it each
-/// way) into rowLo/rowHi (2 x n_c x nb), then over its span of rows into
-/// lo[side], hi[side].
+/// each pair of face rows (c fixed) is read once, with the row one voxel
+/// inside each face, into the range of the two at each b (line: low
+/// ends of side 0 and 1, then high ends; one pass, as the rows often
+/// share memory pages), then each cell's range over its span of b (one
+/// voxel beyond it each way) into rowLo/rowHi (2 x n_c x nb), then over
+/// its span of rows into lo[side], hi[side].
 template <class T>
 void faceRanges(const Volume& v, int axis, int nb, int nc, float* line, float* rowLo,
                 float* rowHi, float* const lo[2], float* const hi[2]) {
@@ -27,28 +28,32 @@ void faceRanges(const Volume& v, int axis, int nb, int nc, float* line, float* r
   const int k = BoxContour::kCell;
   const int64_t stride[3] = {g.sx, g.sy, g.sz};
   const int64_t across = int64_t(n[axis] - 1) * stride[axis];
+  const int64_t inward = n[axis] > 1 ? stride[axis] : 0;
   const size_t plane = size_t(n[c]) * nb;
+  auto value = [](const unsigned char* at) {
+    T s;
+    std::memcpy(&s, at, sizeof(T));
+    return float(s);
+  };
   for (int r = 0; r < n[c]; ++r) {
     const unsigned char* row = g.base + int64_t(r) * stride[c];
     for (int q = 0; q < n[b]; ++q) {
-      T s0, s1;
-      std::memcpy(&s0, row + int64_t(q) * stride[b], sizeof(T));
-      std::memcpy(&s1, row + int64_t(q) * stride[b] + across, sizeof(T));
-      line[q] = float(s0);
-      line[n[b] + q] = float(s1);
+      const unsigned char* face[2] = {row + int64_t(q) * stride[b],
+                                      row + int64_t(q) * stride[b] + across};
+      for (int side = 0; side < 2; ++side) {
+        const float u = value(face[side]), w = value(face[side] + (side ? -inward : inward));
+        const bool nan = u != u || w != w;  // NaN holds every value, as in PARC's ranges
+        line[side * n[b] + q] = nan ? -HUGE_VALF : std::min(u, w);
+        line[(2 + side) * n[b] + q] = nan ? HUGE_VALF : std::max(u, w);
+      }
     }
     for (int side = 0; side < 2; ++side)
       for (int i = 0; i < nb; ++i) {
         float mn = HUGE_VALF, mx = -HUGE_VALF;
         const int b0 = std::max(0, i * k - 1), b1 = std::min(n[b] - 1, i * k + k + 1);
         for (int q = b0; q <= b1; ++q) {
-          const float f = line[side * n[b] + q];
-          if (f != f) {  // NaN holds every value, as in PARC's ranges
-            mn = -HUGE_VALF;
-            mx = HUGE_VALF;
-          }
-          mn = std::min(mn, f);
-          mx = std::max(mx, f);
+          mn = std::min(mn, line[side * n[b] + q]);
+          mx = std::max(mx, line[(2 + side) * n[b] + q]);
         }
         rowLo[side * plane + size_t(r) * nb + i] = mn;
         rowHi[side * plane + size_t(r) * nb + i] = mx;
@@ -89,7 +94,7 @@ void BoxContour::build(const Volume& v) {
   for (int f = 0; f < 6; ++f)
     rows = std::max(rows, size_t(v.dim((f / 2 + 2) % 3)) * size_t(faces[f].cells[0]));
   std::vector<float> rowLo(2 * rows), rowHi(2 * rows);
-  std::vector<float> line(2 * size_t(std::max({v.dim(0), v.dim(1), v.dim(2)})));
+  std::vector<float> line(4 * size_t(std::max({v.dim(0), v.dim(1), v.dim(2)})));
   for (int a = 0; a < 3; ++a) {
     const Face& face = faces[2 * a];  // both sides have the same cells
     float* const l[2] = {lo.data() + faces[2 * a].first, lo.data() + faces[2 * a + 1].first};
@@ -146,8 +151,10 @@ bool BoxContour::marked(const glm::dvec3& p) const noexcept {
     const Face& face = mFaces[f];
     int cell[2];
     for (int e = 0; e < 2; ++e) {
-      const double u = std::floor(p[(a + 1 + e) % 3] / kCell);
-      cell[e] = int(std::max(0.0, std::min(double(face.cells[e] - 1), u)));
+      // Clamped to >= 0 first, so truncation is floor (std::floor is a
+      // library call without SSE4.1, and this runs for every saved miss).
+      const double u = std::max(0.0, p[(a + 1 + e) % 3]) * (1.0 / kCell);
+      cell[e] = std::min(face.cells[e] - 1, int(std::min(u, double(face.cells[e]))));
     }
     if (mMarked[face.first + size_t(cell[1]) * face.cells[0] + cell[0]]) return true;
   }

@@ -20,9 +20,11 @@ class Volume;
 
 class BoxContour {
  public:
-  /// Face cells are kCell x kCell voxels; a cell's range covers the face
-  /// voxels within one voxel of it, so a contour within a voxel of the
-  /// cell marks it.
+  /// Face cells are kCell x kCell voxels; a cell's range covers the
+  /// voxels within one voxel of it on the face and in the layer one voxel
+  /// inside, so a contour within a voxel of the cell marks it, on its face
+  /// or across an edge on the next one, as does a surface less than a
+  /// voxel inside the face.
   static constexpr int kCell = 4;
 
   /// The face cells' value ranges of volume (allocates; throws

@@ -13,21 +13,25 @@
 namespace isc {
 namespace {
 
-/// Whether some face voxel within a voxel of cell (i, j) of face (axis,
-/// side) lies on each side of the isovalue range, read from `at`.
+/// Whether some voxel within a voxel of cell (i, j) of face (axis, side),
+/// on the face or in the layer one voxel inside it, lies on each side of
+/// the isovalue range, read from `at`.
 template <class At>
 bool meetsDirect(At at, const int n[3], int axis, int side, int i, int j,
                  const IsoRanges& isos) {
   const int b = (axis + 1) % 3, c = (axis + 2) % 3, k = BoxContour::kCell;
   float lo = HUGE_VALF, hi = -HUGE_VALF;
   int p[3];
-  p[axis] = side ? n[axis] - 1 : 0;
-  for (p[c] = std::max(0, j * k - 1); p[c] <= std::min(n[c] - 1, j * k + k + 1); ++p[c])
-    for (p[b] = std::max(0, i * k - 1); p[b] <= std::min(n[b] - 1, i * k + k + 1); ++p[b]) {
-      const float s = at(p[0], p[1], p[2]);
-      lo = std::min(lo, s);
-      hi = std::max(hi, s);
-    }
+  const int face = side ? n[axis] - 1 : 0, inside = side ? std::max(0, face - 1) : std::min(face + 1, n[axis] - 1);
+  for (const int layer : {face, inside}) {
+    p[axis] = layer;
+    for (p[c] = std::max(0, j * k - 1); p[c] <= std::min(n[c] - 1, j * k + k + 1); ++p[c])
+      for (p[b] = std::max(0, i * k - 1); p[b] <= std::min(n[b] - 1, i * k + k + 1); ++p[b]) {
+        const float s = at(p[0], p[1], p[2]);
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+  }
   return isos.meets(lo, hi);
 }
 
