@@ -102,17 +102,119 @@ PolyPass::Result PolyPass::runCpu(Work& work, int items, ThreadPool& pool,
   return r;
 }
 
+namespace {
+
+/// The saved frame's window coordinates to clip space.
+glm::dmat4 windowToClip(int width, int height) {
+  glm::dmat4 w(1.0);
+  w[0][0] = 2.0 / width;
+  w[1][1] = 2.0 / height;
+  w[2][2] = 2.0;
+  w[3] = glm::dvec4(-1.0, -1.0, -1.0, 1.0);
+  return w;
+}
+
+/// Keeps the part of the 2D polygon p[0..n) where a x + b y + c >= 0.
+int clipHalfPlane(const glm::dvec2* p, int n, double a, double b, double c,
+                  glm::dvec2* out) noexcept {
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const glm::dvec2 &u = p[i], &v = p[(i + 1) % n];
+    const double du = a * u.x + b * u.y + c, dv = a * v.x + b * v.y + c;
+    if (du >= 0.0) out[m++] = u;
+    if ((du >= 0.0) != (dv >= 0.0)) out[m++] = u + (du / (du - dv)) * (v - u);
+  }
+  return m;
+}
+
+}  // namespace
+
+int PolyPass::drawNearCaps(const BlockGrid& grid, const glm::dmat4& m) {
+  const glm::dmat4 full = m * windowToClip(grid.width, grid.height);
+  const glm::dmat4 inv = glm::inverse(full);
+  // The new viewport's near-plane corners in the saved window, where the
+  // near plane is z = a x + b y + c (counter-clockwise in the new view).
+  const double ndc[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  glm::dvec3 q[4];
+  for (int i = 0; i < 4; ++i) {
+    const glm::dvec4 h = inv * glm::dvec4(ndc[i][0], ndc[i][1], -1.0, 1.0);
+    if (!(h.w > 0.0)) return -1;  // behind the saved eye (or not finite)
+    q[i] = glm::dvec3(h) / h.w;
+  }
+  const glm::dvec3 e1 = q[1] - q[0], e2 = q[3] - q[0];
+  const double det = e1.x * e2.y - e1.y * e2.x;
+  if (!(std::fabs(det) > 1e-9 * (glm::dot(e1, e1) + glm::dot(e2, e2)))) return -1;  // edge-on
+  const double a = (e1.z * e2.y - e2.z * e1.y) / det, b = (e2.z * e1.x - e1.z * e2.x) / det;
+  const double c = q[0].z - a * q[0].x - b * q[0].y;
+  const double orient = det > 0.0 ? 1.0 : -1.0;
+  double x0 = q[0].x, x1 = x0, y0 = q[0].y, y1 = y0;
+  for (const glm::dvec3& p : q) {
+    x0 = std::min(x0, p.x);
+    x1 = std::max(x1, p.x);
+    y0 = std::min(y0, p.y);
+    y1 = std::max(y1, p.y);
+  }
+  x0 = std::max(x0, 0.0);
+  y0 = std::max(y0, 0.0);
+  x1 = std::min(x1, double(grid.width));
+  y1 = std::min(y1, double(grid.height));
+  if (!(x0 < x1 && y0 < y1)) return 0;
+  DepthTarget t;
+  t.nearZ = mNear.data();
+  t.width = mWidth;
+  t.height = mHeight;
+  t.yEnd = mHeight;
+  const int k = grid.k;
+  const int c0 = int(x0) / k, c1 = std::min(grid.cols - 1, int(x1) / k);
+  const int r0 = int(y0) / k, r1 = std::min(grid.rows - 1, int(y1) / k);
+  // A window z read back is within kDepthSlack of the face's own depth.
+  const double slack = 1e-5;
+  int drawn = 0;
+  for (int r = r0; r <= r1; ++r)
+    for (int col = c0; col <= c1; ++col) {
+      const size_t i = size_t(r) * size_t(grid.cols) + size_t(col);
+      if (grid.kind[i] != kHit) continue;
+      const double bx0 = double(col) * k, bx1 = std::min(double(col + 1) * k, double(grid.width));
+      const double by0 = double(r) * k, by1 = std::min(double(r + 1) * k, double(grid.height));
+      // Largest z of the plane over the block, at one of its corners.
+      const double zMax = c + a * (a > 0.0 ? bx1 : bx0) + b * (b > 0.0 ? by1 : by0);
+      if (zMax + slack < double(grid.z[i])) continue;
+      glm::dvec2 bufA[9] = {{bx0, by0}, {bx1, by0}, {bx1, by1}, {bx0, by1}}, bufB[9];
+      int n = 4;
+      // Within the new viewport's near rectangle...
+      for (int e = 0; e < 4 && n >= 3; ++e) {
+        const glm::dvec3 &u = q[e], &v = q[(e + 1) % 4];
+        const double ea = -(v.y - u.y) * orient, eb = (v.x - u.x) * orient;
+        n = clipHalfPlane(bufA, n, ea, eb, -(ea * u.x + eb * u.y), bufB);
+        std::copy(bufB, bufB + n, bufA);
+      }
+      // ...and behind the block's rectangle.
+      if (n >= 3) n = clipHalfPlane(bufA, n, a, b, c - double(grid.z[i]) + slack, bufB);
+      if (n < 3) continue;
+      glm::dvec3 win[9];
+      for (int v = 0; v < n; ++v) {
+        const glm::dvec4 h = full * glm::dvec4(bufB[v], c + a * bufB[v].x + b * bufB[v].y, 1.0);
+        win[v] = toWindow(t, h);
+        win[v].z = 0.0;
+      }
+      // A square cut by five lines has at most 9 corners; the rasterizer
+      // takes 8.
+      rasterWindowPolygon(t, win, std::min(n, 8));
+      if (n > 8) {
+        const glm::dvec3 rest[3] = {win[0], win[7], win[8]};
+        rasterWindowPolygon(t, rest, 3);
+      }
+      ++drawn;
+    }
+  return drawn;
+}
+
 PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
                                     isc_poly_backend backend, ThreadPool& pool,
                                     bool bothSides) {
   // Vertices come in the saved frame's window coordinates; fold the
   // window-to-clip step into m.
-  glm::dmat4 winToClip(1.0);
-  winToClip[0][0] = 2.0 / grid.width;
-  winToClip[1][1] = 2.0 / grid.height;
-  winToClip[2][2] = 2.0;
-  winToClip[3] = glm::dvec4(-1.0, -1.0, -1.0, 1.0);
-  const glm::dmat4 full = m * winToClip;
+  const glm::dmat4 full = m * windowToClip(grid.width, grid.height);
   // Only the side of each quad facing the space the saved frame saw empty
   // is drawn (the border walls both): a ray leaves that space through a
   // quad's front, and one that reached a back had crossed a front before

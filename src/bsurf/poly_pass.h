@@ -38,6 +38,14 @@ class PolyPass {
   /// each quad's front only (BlockGrid::emit), unless bothSides (tests).
   Result drawMesh(const BlockGrid& grid, const glm::dmat4& m,
                   isc_poly_backend backend, ThreadPool& pool, bool bothSides = false);
+  /// After drawMesh(grid, m): draws at window z 0, into the first buffer,
+  /// the part of the near plane (of the view m maps to) that lies behind
+  /// the mesh. A ray starting there is in space the saved frame did not
+  /// see, and the front it crossed to get there lies in front of the near
+  /// plane, clipped (docs/bsurf.md, "The near plane"). Returns the number
+  /// of polygons drawn, or -1 if some of the near plane lies behind the
+  /// saved eye (its depth there says nothing; no bounding surface then).
+  int drawNearCaps(const BlockGrid& grid, const glm::dmat4& m);
   /// count quads (4 vertices of 3 floats each) mapped by m: nearest and
   /// farthest window z per pixel.
   Result drawQuads(const float* quads, size_t count, const glm::dmat4& m,

@@ -362,11 +362,16 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   mGrid.build(prev, mBsurfBlock, mPool);
   s.ms_surface = msSince(t0);
   mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
-  const PolyPass::Result res = mPoly.drawMesh(
-      mGrid, fitted * glm::inverse(prev.indexToClip), mPolyBackend, mPool);
+  const glm::dmat4 m = fitted * glm::inverse(prev.indexToClip);
+  const PolyPass::Result res = mPoly.drawMesh(mGrid, m, mPolyBackend, mPool);
   s.ms_surface += res.msSurface;
   s.ms_polygon = res.msPolygon;
   s.polygons = res.polygons;
+  const auto t1 = Clock::now();
+  const int caps = mPoly.drawNearCaps(mGrid, m);
+  s.ms_polygon += msSince(t1);
+  if (caps < 0) return false;  // the near plane reaches behind the saved eye
+  s.polygons += uint64_t(caps);
   return true;
 }
 

@@ -306,6 +306,64 @@ TEST(PolyPass, DrawingFrontsOnlyKeepsTheNearestDepth) {
   });
 }
 
+// drawNearCaps marks (window z 0) exactly the pixels whose ray's point on
+// the new near plane lies behind the mesh: in the saved viewport, in a hit
+// block, at or beyond the block's depth. Checked per pixel, away from
+// block edges and within rounding of the depth, on turns that cut the
+// near plane through the synthetic surface and one that does not.
+TEST(PolyPass, NearCapsCoverThePixelsWhoseNearPointLiesBehindTheMesh) {
+  const int w = 96, h = 80;
+  ThreadPool pool;
+  pool.resize(2);
+  PolyPass pass;
+  pass.resize(w, h, 2, false);
+  const Turn turns[] = {{30, 20, 35, 25}, {30, 20, 120, 20}, {30, 20, 200, 10}, {0, 0, 90, 0},
+                        {-20, 40, 100, -20}};
+  size_t capped = 0;
+  forEachTurn(turns, w, h, pool, [&](const BlockGrid& grid, const glm::dmat4& m, const Turn& v, int k) {
+    pass.drawMesh(grid, m, ISC_POLY_CPU, pool);
+    const int caps = pass.drawNearCaps(grid, m);
+    ASSERT_GE(caps, 0);
+    // New window (x, y, 0) to the saved window.
+    const glm::dmat4 next = view(v[2], v[3], w, h), prev = view(v[0], v[1], w, h);
+    const glm::dmat4 toSaved = prev * glm::inverse(next);
+    size_t here = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const glm::dvec4 c = toSaved * glm::dvec4(2.0 * (x + 0.5) / w - 1.0, 2.0 * (y + 0.5) / h - 1.0, -1.0, 1.0);
+        ASSERT_GT(c.w, 0.0);
+        const double xs = (c.x / c.w + 1.0) * 0.5 * w, ys = (c.y / c.w + 1.0) * 0.5 * h;
+        const double zs = 0.5 * c.z / c.w + 0.5;
+        const bool isCap = pass.nearZ(0)[size_t(y) * w + x] == 0.0f;
+        here += isCap;
+        // Hit blocks within 1e-3 pixel of (xs, ys), and whether it is that
+        // far inside one block.
+        bool behindSome = false, clearOfEdges = true, behindOwn = false;
+        for (double dy : {-1e-3, 0.0, 1e-3})
+          for (double dx : {-1e-3, 0.0, 1e-3}) {
+            const double px = xs + dx, py = ys + dy;
+            if (!(px >= 0.0 && py >= 0.0 && px < w && py < h)) {
+              clearOfEdges = false;
+              continue;
+            }
+            const size_t b = size_t(int(py) / k) * grid.cols + size_t(int(px) / k);
+            const bool behind = grid.kind[b] == kHit && zs >= grid.z[b] - 2e-5;
+            behindSome |= behind;
+            if (dx == 0.0 && dy == 0.0) behindOwn = grid.kind[b] == kHit && zs > grid.z[b] + 1e-4;
+            if (int(px) / k != int(xs) / k || int(py) / k != int(ys) / k) clearOfEdges = false;
+          }
+        if (isCap) {
+          EXPECT_TRUE(behindSome) << "pixel " << x << "," << y << " capped in front of the mesh";
+        } else if (clearOfEdges && behindOwn) {
+          ADD_FAILURE() << "pixel " << x << "," << y << " behind the mesh, not capped";
+        }
+      }
+    EXPECT_EQ(here > 0, caps > 0);
+    capped += here;
+  });
+  EXPECT_GT(capped, size_t(w) * h) << "some turns must cut the near plane through the surface";
+}
+
 // SurfaceStart::movesAway says whether the saved frame's window z grows
 // along a ray: rays from eyes turned 0 to 180 degrees about the volume's
 // centre, aimed at points of the box, against the z of two points on each.
