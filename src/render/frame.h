@@ -16,6 +16,7 @@
 #include <glm/glm.hpp>
 
 #include "accel/parc.h"
+#include "bsurf/box_contour.h"
 #include "bsurf/bsurf.h"
 #include "bsurf/poly_pass.h"
 #include "render/renderer.h"
@@ -36,6 +37,9 @@ struct Renderer::PolyFrame {
   float* saveZ = nullptr;  // isbs: this frame's depth, for the next
   uint8_t* saveKind = nullptr;
   uint8_t* saveLevel = nullptr;  // isbs with clipping: entry levels
+  // isbs: a miss entering through a marked contour cell is saved as a hit
+  // at its entry (docs/bsurf.md, "Contours on the box").
+  const BoxContour* saveContour = nullptr;
   glm::dmat4 fitted{1.0};
 };
 
@@ -557,6 +561,13 @@ bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
   return brute(StepRay<Smp, 0>(f.sampler, f.params, s));
 }
 
+/// Whether ray enters the box through a marked cell of contour.
+inline bool entersNearContour(const BoxContour& contour, const Ray& ray) noexcept {
+  return contour.marked(glm::dvec3(ray.o[0] + ray.tEnter * ray.d[0],
+                                   ray.o[1] + ray.tEnter * ray.d[1],
+                                   ray.o[2] + ray.tEnter * ray.d[2]));
+}
+
 /// Window z of the fitted projection at t along ray.
 inline float fittedZ(const Renderer::PolyFrame& p, const Ray& ray, double t) noexcept {
   const glm::dvec4 c = p.fitted * glm::dvec4(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
@@ -649,6 +660,14 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
     } else if (px.ray && px.tHost < px.ray->tExit) {
       kind = kHit;
       z = fittedZ(*f.poly, *px.ray, std::max(px.tHost, px.ray->tEnter));
+    } else if (px.ray && f.poly->saveContour &&
+               !(f.poly->start && f.poly->start->entryOnSeenFace(i)) &&
+               entersNearContour(*f.poly->saveContour, *px.ray)) {
+      // Its neighbours may have entered on the surface's other side: the
+      // space beside it, in front of their hits, was not seen. (An entry
+      // the coverage buffer puts on a seen face is off the marked cells.)
+      kind = kHit;
+      z = fittedZ(*f.poly, *px.ray, px.ray->tEnter);
     }
     f.poly->saveKind[i] = kind;
     f.poly->saveZ[i] = z;

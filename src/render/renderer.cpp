@@ -722,6 +722,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     mSaved[mSavedCurrent].valid = false;  // until this frame completes
     poly.saveZ = next.z.data();
     poly.saveKind = next.kind.data();
+    poly.saveContour = &mContour;
     if (clipping) poly.saveLevel = next.level.data();
     mSavedKey = key;
   } else {

@@ -485,3 +485,61 @@ TEST(BoundingSurface, FullFrameAfterChanges) {
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS_FULL), ISC_OK);
   EXPECT_EQ(full(other.get(), 48), 1u) << "no saved frame from a minmax frame";
 }
+
+// Large turns (the angle limit lifted) past a surface near a box face:
+// the plane z = z0 - slope y (the solid below it; mirrored, the plane near
+// the bottom face and views from below) seen from -y at a low elevation,
+// then from turned by 70 to 180 degrees about z. Each case was found by a
+// sweep of 308 such views (2016 pixels lost before in 47 of them) and
+// fails without one of the rules of docs/bsurf.md it names: a miss that
+// entered through a marked contour cell saved as a hit at its entry, the
+// contour cells' layer one voxel inside, and the near plane's caps.
+TEST(BoundingSurface, SurfaceNearAFaceIsFoundAfterLargeTurns) {
+  struct Case {
+    double z0, slope, elevation, turn;
+  };
+  const Case cases[] = {
+      {46.6, 0.3, 20, 90},  {46.6, 0.3, 20, 180}, {47.3, 0.3, 20, 130},  // misses saved as hits
+      {46.2, 0.1, 12, 70},  {46.2, 0.3, 20, 70},  {46.6, 0.3, 20, 70},   // near-plane caps
+      {47.3, 0.3, 4, 70},                                                // the inner layer
+      {46.2, 0.0, 4, 90},   {46.6, 0.1, 12, 90},  {46.2, 0.3, 20, 130},
+  };
+  const Vec3 c(23.5, 23.5, 23.5);
+  int list[2];
+  const int nb = backends(list);
+  for (int mirrored = 0; mirrored < 2; ++mirrored)
+    for (const Case &k : cases) {
+      AnalyticVolume v = sampleWorld("plane near a face", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
+        const double plane = k.z0 - k.slope * p.y;
+        return mirrored ? p.z - (47.0 - plane) : plane - p.z;
+      });
+      v.iso = 0.0;
+      VolumePtr vol = makeVolume(v);
+      ASSERT_TRUE(vol) << isc_last_error_message();
+      const double el = mirrored ? -k.elevation : k.elevation;
+      const isc_camera before = lookAt(c + orbitDir(0, el) * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 300);
+      const isc_camera after = lookAt(c + orbitDir(k.turn, el) * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 300);
+      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 96);
+      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+      const Frame g = renderFrame(ref.get(), vol.get(), 96, 96);
+      ASSERT_EQ(g.status, ISC_OK);
+      EXPECT_GT(g.stats.rays_hit, 100u) << "the plane shows after the turn";
+      for (int b = 0; b < nb; ++b) {
+        SCOPED_TRACE(testing::Message() << "backend " << list[b] << " z0 " << k.z0 << " slope " << k.slope
+                                        << " elevation " << el << " turn " << k.turn);
+        RendererPtr r = makeRenderer(ISC_METHOD_ISBS_FULL, list[b], 96);
+        ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
+        ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+        ASSERT_EQ(renderFrame(r.get(), vol.get(), 96, 96).status, ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+        const Frame f = renderFrame(r.get(), vol.get(), 96, 96);
+        ASSERT_EQ(f.status, ISC_OK);
+        EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
+        EXPECT_GT(f.stats.rays_ruled_out, 96u * 96u / 2) << "the surface should rule out most pixels";
+        EXPECT_EQ(differingPixels(f, g), 0u);
+        EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
+      }
+    }
+}
