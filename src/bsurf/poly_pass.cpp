@@ -114,19 +114,6 @@ glm::dmat4 windowToClip(int width, int height) {
   return w;
 }
 
-/// Keeps the part of the 2D polygon p[0..n) where a x + b y + c >= 0.
-int clipHalfPlane(const glm::dvec2* p, int n, double a, double b, double c,
-                  glm::dvec2* out) noexcept {
-  int m = 0;
-  for (int i = 0; i < n; ++i) {
-    const glm::dvec2 &u = p[i], &v = p[(i + 1) % n];
-    const double du = a * u.x + b * u.y + c, dv = a * v.x + b * v.y + c;
-    if (du >= 0.0) out[m++] = u;
-    if ((du >= 0.0) != (dv >= 0.0)) out[m++] = u + (du / (du - dv)) * (v - u);
-  }
-  return m;
-}
-
 }  // namespace
 
 int PolyPass::drawNearCaps(const BlockGrid& grid, const glm::dmat4& m) {
@@ -179,21 +166,23 @@ int PolyPass::drawNearCaps(const BlockGrid& grid, const glm::dmat4& m) {
       // Largest z of the plane over the block, at one of its corners.
       const double zMax = c + a * (a > 0.0 ? bx1 : bx0) + b * (b > 0.0 ? by1 : by0);
       if (zMax + slack < double(grid.z[i])) continue;
-      glm::dvec2 bufA[9] = {{bx0, by0}, {bx1, by0}, {bx1, by1}, {bx0, by1}}, bufB[9];
+      // The block's square as points (x, y, 0, 1), cut by half-planes
+      // (a, b, 0, c): within the new viewport's near rectangle...
+      glm::dvec4 bufA[9] = {{bx0, by0, 0, 1}, {bx1, by0, 0, 1}, {bx1, by1, 0, 1}, {bx0, by1, 0, 1}};
+      glm::dvec4 bufB[9];
       int n = 4;
-      // Within the new viewport's near rectangle...
       for (int e = 0; e < 4 && n >= 3; ++e) {
         const glm::dvec3 &u = q[e], &v = q[(e + 1) % 4];
         const double ea = -(v.y - u.y) * orient, eb = (v.x - u.x) * orient;
-        n = clipHalfPlane(bufA, n, ea, eb, -(ea * u.x + eb * u.y), bufB);
+        n = clipPolygon(bufA, n, glm::dvec4(ea, eb, 0.0, -(ea * u.x + eb * u.y)), bufB);
         std::copy(bufB, bufB + n, bufA);
       }
       // ...and behind the block's rectangle.
-      if (n >= 3) n = clipHalfPlane(bufA, n, a, b, c - double(grid.z[i]) + slack, bufB);
+      if (n >= 3) n = clipPolygon(bufA, n, glm::dvec4(a, b, 0.0, c - double(grid.z[i]) + slack), bufB);
       if (n < 3) continue;
       glm::dvec3 win[9];
       for (int v = 0; v < n; ++v) {
-        const glm::dvec4 h = full * glm::dvec4(bufB[v], c + a * bufB[v].x + b * bufB[v].y, 1.0);
+        const glm::dvec4 h = full * glm::dvec4(bufB[v].x, bufB[v].y, c + a * bufB[v].x + b * bufB[v].y, 1.0);
         win[v] = toWindow(t, h);
         win[v].z = 0.0;
       }

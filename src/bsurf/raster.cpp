@@ -9,20 +9,6 @@ namespace isc {
 
 namespace {
 
-/// Keeps the part of poly with dot(plane, v) >= 0 (Sutherland-Hodgman).
-int clipAgainst(const glm::dvec4* in, int n, const glm::dvec4& plane,
-                glm::dvec4* out) noexcept {
-  int m = 0;
-  for (int i = 0; i < n; ++i) {
-    const glm::dvec4& a = in[i];
-    const glm::dvec4& b = in[(i + 1) % n];
-    const double da = glm::dot(plane, a), db = glm::dot(plane, b);
-    if (da >= 0.0) out[m++] = a;
-    if ((da >= 0.0) != (db >= 0.0)) out[m++] = a + (da / (da - db)) * (b - a);
-  }
-  return m;
-}
-
 /// The pixels whose centres (x + 0.5, y + 0.5) may lie in [minX, maxX] x
 /// [minY, maxY], clamped to the target; false if none. Conversions stand
 /// in for floor and ceil (library calls without SSE4.1) once clamped to
@@ -46,6 +32,19 @@ bool pixelBox(const DepthTarget& t, double minX, double maxX, double minY,
 
 }  // namespace
 
+int clipPolygon(const glm::dvec4* in, int n, const glm::dvec4& plane,
+                glm::dvec4* out) noexcept {
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const glm::dvec4& a = in[i];
+    const glm::dvec4& b = in[(i + 1) % n];
+    const double da = glm::dot(plane, a), db = glm::dot(plane, b);
+    if (da >= 0.0) out[m++] = a;
+    if ((da >= 0.0) != (db >= 0.0)) out[m++] = a + (da / (da - db)) * (b - a);
+  }
+  return m;
+}
+
 int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
                   int n, int keep) noexcept {
   glm::dvec4 bufA[8], bufB[8];
@@ -53,9 +52,9 @@ int rasterPolygon(const DepthTarget& t, const glm::dvec4* clip,
   for (int i = 0; i < n; ++i) inside &= insideDepth(clip[i]);
   const glm::dvec4* poly = clip;
   if (!inside) {
-    n = clipAgainst(clip, n, glm::dvec4(0.0, 0.0, 1.0, 1.0), bufA);  // near
+    n = clipPolygon(clip, n, glm::dvec4(0.0, 0.0, 1.0, 1.0), bufA);  // near
     if (n < 3) return 0;
-    n = clipAgainst(bufA, n, glm::dvec4(0.0, 0.0, -1.0, 1.0), bufB);  // far
+    n = clipPolygon(bufA, n, glm::dvec4(0.0, 0.0, -1.0, 1.0), bufB);  // far
     if (n < 3) return 0;
     poly = bufB;
   }

@@ -28,6 +28,12 @@ struct DepthTarget {
   int yBegin = 0, yEnd = 0;  // only rows [yBegin, yEnd) are written
 };
 
+/// Keeps the part of the convex polygon in[0..n) where dot(plane, v) >= 0
+/// (Sutherland-Hodgman) in out, which needs room for n + 1 vertices;
+/// returns its vertex count.
+int clipPolygon(const glm::dvec4* in, int n, const glm::dvec4& plane,
+                glm::dvec4* out) noexcept;
+
 /// Rasterizes the convex polygon clip[0..n) (n <= 4, clip-space xyzw),
 /// clipped to -w <= z <= w. Window z = 0.5 z/w + 0.5; window x = (x/w + 1)
 /// width / 2. keep > 0 draws it only if, clipped, it turns
