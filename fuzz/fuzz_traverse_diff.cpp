@@ -10,7 +10,8 @@
  *     invisible, so RGBA and depth must be identical bit for bit (the
  *     contract tests/analytic/test_minmax_vs_brute.cpp also holds).
  *  2. A turntable of 4 frames (small azimuth steps, so frame-to-frame reuse
- *     applies) with ISC_METHOD_PARC, ISC_METHOD_ISBS and
+ *     applies; or, with the angle limit lifted, turns of up to 180 degrees
+ *     of azimuth and 90 of elevation) with ISC_METHOD_PARC, ISC_METHOD_ISBS and
  *     ISC_METHOD_ISBS_FULL against ISC_METHOD_MINMAX, each only when
  *     isc_renderer_set_int accepts the method (they answer
  *     ISC_ERROR_UNSUPPORTED until they land). They only move where a ray's
@@ -639,11 +640,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   const int secant = int(in.range(1, 16));
   const int node = int(in.range(2, 16));
   const float beta = in.flag() ? 0.0f : float(in.unit(0.5, 8));
-  const double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
+  double dAz = in.unit(-4, 4), dEl = in.unit(-2, 2);
   const Extras x = makeExtras(in, fv, cam, iso, lo, hi, mode, w, h);
+  // Read last, so that older inputs keep their meaning: turns of up to
+  // half a revolution between frames with the angle limit lifted, so that
+  // the bounding surface meets space and faces the previous frame did not
+  // see (docs/bsurf.md, "Where each ray starts").
+  const bool largeTurns = in.flag();
+  if (largeTurns) {
+    dAz = in.unit(-180, 180);
+    dEl = in.unit(-90, 90);
+  }
 
-  if (std::getenv("ISC_FUZZ_VERBOSE"))
+  if (std::getenv("ISC_FUZZ_VERBOSE")) {
     describe(fv, w, h, orbit, x, mode, step, secant, node, beta);
+    std::fprintf(stderr, "  turntable az %+.9g el %+.9g per frame%s\n", dAz, dEl,
+                 largeTurns ? ", angle limit 180" : "");
+  }
   isc_renderer *r = isc_renderer_create(w, h);
   ISC_FUZZ_CHECK(r, "renderer");
   applyExtras(r, x);
@@ -689,6 +702,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     ISC_FUZZ_CHECK(st == ISC_OK, "set method");
     setCommon(acc, method, mode, step, secant, node, beta);
     setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
+    if (largeTurns)
+      ISC_FUZZ_CHECK(isc_renderer_set_float(acc, ISC_PARAM_BSURF_MAX_ANGLE, 180.0f) == ISC_OK,
+                     "max angle");
     applyExtras(acc, x);
     Orbit o = orbit;
     for (int frame = 0; frame < 4; ++frame) {
