@@ -137,6 +137,258 @@ void drawBoxFaces(const glm::dmat4& m, const int dims[3], unsigned faces,
 
 namespace {
 
+/// A convex polygon of the saved window (pixels): a strip clipped by a
+/// quadrilateral has at most 8 vertices.
+struct WindowPolygon {
+  glm::dvec2 v[8];
+  int n = 0;
+};
+
+/// The part of p on the side of the line through a and b where `inside`
+/// lies (Sutherland-Hodgman, one edge).
+WindowPolygon clipToSide(const WindowPolygon& p, glm::dvec2 a, glm::dvec2 b,
+                         glm::dvec2 inside) {
+  const glm::dvec2 n(-(b.y - a.y), b.x - a.x);
+  const double sign = glm::dot(n, inside - a) < 0.0 ? -1.0 : 1.0;
+  auto dist = [&](glm::dvec2 q) { return sign * glm::dot(n, q - a); };
+  WindowPolygon out;
+  for (int i = 0; i < p.n; ++i) {
+    const glm::dvec2 q = p.v[i], r = p.v[(i + 1) % p.n];
+    const double dq = dist(q), dr = dist(r);
+    if (dq >= 0.0 && out.n < 8) out.v[out.n++] = q;
+    if ((dq < 0.0) != (dr < 0.0) && out.n < 8)
+      out.v[out.n++] = q + (dq / (dq - dr)) * (r - q);
+  }
+  return out;
+}
+
+/// Saved window pixels of index-space point p (w > 0 if in front of the
+/// saved eye).
+glm::dvec2 savedWindow(const glm::dmat4& prev, int width, int height,
+                       const glm::dvec4& p, double& w) {
+  const glm::dvec4 q = prev * p;
+  w = q.w;
+  return glm::dvec2((q.x / q.w + 1.0) * 0.5 * width,
+                    (q.y / q.w + 1.0) * 0.5 * height);
+}
+
+/// The saved view's silhouette of the box and the band inside it: per
+/// silhouette edge (one between a face the saved frame saw from the front
+/// and one it did not) the strip of the saved window within
+/// kSilhouetteBand of its projection, and the wedge's inner side: the
+/// plane of the saved rays through the strip's inner line (reaching a band
+/// past each end, so that neighbouring edges' sides meet), cut to the box.
+/// Edges whose wedge lies outside `active` (a box outside which no
+/// isovalue is reached) are left out: no crossing lies in them.
+struct Silhouette {
+  glm::dvec2 centre;  // saved window pixels of the box's centre
+  WindowPolygon strips[12];
+  glm::dvec4 inner[12][12];  // index space
+  int innerCount[12] = {};
+  int count = 0;
+  bool ok = false;  // false: a corner behind the saved eye, an edge end-on
+};
+
+Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                      const int dims[3], const double* activeLo,
+                      const double* activeHi) {
+  Silhouette s;
+  const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1),
+                        double(dims[2] - 1)};
+  glm::dvec4 corner[8];
+  glm::dvec2 win[8];
+  for (int c = 0; c < 9; ++c) {
+    const glm::dvec4 p =
+        c < 8 ? glm::dvec4((c & 1) ? hi[0] : 0.0, (c & 2) ? hi[1] : 0.0,
+                           (c & 4) ? hi[2] : 0.0, 1.0)
+              : glm::dvec4(0.5 * hi[0], 0.5 * hi[1], 0.5 * hi[2], 1.0);
+    double depth;
+    const glm::dvec2 w = savedWindow(prev, prevWidth, prevHeight, p, depth);
+    if (!(depth > 0.0)) return s;
+    if (c < 8) {
+      corner[c] = p;
+      win[c] = w;
+    } else {
+      s.centre = w;
+    }
+  }
+  const glm::dmat4 prevInv = glm::inverse(prev);
+  const unsigned front = frontFaces(prev, dims);
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 8; ++c) {
+      if (c & (1 << a)) continue;  // the edge from corner c along axis a
+      const int b = (a + 1) % 3, d = (a + 2) % 3;
+      const unsigned fb = 1u << (2 * b + ((c >> b) & 1)),
+                     fd = 1u << (2 * d + ((c >> d) & 1));
+      if (!(front & fb) == !(front & fd)) continue;
+      const int c2 = c | (1 << a);
+      const glm::dvec2 p = win[c], q = win[c2];
+      glm::dvec2 n(-(q.y - p.y), q.x - p.x);
+      const double len = std::sqrt(glm::dot(n, n));
+      if (!(len > 1e-9) || !std::isfinite(len)) return s;
+      n *= kSilhouetteBand / len;
+      if (glm::dot(n, s.centre - p) < 0.0) n = -n;
+      const glm::dvec2 along = (q - p) * (kSilhouetteBand / len);
+      // The inner side: the saved rays through the inner line, from the
+      // saved near plane to the far one (the fitted depth range holds the
+      // box), cut to the box.
+      const glm::dvec2 ends[2] = {p + n - along, q + n + along};
+      glm::dvec4 quad[4];
+      const double z[4] = {-1.0, -1.0, 1.0, 1.0};
+      for (int i = 0; i < 4; ++i) {
+        const glm::dvec2 w = ends[i == 1 || i == 2 ? 1 : 0];
+        const glm::dvec4 h =
+            prevInv * glm::dvec4(2.0 * w.x / prevWidth - 1.0,
+                                 2.0 * w.y / prevHeight - 1.0, z[i], 1.0);
+        quad[i] = h / h.w;
+      }
+      glm::dvec4 buf[2][12];
+      int m = 4;
+      const glm::dvec4* in = quad;
+      for (int k = 0; k < 6 && m >= 3; ++k) {
+        glm::dvec4 plane(0.0);
+        plane[k / 2] = (k & 1) ? -1.0 : 1.0;
+        plane.w = (k & 1) ? hi[k / 2] : 0.0;
+        m = clipPolygon(in, m, plane, buf[k % 2]);
+        in = buf[k % 2];
+      }
+      // The wedge: the box's corners on the edge's side of the inner side
+      // and the inner side's vertices. Outside the active box, no crossing.
+      bool away = activeLo != nullptr;
+      if (away) {
+        const glm::dvec3 u = glm::dvec3(quad[1] - quad[0]),
+                         v = glm::dvec3(quad[3] - quad[0]);
+        const glm::dvec3 normal = glm::cross(u, v);
+        const glm::dvec3 mid = 0.5 * glm::dvec3(corner[c] + corner[c2]);
+        const double edgeSide = glm::dot(normal, mid - glm::dvec3(quad[0]));
+        glm::dvec3 pts[20];
+        int np = 0;
+        for (int k = 0; k < 8; ++k)
+          if (glm::dot(normal, glm::dvec3(corner[k]) - glm::dvec3(quad[0])) *
+                      edgeSide >=
+                  0.0 ||
+              k == c || k == c2)
+            pts[np++] = glm::dvec3(corner[k]);
+        for (int k = 0; k < m; ++k) pts[np++] = glm::dvec3(in[k]);
+        bool outside = false;
+        for (int k = 0; k < 3 && !outside; ++k) {
+          bool below = true, above = true;
+          for (int i = 0; i < np; ++i) {
+            below &= pts[i][k] < activeLo[k];
+            above &= pts[i][k] > activeHi[k];
+          }
+          outside = below || above;
+        }
+        away = outside && std::isfinite(edgeSide) && edgeSide != 0.0;
+      }
+      if (away) continue;
+      WindowPolygon& strip = s.strips[s.count];
+      strip.n = 4;
+      strip.v[0] = p;
+      strip.v[1] = q;
+      strip.v[2] = q + n;
+      strip.v[3] = p + n;
+      s.innerCount[s.count] = m >= 3 ? m : 0;
+      for (int k = 0; k < m; ++k) s.inner[s.count][k] = in[k];
+      ++s.count;
+    }
+  s.ok = true;
+  return s;
+}
+
+/// The point of the plane x_a = d shown at saved window point w (prevInv:
+/// inverse(prev)).
+glm::dvec4 onPlane(const glm::dmat4& prevInv, int prevWidth, int prevHeight,
+                   glm::dvec2 w, int a, double d) {
+  const double nx = 2.0 * w.x / prevWidth - 1.0,
+               ny = 2.0 * w.y / prevHeight - 1.0;
+  const glm::dvec4 n4 = prevInv * glm::dvec4(nx, ny, -1.0, 1.0);
+  const glm::dvec4 f4 = prevInv * glm::dvec4(nx, ny, 1.0, 1.0);
+  const glm::dvec3 o = glm::dvec3(n4) / n4.w, e = glm::dvec3(f4) / f4.w;
+  glm::dvec4 p(o + ((d - o[a]) / (e[a] - o[a])) * (e - o), 1.0);
+  p[a] = d;
+  return p;
+}
+
+/// Rasterizes the convex polygon clip[0..n) as a fan (rasterPolygon takes
+/// at most four vertices).
+void rasterFan(const DepthTarget& t, const glm::dvec4* clip, int n) {
+  for (int i = 1; i + 1 < n; ++i) {
+    const glm::dvec4 tri[3] = {clip[0], clip[i], clip[i + 1]};
+    rasterPolygon(t, tri, 3);
+  }
+}
+
+}  // namespace
+
+void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                         const glm::dmat4& m, const int dims[3], unsigned faces,
+                         const double* activeLo, const double* activeHi,
+                         float* cover, int width, int height) {
+  DepthTarget t;
+  t.nearZ = cover;
+  t.width = width;
+  t.height = height;
+  t.yEnd = height;
+  const Silhouette sil =
+      silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
+  const glm::dmat4 prevInv = glm::inverse(prev);
+  for (int f = 0; f < 6; ++f) {
+    if (!(faces & (1u << f))) continue;
+    const int a = f / 2;
+    glm::dvec4 corner[4], clip[8];
+    faceCorners(dims, a, f % 2, corner);
+    if (!sil.ok) {  // no silhouette to tell: the whole face
+      for (int i = 0; i < 4; ++i) clip[i] = m * corner[i];
+      rasterPolygon(t, clip, 4);
+      continue;
+    }
+    glm::dvec2 fw[4], mid(0.0);
+    for (int i = 0; i < 4; ++i) {
+      double depth;  // > 0: sil.ok
+      fw[i] = savedWindow(prev, prevWidth, prevHeight, corner[i], depth);
+      mid += 0.25 * fw[i];
+    }
+    // Each strip's part over the face's projection, mapped back onto the
+    // face's plane (every point of it shows a point of the face).
+    for (int k = 0; k < sil.count; ++k) {
+      WindowPolygon part = sil.strips[k];
+      for (int i = 0; i < 4 && part.n > 0; ++i)
+        part = clipToSide(part, fw[i], fw[(i + 1) % 4], mid);
+      for (int i = 0; i < part.n; ++i)
+        clip[i] = m * onPlane(prevInv, prevWidth, prevHeight, part.v[i], a,
+                              corner[0][a]);
+      rasterFan(t, clip, part.n);
+    }
+  }
+}
+
+int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                         const glm::dmat4& m, const int dims[3],
+                         const double* activeLo, const double* activeHi,
+                         float* nearZ, int width, int height) {
+  const Silhouette sil =
+      silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
+  if (!sil.ok) return -1;
+  DepthTarget t;
+  t.nearZ = nearZ;
+  t.width = width;
+  t.height = height;
+  t.yEnd = height;
+  int drawn = 0;
+  for (int k = 0; k < sil.count; ++k) {
+    const int n = sil.innerCount[k];
+    if (n < 3) continue;
+    glm::dvec4 clip[12];
+    for (int i = 0; i < n; ++i) clip[i] = m * sil.inner[k][i];
+    rasterFan(t, clip, n);
+    ++drawn;
+  }
+  return drawn;
+}
+
+namespace {
+
 /// out[x] = kind[x] == want ? z[x] : other, for x < n. With SSE2 sixteen
 /// pixels at a time (the compiler does not vectorize a float select on a
 /// byte's test).

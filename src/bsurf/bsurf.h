@@ -184,6 +184,43 @@ bool boxInsideView(const glm::dmat4& indexToClip, const int dims[3], int width,
 void drawBoxFaces(const glm::dmat4& indexToClip, const int dims[3],
                   unsigned faces, float* cover, int width, int height);
 
+/// Draws into cover (window z of m, nearest kept; not cleared) the band
+/// of each face in `faces` (bits as frontFaces) that lies within
+/// kSilhouetteBand saved pixels of an edge it shares with a face the saved
+/// frame (prev, prevWidth x prevHeight) saw from behind: between the last
+/// saved pixel centre that met the box and its silhouette, no saved ray
+/// sampled (SurfaceStart::seen() fails there), so an entry in the band is
+/// not seen even on a face the saved frame saw from the front. A face
+/// whose band cannot be mapped back onto it (seen nearly edge-on) is drawn
+/// whole. An edge whose wedge (below) lies outside the box [activeLo,
+/// activeHi] (index space; both null: no such box), outside which the
+/// field reaches no isovalue, is left out.
+void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                         const glm::dmat4& m, const int dims[3], unsigned faces,
+                         const double* activeLo, const double* activeHi,
+                         float* cover, int width, int height);
+
+/// The band's width in saved pixels: seen() reads the four pixel centres
+/// around a point's projection, all within sqrt(2) of it.
+constexpr double kSilhouetteBand = 1.5;
+
+/// Draws into nearZ (window z of m, nearest kept) the inner side of each
+/// saved silhouette edge's wedge: the box's part that projects within
+/// kSilhouetteBand saved pixels of the edge, between the face the saved
+/// frame saw and the one it did not. No saved ray sampled all of it, yet
+/// the mesh counts it as seen (its blocks' fronts lie behind it), so a ray
+/// that reaches it from inside the box searches from there; one that
+/// enters it through a face does so from its entry (drawSilhouetteBands
+/// and the exposed faces). The inner side is the plane of the saved rays
+/// through the edge's copy moved inwards, cut to the box. Returns the
+/// polygons drawn, or -1 if a corner of the box lies behind the saved eye
+/// or an edge is seen end-on. Edges are left out as drawSilhouetteBands
+/// leaves them out.
+int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                         const glm::dmat4& m, const int dims[3],
+                         const double* activeLo, const double* activeHi,
+                         float* nearZ, int width, int height);
+
 /// Narrows the rays of a frame to start at the bounding surface.
 struct SurfaceStart {
   // The rasterized surface: nearest window z per pixel, the minimum over

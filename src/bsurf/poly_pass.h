@@ -46,6 +46,18 @@ class PolyPass {
   /// of polygons drawn, or -1 if some of the near plane lies behind the
   /// saved eye (its depth there says nothing; no bounding surface then).
   int drawNearCaps(const BlockGrid& grid, const glm::dmat4& m);
+  /// After drawMesh: draws drawSilhouetteWedges (bsurf.h) for the saved
+  /// view prev (prevWidth x prevHeight) and the new view fitted into the
+  /// first buffer. Returns the polygons drawn, or -1 if the saved view has
+  /// no silhouette to tell (no bounding surface then).
+  int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth,
+                           int prevHeight, const glm::dmat4& fitted,
+                           const int dims[3], const double* activeLo,
+                           const double* activeHi) {
+    return isc::drawSilhouetteWedges(prev, prevWidth, prevHeight, fitted, dims,
+                                     activeLo, activeHi, mNear.data(), mWidth,
+                                     mHeight);
+  }
   /// count quads (4 vertices of 3 floats each) mapped by m: nearest and
   /// farthest window z per pixel.
   Result drawQuads(const float* quads, size_t count, const glm::dmat4& m,

@@ -349,8 +349,22 @@ void Renderer::applyThreads() {
     mPoly.resize(mPoly.width(), mPoly.height(), n, mPoly.hasFar());
 }
 
+void Renderer::activeBox(const Volume& vol, const double*& lo,
+                         const double*& hi) const noexcept {
+  // Any map's box holds for the field and the surfaces it was found for.
+  static const double none[2][3] = {{HUGE_VAL, HUGE_VAL, HUGE_VAL},
+                                    {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}};
+  lo = hi = nullptr;
+  if (!mActive.map || mActive.volume != vol.id() ||
+      mActive.state != mStateVersion)
+    return;
+  // none: no point reaches an isovalue.
+  lo = mActive.any ? mActive.lo : none[0];
+  hi = mActive.any ? mActive.hi : none[1];
+}
+
 bool Renderer::drawBoundingSurface(const FrameKey& key,
-                                   const glm::dmat4& fitted,
+                                   const glm::dmat4& fitted, const Volume& vol,
                                    isc_frame_stats& s) {
   const SavedFrame& prev = mSaved[mSavedCurrent];
   if (!prev.valid || !(key == mSavedKey)) return false;
@@ -369,9 +383,21 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   s.polygons = res.polygons;
   const auto t1 = Clock::now();
   const int caps = mPoly.drawNearCaps(mGrid, m);
+  const double *activeLo, *activeHi;
+  activeBox(vol, activeLo, activeHi);
+  const int wedges = caps < 0 ? 0
+                              : mPoly.drawSilhouetteWedges(
+                                    prev.indexToClip, prev.width, prev.height,
+                                    fitted, vol.dims(), activeLo, activeHi);
   s.ms_polygon += msSince(t1);
   if (caps < 0) return false;  // the near plane reaches behind the saved eye
-  s.polygons += uint64_t(caps);
+  // No silhouette to tell (a corner behind the saved eye): a full frame,
+  // unless every saved ray met the box (the eye inside it), so no saved
+  // pixel lies beside a silhouette.
+  if (wedges < 0 && std::find(prev.kind.begin(), prev.kind.end(),
+                              uint8_t(kNoBox)) != prev.kind.end())
+    return false;
+  s.polygons += uint64_t(caps) + uint64_t(std::max(wedges, 0));
   return true;
 }
 
@@ -686,7 +712,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     if (!(mContour.selected() == in.isos)) mContour.select(in.isos);
     mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
     mEntryCover.resize(pixels);
-    if (drawBoundingSurface(key, fitted, s)) {
+    if (drawBoundingSurface(key, fitted, vol, s)) {
       const SavedFrame& prev = mSaved[mSavedCurrent];
       start.partCount = mPoly.parts();
       for (int p = 0; p < start.partCount; ++p) start.parts[p] = mPoly.nearZ(p);
@@ -711,6 +737,12 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
                                  ~frontFaces(prev.indexToClip, vol.dims());
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),
                      int(mWidth), int(mHeight));
+        const double *activeLo, *activeHi;
+        activeBox(vol, activeLo, activeHi);
+        drawSilhouetteBands(
+            prev.indexToClip, prev.width, prev.height, fitted, vol.dims(),
+            frontFaces(fitted, vol.dims()) & ~exposed, activeLo, activeHi,
+            mEntryCover.data(), int(mWidth), int(mHeight));
         mContour.draw(fitted, frontFaces(fitted, vol.dims()) & ~exposed, mEntryCover.data(),
                       int(mWidth), int(mHeight));
         start.entryMayBeUnseen = mEntryCover.data();

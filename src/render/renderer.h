@@ -98,7 +98,11 @@ class Renderer {
                    const PolyFrame& poly, PixelRecord* pick, int pickX, int pickY);
   /// Draws the bounding surface from the saved frame, if it may be used.
   bool drawBoundingSurface(const FrameKey& key, const glm::dmat4& fitted,
-                           isc_frame_stats& s);
+                           const Volume& vol, isc_frame_stats& s);
+  /// The active box of the last frame (activeBounds) if it still holds
+  /// for vol and the surfaces: lo/hi, or nulls.
+  void activeBox(const Volume& vol, const double*& lo,
+                 const double*& hi) const noexcept;
   /// Draws PARC's macrocell faces for the isovalue ranges.
   void drawParc(const Volume& volume, const IsoRanges& isos,
                 const glm::dmat4& fitted, isc_frame_stats& s);

@@ -493,7 +493,8 @@ TEST(BoundingSurface, FullFrameAfterChanges) {
 // sweep of 308 such views (2016 pixels lost before in 47 of them) and
 // fails without one of the rules of docs/bsurf.md it names: a miss that
 // entered through a marked contour cell saved as a hit at its entry, the
-// contour cells' layer one voxel inside, and the near plane's caps.
+// contour cells' layer one voxel inside, the near plane's caps, and the
+// inner sides of the saved silhouette's wedges.
 TEST(BoundingSurface, SurfaceNearAFaceIsFoundAfterLargeTurns) {
   struct Case {
     double z0, slope, elevation, turn;
@@ -503,6 +504,7 @@ TEST(BoundingSurface, SurfaceNearAFaceIsFoundAfterLargeTurns) {
       {46.2, 0.1, 12, 70},  {46.2, 0.3, 20, 70},  {46.6, 0.3, 20, 70},   // near-plane caps
       {47.3, 0.3, 4, 70},                                                // the inner layer
       {46.2, 0.0, 4, 90},   {46.6, 0.1, 12, 90},  {46.2, 0.3, 20, 130},
+      {47.3, 0.1, 4, 70},                                                // the silhouette wedge
   };
   const Vec3 c(23.5, 23.5, 23.5);
   int list[2];

@@ -581,3 +581,125 @@ TEST(PolyPass, BackendsAgreeOnParcFaces) {
     EXPECT_LE(apart, both / 500 + 2) << "the faces' farthest depth";
   }
 }
+
+namespace {
+
+/// Where the ray through window point (wx, wy) of m enters the box
+/// [0, kDims - 1], if it does.
+bool boxEntry(const glm::dmat4& m, double wx, double wy, int w, int h,
+              glm::dvec3& entry) {
+  const glm::dmat4 inv = glm::inverse(m);
+  const double nx = 2.0 * wx / w - 1.0, ny = 2.0 * wy / h - 1.0;
+  const glm::dvec4 n4 = inv * glm::dvec4(nx, ny, -1.0, 1.0),
+                   f4 = inv * glm::dvec4(nx, ny, 1.0, 1.0);
+  const glm::dvec3 o = glm::dvec3(n4) / n4.w, d = glm::dvec3(f4) / f4.w - o;
+  double t0 = 0.0, t1 = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double hi = kDims[a] - 1;
+    if (d[a] == 0.0) {
+      if (o[a] < 0.0 || o[a] > hi) return false;
+      continue;
+    }
+    double ta = (0.0 - o[a]) / d[a], tb = (hi - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 <= t1)) return false;
+  entry = o + t0 * d;
+  return true;
+}
+
+}  // namespace
+
+// drawSilhouetteBands covers every pixel whose ray enters the box through
+// a face both views see from the front at a point whose saved projection
+// has, among its four surrounding saved pixel centres (what
+// SurfaceStart::seen() reads), one whose ray misses the box: no saved ray
+// sampled between it and the silhouette, so the entry is not seen although
+// its face is. It draws little else.
+TEST(SurfaceStart, SilhouetteBandsCoverEntriesTheSavedRaysMissedBeside) {
+  const int w = 96, h = 80;
+  const Turn turns[] = {{30, 20, 35, 25},  {30, 20, 100, 20}, {30, 20, 30, 75},
+                        {-20, 40, 10, -5}, {0, 4, 70, 4},     {45, 60, 80, 10}};
+  // No active box, and two that cut the box: a band beside an edge whose
+  // wedge lies outside one is left out, and only entries inside it count.
+  const double active[3][2][3] = {
+      {{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, {HUGE_VAL, HUGE_VAL, HUGE_VAL}},
+      {{-1, -1, -1}, {64, 20, 41}},
+      {{30, -1, -1}, {64, 48, 41}}};
+  std::vector<float> cover(size_t(w) * h);
+  size_t needed = 0, drawnPerBox[3] = {};
+  for (int box = 0; box < 3; ++box)
+    for (const Turn& v : turns) {
+      SCOPED_TRACE(testing::Message()
+                   << "turn " << v[0] << "," << v[1] << " -> " << v[2] << ","
+                   << v[3] << " active box " << box);
+      const glm::dmat4 prev = view(v[0], v[1], w, h),
+                       m = view(v[2], v[3], w, h);
+      const unsigned faces = frontFaces(m, kDims) & frontFaces(prev, kDims);
+      drawBoxFaces(m, kDims, 0u, cover.data(), w, h);  // clears to 2
+      drawSilhouetteBands(prev, w, h, m, kDims, faces,
+                          box ? active[box][0] : nullptr,
+                          box ? active[box][1] : nullptr, cover.data(), w, h);
+      size_t here = 0, covered = 0, onFaces = 0;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          glm::dvec3 e;
+          if (!boxEntry(m, x + 0.5, y + 0.5, w, h, e)) continue;
+          // The face it enters by, away from the face's edges (1e-6).
+          int face = -1, onCount = 0;
+          for (int a = 0; a < 3; ++a)
+            for (int side = 0; side < 2; ++side)
+              if (std::fabs(e[a] - (side ? kDims[a] - 1 : 0)) < 1e-6) {
+                face = 2 * a + side;
+                ++onCount;
+              }
+          if (onCount != 1 || !(faces & (1u << face))) continue;
+          const bool drawn = cover[size_t(y) * w + x] < 2.0f;
+          drawnPerBox[box] += drawn;
+          bool inActive = true;
+          for (int a = 0; a < 3; ++a)
+            inActive &= e[a] >= active[box][0][a] && e[a] <= active[box][1][a];
+          if (!inActive) continue;
+          ++onFaces;
+          covered += drawn;
+          const glm::dvec4 c = prev * glm::dvec4(e, 1.0);
+          const double xs = (c.x / c.w + 1.0) * 0.5 * w,
+                       ys = (c.y / c.w + 1.0) * 0.5 * h;
+          bool missBeside = false;
+          for (int j = 0; j < 4; ++j) {
+            const double cx = std::floor(xs - 0.5) + 0.5 + (j & 1),
+                         cy = std::floor(ys - 0.5) + 0.5 + (j >> 1);
+            glm::dvec3 unused;
+            missBeside |= !boxEntry(prev, cx, cy, w, h, unused);
+          }
+          if (missBeside) {
+            ++here;
+            EXPECT_TRUE(drawn)
+                << "pixel " << x << "," << y
+                << " enters beside the saved silhouette, not drawn";
+          } else if (drawn) {
+            // Drawn: a saved centre within 2.5 pixels must miss the box.
+            bool near = false;
+            for (int dy = -2; dy <= 2; ++dy)
+              for (int dx = -2; dx <= 2; ++dx) {
+                const double cx = std::floor(xs) + 0.5 + dx,
+                             cy = std::floor(ys) + 0.5 + dy;
+                glm::dvec3 unused;
+                near |= std::hypot(cx - xs, cy - ys) <= 2.5 &&
+                        !boxEntry(prev, cx, cy, w, h, unused);
+              }
+            EXPECT_TRUE(near) << "pixel " << x << "," << y
+                              << " drawn far from the saved silhouette";
+          }
+        }
+      needed += here;
+      EXPECT_LT(covered, onFaces / 2);
+    }
+  EXPECT_GT(needed, 50u)
+      << "the turns must bring entries beside the saved silhouette into view";
+  EXPECT_LT(drawnPerBox[1], drawnPerBox[0])
+      << "the active boxes must leave some bands out";
+  EXPECT_LT(drawnPerBox[2], drawnPerBox[0]);
+}
