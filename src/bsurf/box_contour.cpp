@@ -163,11 +163,7 @@ bool BoxContour::marked(const glm::dvec3& p) const noexcept {
 
 void BoxContour::draw(const glm::dmat4& m, unsigned faces, float* cover, int width,
                       int height) const {
-  DepthTarget t;
-  t.nearZ = cover;
-  t.width = width;
-  t.height = height;
-  t.yEnd = height;
+  const DepthTarget t = nearTarget(cover, width, height);
   size_t next = 0;
   for (int f = 0; f < 6; ++f) {
     const Face& face = mFaces[f];

@@ -121,11 +121,7 @@ bool boxInsideView(const glm::dmat4& m, const int dims[3], int width,
 void drawBoxFaces(const glm::dmat4& m, const int dims[3], unsigned faces,
                   float* cover, int width, int height) {
   std::fill(cover, cover + size_t(width) * size_t(height), 2.0f);
-  DepthTarget t;
-  t.nearZ = cover;
-  t.width = width;
-  t.height = height;
-  t.yEnd = height;
+  const DepthTarget t = nearTarget(cover, width, height);
   for (int f = 0; f < 6; ++f) {
     if (!(faces & (1u << f))) continue;
     glm::dvec4 corners[4], clip[4];
@@ -325,11 +321,7 @@ void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
                          const glm::dmat4& m, const int dims[3], unsigned faces,
                          const double* activeLo, const double* activeHi,
                          float* cover, int width, int height) {
-  DepthTarget t;
-  t.nearZ = cover;
-  t.width = width;
-  t.height = height;
-  t.yEnd = height;
+  const DepthTarget t = nearTarget(cover, width, height);
   const Silhouette sil =
       silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
   const glm::dmat4 prevInv = glm::inverse(prev);
@@ -370,11 +362,7 @@ int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
   const Silhouette sil =
       silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
   if (!sil.ok) return -1;
-  DepthTarget t;
-  t.nearZ = nearZ;
-  t.width = width;
-  t.height = height;
-  t.yEnd = height;
+  const DepthTarget t = nearTarget(nearZ, width, height);
   int drawn = 0;
   for (int k = 0; k < sil.count; ++k) {
     const int n = sil.innerCount[k];

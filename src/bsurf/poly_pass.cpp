@@ -146,11 +146,7 @@ int PolyPass::drawNearCaps(const BlockGrid& grid, const glm::dmat4& m) {
   x1 = std::min(x1, double(grid.width));
   y1 = std::min(y1, double(grid.height));
   if (!(x0 < x1 && y0 < y1)) return 0;
-  DepthTarget t;
-  t.nearZ = mNear.data();
-  t.width = mWidth;
-  t.height = mHeight;
-  t.yEnd = mHeight;
+  const DepthTarget t = nearTarget(mNear.data(), mWidth, mHeight);
   const int k = grid.k;
   const int c0 = int(x0) / k, c1 = std::min(grid.cols - 1, int(x1) / k);
   const int r0 = int(y0) / k, r1 = std::min(grid.rows - 1, int(y1) / k);

@@ -28,6 +28,16 @@ struct DepthTarget {
   int yBegin = 0, yEnd = 0;  // only rows [yBegin, yEnd) are written
 };
 
+/// A target of nearZ alone, every row written.
+inline DepthTarget nearTarget(float* nearZ, int width, int height) noexcept {
+  DepthTarget t;
+  t.nearZ = nearZ;
+  t.width = width;
+  t.height = height;
+  t.yEnd = height;
+  return t;
+}
+
 /// Keeps the part of the convex polygon in[0..n) where dot(plane, v) >= 0
 /// (Sutherland-Hodgman) in out, which needs room for n + 1 vertices;
 /// returns its vertex count.
