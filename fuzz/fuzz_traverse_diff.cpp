@@ -29,8 +29,9 @@
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
  *     same hit mask, except on rays the reference measures as grazing the
- *     surface within kGrazeEps, and rays that enter the box inside the
- *     solid (the same rules as tests/analytic/analytic_util.h). With
+ *     surface within kGrazeEps, rays that enter the box inside the solid
+ *     (the same rules as tests/analytic/analytic_util.h), and rays lying in
+ *     the plane of a box face (they meet the box or not by rounding). With
  *     several surfaces the depth is that of the first crossing of any
  *     surface of non-zero opacity (the header's depth output), so the
  *     reference traces each such surface and takes the nearest; rays that
@@ -342,7 +343,16 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
     for (uint32_t x = 0; x < w; x += stride) {
       const isct::RefRay ray = tracer.pixelRay(rc, int(x), int(row));
       isct::RefHit ref;  // the nearest crossing of a shown surface
+      // A ray running in the plane of a box face (an orthographic view
+      // aligned with the box) meets the box or misses it by rounding, as
+      // the flat box above: not compared.
       bool excused = false;
+      for (int a = 0; a < 3; ++a) {
+        const double tol = 1e-9 * std::max(1.0, std::fabs(ray.o[a]));
+        excused = excused || (std::fabs(ray.d[a]) < 1e-9 &&
+                              (std::fabs(ray.o[a]) < tol ||
+                               std::fabs(ray.o[a] - double(d.dims[a] - 1)) < tol));
+      }
       for (const double iso : isoStored) {
         const isct::RefHit hit = tracer.trace(rc, ray, iso);
         excused = excused || (hit.box_hit && hit.starts_inside) ||
