@@ -190,9 +190,11 @@ void drawBoxFaces(const glm::dmat4& indexToClip, const int dims[3],
 /// frame (prev, prevWidth x prevHeight) saw from behind: between the last
 /// saved pixel centre that met the box and its silhouette, no saved ray
 /// sampled (SurfaceStart::seen() fails there), so an entry in the band is
-/// not seen even on a face the saved frame saw from the front. A face
-/// whose band cannot be mapped back onto it (seen nearly edge-on) is drawn
-/// whole. An edge whose wedge (below) lies outside the box [activeLo,
+/// not seen even on a face the saved frame saw from the front. The band
+/// is the saved window's strip beside the edge, cut to each face's
+/// projection and mapped back onto the face. Without a silhouette to tell
+/// (a corner behind the saved eye, an edge seen end-on) every face in
+/// `faces` is drawn whole. An edge whose wedge (below) lies outside the box [activeLo,
 /// activeHi] (index space; both null: no such box), outside which the
 /// field reaches no isovalue, is left out.
 void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
