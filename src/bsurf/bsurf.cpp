@@ -133,31 +133,6 @@ void drawBoxFaces(const glm::dmat4& m, const int dims[3], unsigned faces,
 
 namespace {
 
-/// A convex polygon of the saved window (pixels): a strip clipped by a
-/// quadrilateral has at most 8 vertices.
-struct WindowPolygon {
-  glm::dvec2 v[8];
-  int n = 0;
-};
-
-/// The part of p on the side of the line through a and b where `inside`
-/// lies (Sutherland-Hodgman, one edge).
-WindowPolygon clipToSide(const WindowPolygon& p, glm::dvec2 a, glm::dvec2 b,
-                         glm::dvec2 inside) {
-  const glm::dvec2 n(-(b.y - a.y), b.x - a.x);
-  const double sign = glm::dot(n, inside - a) < 0.0 ? -1.0 : 1.0;
-  auto dist = [&](glm::dvec2 q) { return sign * glm::dot(n, q - a); };
-  WindowPolygon out;
-  for (int i = 0; i < p.n; ++i) {
-    const glm::dvec2 q = p.v[i], r = p.v[(i + 1) % p.n];
-    const double dq = dist(q), dr = dist(r);
-    if (dq >= 0.0 && out.n < 8) out.v[out.n++] = q;
-    if ((dq < 0.0) != (dr < 0.0) && out.n < 8)
-      out.v[out.n++] = q + (dq / (dq - dr)) * (r - q);
-  }
-  return out;
-}
-
 /// Saved window pixels of index-space point p (w > 0 if in front of the
 /// saved eye).
 glm::dvec2 savedWindow(const glm::dmat4& prev, int width, int height,
@@ -166,6 +141,15 @@ glm::dvec2 savedWindow(const glm::dmat4& prev, int width, int height,
   w = q.w;
   return glm::dvec2((q.x / q.w + 1.0) * 0.5 * width,
                     (q.y / q.w + 1.0) * 0.5 * height);
+}
+
+/// The index-space point at saved window pixels win and window depth
+/// ndcZ (-1 near, 1 far); prevInv = inverse(prev).
+glm::dvec3 savedPoint(const glm::dmat4& prevInv, int width, int height,
+                      glm::dvec2 win, double ndcZ) {
+  const glm::dvec4 h = prevInv * glm::dvec4(2.0 * win.x / width - 1.0,
+                                            2.0 * win.y / height - 1.0, ndcZ, 1.0);
+  return glm::dvec3(h) / h.w;
 }
 
 /// The saved view's silhouette of the box and the band inside it: per
@@ -177,8 +161,7 @@ glm::dvec2 savedWindow(const glm::dmat4& prev, int width, int height,
 /// Edges whose wedge lies outside `active` (a box outside which no
 /// isovalue is reached) are left out: no crossing lies in them.
 struct Silhouette {
-  glm::dvec2 centre;  // saved window pixels of the box's centre
-  WindowPolygon strips[12];
+  glm::dvec4 strips[12][4];  // saved window pixels as (x, y, 0, 1)
   glm::dvec4 inner[12][12];  // index space
   int innerCount[12] = {};
   int count = 0;
@@ -192,7 +175,7 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
   const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1),
                         double(dims[2] - 1)};
   glm::dvec4 corner[8];
-  glm::dvec2 win[8];
+  glm::dvec2 win[8], centre;  // saved window pixels of the corners, the centre
   for (int c = 0; c < 9; ++c) {
     const glm::dvec4 p =
         c < 8 ? glm::dvec4((c & 1) ? hi[0] : 0.0, (c & 2) ? hi[1] : 0.0,
@@ -205,7 +188,7 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
       corner[c] = p;
       win[c] = w;
     } else {
-      s.centre = w;
+      centre = w;
     }
   }
   const glm::dmat4 prevInv = glm::inverse(prev);
@@ -223,7 +206,7 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
       const double len = std::sqrt(glm::dot(n, n));
       if (!(len > 1e-9) || !std::isfinite(len)) return s;
       n *= kSilhouetteBand / len;
-      if (glm::dot(n, s.centre - p) < 0.0) n = -n;
+      if (glm::dot(n, centre - p) < 0.0) n = -n;
       const glm::dvec2 along = (q - p) * (kSilhouetteBand / len);
       // The inner side: the saved rays through the inner line, from the
       // saved near plane to the far one (the fitted depth range holds the
@@ -231,13 +214,10 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
       const glm::dvec2 ends[2] = {p + n - along, q + n + along};
       glm::dvec4 quad[4];
       const double z[4] = {-1.0, -1.0, 1.0, 1.0};
-      for (int i = 0; i < 4; ++i) {
-        const glm::dvec2 w = ends[i == 1 || i == 2 ? 1 : 0];
-        const glm::dvec4 h =
-            prevInv * glm::dvec4(2.0 * w.x / prevWidth - 1.0,
-                                 2.0 * w.y / prevHeight - 1.0, z[i], 1.0);
-        quad[i] = h / h.w;
-      }
+      for (int i = 0; i < 4; ++i)
+        quad[i] = glm::dvec4(savedPoint(prevInv, prevWidth, prevHeight,
+                                        ends[i == 1 || i == 2 ? 1 : 0], z[i]),
+                             1.0);
       glm::dvec4 buf[2][12];
       int m = 4;
       const glm::dvec4* in = quad;
@@ -278,12 +258,11 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
         away = outside && std::isfinite(edgeSide) && edgeSide != 0.0;
       }
       if (away) continue;
-      WindowPolygon& strip = s.strips[s.count];
-      strip.n = 4;
-      strip.v[0] = p;
-      strip.v[1] = q;
-      strip.v[2] = q + n;
-      strip.v[3] = p + n;
+      glm::dvec4* strip = s.strips[s.count];
+      strip[0] = glm::dvec4(p, 0.0, 1.0);
+      strip[1] = glm::dvec4(q, 0.0, 1.0);
+      strip[2] = glm::dvec4(q + n, 0.0, 1.0);
+      strip[3] = glm::dvec4(p + n, 0.0, 1.0);
       s.innerCount[s.count] = m >= 3 ? m : 0;
       for (int k = 0; k < m; ++k) s.inner[s.count][k] = in[k];
       ++s.count;
@@ -296,11 +275,8 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
 /// inverse(prev)).
 glm::dvec4 onPlane(const glm::dmat4& prevInv, int prevWidth, int prevHeight,
                    glm::dvec2 w, int a, double d) {
-  const double nx = 2.0 * w.x / prevWidth - 1.0,
-               ny = 2.0 * w.y / prevHeight - 1.0;
-  const glm::dvec4 n4 = prevInv * glm::dvec4(nx, ny, -1.0, 1.0);
-  const glm::dvec4 f4 = prevInv * glm::dvec4(nx, ny, 1.0, 1.0);
-  const glm::dvec3 o = glm::dvec3(n4) / n4.w, e = glm::dvec3(f4) / f4.w;
+  const glm::dvec3 o = savedPoint(prevInv, prevWidth, prevHeight, w, -1.0);
+  const glm::dvec3 e = savedPoint(prevInv, prevWidth, prevHeight, w, 1.0);
   glm::dvec4 p(o + ((d - o[a]) / (e[a] - o[a])) * (e - o), 1.0);
   p[a] = d;
   return p;
@@ -343,14 +319,27 @@ void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
     }
     // Each strip's part over the face's projection, mapped back onto the
     // face's plane (every point of it shows a point of the face).
+    // The projection's edges as half-planes (x, y, 0, 1) . e >= 0, each
+    // facing the projected centre (a strip clipped by them: <= 8 vertices).
+    glm::dvec4 edge[4];
+    for (int i = 0; i < 4; ++i) {
+      const glm::dvec2 u = fw[i], v = fw[(i + 1) % 4];
+      glm::dvec4 e(-(v.y - u.y), v.x - u.x, 0.0, 0.0);
+      e.w = -(e.x * u.x + e.y * u.y);
+      edge[i] = e.x * mid.x + e.y * mid.y + e.w < 0.0 ? -e : e;
+    }
     for (int k = 0; k < sil.count; ++k) {
-      WindowPolygon part = sil.strips[k];
-      for (int i = 0; i < 4 && part.n > 0; ++i)
-        part = clipToSide(part, fw[i], fw[(i + 1) % 4], mid);
-      for (int i = 0; i < part.n; ++i)
-        clip[i] = m * onPlane(prevInv, prevWidth, prevHeight, part.v[i], a,
-                              corner[0][a]);
-      rasterFan(t, clip, part.n);
+      glm::dvec4 buf[2][8];
+      const glm::dvec4* part = sil.strips[k];
+      int n = 4;
+      for (int i = 0; i < 4 && n >= 3; ++i) {
+        n = clipPolygon(part, n, edge[i], buf[i % 2]);
+        part = buf[i % 2];
+      }
+      for (int i = 0; i < n; ++i)
+        clip[i] = m * onPlane(prevInv, prevWidth, prevHeight,
+                              glm::dvec2(part[i]), a, corner[0][a]);
+      rasterFan(t, clip, n);
     }
   }
 }
