@@ -23,6 +23,15 @@ bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   return false;
 }
 
+bool nearPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
+                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    if (!(p.w > 0.0) || p.z < -p.w) return true;
+  }
+  return false;
+}
+
 glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised) {
   if (nearRaised) *nearRaised = false;
   bool raised = false;

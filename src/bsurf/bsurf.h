@@ -36,6 +36,9 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3],
 /// in front of the eye lies beyond it): rays then end there, not at the
 /// box's far side, and a miss saw nothing beyond the far plane.
 bool farPlaneCutsBox(const glm::dmat4& indexToClip, const int dims[3]);
+/// Whether some of the box lies in front of the near plane of indexToClip
+/// (or at or behind its eye): the frame's rays then start inside the box.
+bool nearPlaneCutsBox(const glm::dmat4& indexToClip, const int dims[3]);
 
 enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
 
@@ -51,7 +54,8 @@ struct SavedFrame {
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
-  bool farCut = false;  // farPlaneCutsBox for this frame's camera
+  bool farCut = false;   // farPlaneCutsBox for this frame's camera
+  bool nearCut = false;  // nearPlaneCutsBox for this frame's camera
   bool valid = false;
 
   /// Heap bytes held (capacities, not sizes).

@@ -194,6 +194,14 @@ int PolyPass::drawNearCaps(const BlockGrid& grid, const glm::dmat4& m) {
   return drawn;
 }
 
+int PolyPass::drawSavedNearPlane(const BlockGrid& grid, const glm::dmat4& m) {
+  const glm::dmat4 full = m * windowToClip(grid.width, grid.height);
+  const double w = grid.width, h = grid.height;
+  const glm::dvec4 clip[4] = {full * glm::dvec4(0, 0, 0, 1), full * glm::dvec4(w, 0, 0, 1),
+                              full * glm::dvec4(w, h, 0, 1), full * glm::dvec4(0, h, 0, 1)};
+  return rasterPolygon(nearTarget(mNear.data(), mWidth, mHeight), clip, 4) > 0 ? 1 : 0;
+}
+
 PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
                                     isc_poly_backend backend, ThreadPool& pool,
                                     bool bothSides) {

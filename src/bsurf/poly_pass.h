@@ -46,6 +46,12 @@ class PolyPass {
   /// of polygons drawn, or -1 if some of the near plane lies behind the
   /// saved eye (its depth there says nothing; no bounding surface then).
   int drawNearCaps(const BlockGrid& grid, const glm::dmat4& m);
+  /// After drawMesh(grid, m), for a saved frame whose near plane cut the
+  /// box (SavedFrame::nearCut): draws the saved viewport at saved window
+  /// z 0, both sides, into the first buffer. The space before it was not
+  /// seen, and a ray heading back towards the saved eye leaves seen space
+  /// there (docs/bsurf.md, "The near plane"). Returns the polygons drawn.
+  int drawSavedNearPlane(const BlockGrid& grid, const glm::dmat4& m);
   /// After drawMesh: draws drawSilhouetteWedges (bsurf.h) for the saved
   /// view prev (prevWidth x prevHeight) and the new view fitted into the
   /// first buffer. Returns the polygons drawn, or -1 if the saved view has

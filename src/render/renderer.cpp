@@ -383,6 +383,7 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   s.polygons = res.polygons;
   const auto t1 = Clock::now();
   const int caps = mPoly.drawNearCaps(mGrid, m);
+  const int savedNear = prev.nearCut ? mPoly.drawSavedNearPlane(mGrid, m) : 0;
   const double *activeLo, *activeHi;
   activeBox(vol, activeLo, activeHi);
   const int wedges = caps < 0 ? 0
@@ -397,7 +398,7 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   if (wedges < 0 && std::find(prev.kind.begin(), prev.kind.end(),
                               uint8_t(kNoBox)) != prev.kind.end())
     return false;
-  s.polygons += uint64_t(caps) + uint64_t(std::max(wedges, 0));
+  s.polygons += uint64_t(caps) + uint64_t(savedNear) + uint64_t(std::max(wedges, 0));
   return true;
 }
 
@@ -809,6 +810,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     SavedFrame& saved = mSaved[mSavedCurrent];
     saved.indexToClip = fitted;
     saved.farCut = farPlaneCutsBox(indexToClip, vol.dims());
+    saved.nearCut = nearPlaneCutsBox(indexToClip, vol.dims());
     saved.viewRotation = glm::dmat3(mView);
     saved.width = int(mWidth);
     saved.height = int(mHeight);

@@ -249,6 +249,57 @@ TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
     }
 }
 
+// The near plane's counterpart (found by traverse_diff: an orthographic
+// eye inside a small box, turned by 180 degrees): the first view's near
+// plane cuts the box, so its rays start inside it and the ball in front of
+// that plane is not seen. After a turn of 170 degrees the rays enter in
+// space it saw empty and head back towards its eye: they leave seen space
+// at its near plane, where the mesh has nothing of its own (no hit there).
+TEST(BoundingSurface, SurfaceBeforeTheNearPlaneIsFoundWhenTurnedBack) {
+  const Vec3 c(23.5, 23.5, 23.5), ball(23.5, 8.0, 23.5);
+  AnalyticVolume v = sampleWorld("ball near a face", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
+    const double dx = p.x - ball.x, dy = p.y - ball.y, dz = p.z - ball.z;
+    return dx * dx + dy * dy + dz * dz < 25.0 ? 1.0 : 0.0;
+  });
+  v.iso = 0.5;
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  // Orthographic, eye 123.5 from the centre, near plane at 120: y = 20
+  // before the turn, which leaves the ball (y 3 to 13) in front of it.
+  auto view = [&](double deg) {
+    const double a = deg * M_PI / 180.0;
+    const Vec3 u(std::sin(a), std::cos(a), 0.0);
+    return ortho(c - u * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
+  };
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b)
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
+      RendererPtr r = makeRenderer(method, list[b], 64);
+      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 64);
+      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
+      const isc_camera before = view(0.0), after = view(170.0);
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
+      const Frame f0 = renderFrame(r.get(), vol.get(), 64, 64);
+      const Frame g0 = renderFrame(ref.get(), vol.get(), 64, 64);
+      ASSERT_EQ(f0.status, ISC_OK);
+      EXPECT_EQ(g0.stats.rays_hit, 0u) << "the ball starts in front of the near plane";
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+      const Frame f1 = renderFrame(r.get(), vol.get(), 64, 64);
+      const Frame g1 = renderFrame(ref.get(), vol.get(), 64, 64);
+      ASSERT_EQ(f1.status, ISC_OK);
+      EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
+      EXPECT_GT(g1.stats.rays_hit, 20u) << "the reference sees the ball after the turn";
+      EXPECT_EQ(differingPixels(f1, g1), 0u);
+      EXPECT_EQ(f1.stats.rays_hit, g1.stats.rays_hit);
+    }
+}
+
 /** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
  *  per voxel of x), tilting and sliding a little each frame, orthographic
  *  at 24 x 24 around c: isbs and isbs-full (both backends) must match
