@@ -353,6 +353,23 @@ void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
   }
 }
 
+int silhouetteEdges(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                    const int dims[3], const double* activeLo,
+                    const double* activeHi, SilhouetteEdge* out) {
+  const Silhouette sil =
+      silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
+  if (!sil.ok) return -1;
+  for (int k = 0; k < sil.count; ++k) {
+    const glm::dvec4* s = sil.strips[k];  // p, q, q + n, p + n
+    const glm::dvec2 p(s[0]), along = glm::dvec2(s[1]) - p;
+    const glm::dvec2 u = along / std::sqrt(glm::dot(along, along)),
+                     n = (glm::dvec2(s[3]) - p) / kSilhouetteBand;
+    out[k] = {float(p.x), float(p.y), float(u.x), float(u.y), float(n.x), float(n.y),
+              float(std::sqrt(glm::dot(along, along)))};
+  }
+  return sil.count;
+}
+
 int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
                          const glm::dmat4& m, const int dims[3],
                          const double* activeLo, const double* activeHi,
@@ -536,6 +553,15 @@ bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
   const float py = (c.y * inv + 1.0f) * 0.5f * float(height);
   const float pz = 0.5f * c.z * inv + 0.5f;
   if (!(pz >= 0.0f)) return false;  // before the saved frame's near plane
+  // In a silhouette edge's wedge (a hundredth of a pixel wider, against
+  // rounding at its inner side).
+  constexpr float band = float(kSilhouetteBand) + 0.01f;
+  for (int k = 0; k < silhouetteCount; ++k) {
+    const SilhouetteEdge& e = silhouette[k];
+    const float dx = px - e.x, dy = py - e.y;
+    const float along = dx * e.ux + dy * e.uy;
+    if (dx * e.nx + dy * e.ny < band && along > -band && along < e.len + band) return false;
+  }
   // The four pixel centres around (px, py); truncation is floor here.
   if (!(px >= 0.5f && py >= 0.5f && px < float(width) - 0.5f &&
         py < float(height) - 0.5f))

@@ -227,6 +227,20 @@ int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
                          const double* activeLo, const double* activeHi,
                          float* nearZ, int width, int height);
 
+/// A saved silhouette edge in saved window pixels: from (x, y) along the
+/// unit (ux, uy) for len, the unit (nx, ny) pointing into the box's
+/// projection.
+struct SilhouetteEdge {
+  float x, y, ux, uy, nx, ny, len;
+};
+
+/// The saved view's silhouette edges that drawSilhouetteWedges draws
+/// (the same ones left out), into out (room for 12). Returns their count,
+/// or -1 where drawSilhouetteWedges returns -1.
+int silhouetteEdges(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                    const int dims[3], const double* activeLo,
+                    const double* activeHi, SilhouetteEdge* out);
+
 /// Narrows the rays of a frame to start at the bounding surface.
 struct SurfaceStart {
   // The rasterized surface: nearest window z per pixel, the minimum over
@@ -264,6 +278,12 @@ struct SurfaceStart {
   // Face cells near a contour of the frame's surfaces on the box: rays
   // entering there search from their entry (entryMayBeUnseen covers them).
   const BoxContour* contour = nullptr;
+  // The saved silhouette's edges (silhouetteEdges). A point projecting
+  // within kSilhouetteBand of one lies in its wedge, past the inner side
+  // drawn into the mesh, where a ray can drift into the strip no saved
+  // ray sampled without meeting anything drawn: seen() says not seen.
+  SilhouetteEdge silhouette[12];
+  int silhouetteCount = 0;
 
   /// Whether pixel i's ray enters through a face the saved frame saw from
   /// the front, off the marked contour cells: its entry is seen.
@@ -276,7 +296,8 @@ struct SurfaceStart {
   }
 
   /// Whether the point p (index space, on the box) lies in space the saved
-  /// frame saw empty: in front of the saved depth (and dilated hit) of all
+  /// frame saw empty: not within kSilhouetteBand of a saved silhouette
+  /// edge (silhouette), in front of the saved depth (and dilated hit) of all
   /// four pixel centres around its projection, none of them outside the
   /// box, in front of the depth of the mesh block it projects into (if
   /// blockZ), and (with prevLevel, for level >= 0) each of them entered at

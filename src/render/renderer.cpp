@@ -749,6 +749,13 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
         start.entryMayBeUnseen = mEntryCover.data();
       }
       start.contour = &mContour;
+      {
+        const double *activeLo, *activeHi;
+        activeBox(vol, activeLo, activeHi);
+        start.silhouetteCount =
+            std::max(0, silhouetteEdges(prev.indexToClip, prev.width, prev.height, vol.dims(),
+                                        activeLo, activeHi, start.silhouette));
+      }
       poly.start = &start;
       s.full_frame = 0;
     }

@@ -556,6 +556,7 @@ TEST(BoundingSurface, SurfaceNearAFaceIsFoundAfterLargeTurns) {
       {47.3, 0.3, 4, 70},                                                // the inner layer
       {46.2, 0.0, 4, 90},   {46.6, 0.1, 12, 90},  {46.2, 0.3, 20, 130},
       {47.3, 0.1, 4, 70},                                                // the silhouette wedge
+      {47.3, 0.1, 8, 70},                                                // an entry in the wedge
   };
   const Vec3 c(23.5, 23.5, 23.5);
   int list[2];
