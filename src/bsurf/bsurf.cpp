@@ -161,25 +161,11 @@ glm::dvec3 savedPoint(const glm::dmat4& prevInv, int width, int height,
   return glm::dvec3(h) / h.w;
 }
 
-/// The saved view's silhouette of the box and the band inside it: per
-/// silhouette edge (one between a face the saved frame saw from the front
-/// and one it did not) the strip of the saved window within
-/// kSilhouetteBand of its projection, and the wedge's inner side: the
-/// plane of the saved rays through the strip's inner line (reaching a band
-/// past each end, so that neighbouring edges' sides meet), cut to the box.
-/// Edges whose wedge lies outside `active` (a box outside which no
-/// isovalue is reached) are left out: no crossing lies in them.
-struct Silhouette {
-  glm::dvec4 strips[12][4];  // saved window pixels as (x, y, 0, 1)
-  glm::dvec4 inner[12][12];  // index space
-  int innerCount[12] = {};
-  int count = 0;
-  bool ok = false;  // false: a corner behind the saved eye, an edge end-on
-};
+}  // namespace
 
-Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                      const int dims[3], const double* activeLo,
-                      const double* activeHi) {
+Silhouette savedSilhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                           const int dims[3], const double* activeLo,
+                           const double* activeHi) {
   Silhouette s;
   const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1),
                         double(dims[2] - 1)};
@@ -274,11 +260,16 @@ Silhouette silhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
       strip[3] = glm::dvec4(p + n, 0.0, 1.0);
       s.innerCount[s.count] = m >= 3 ? m : 0;
       for (int k = 0; k < m; ++k) s.inner[s.count][k] = in[k];
+      const glm::dvec2 u = (q - p) / len, inward = n / kSilhouetteBand;
+      s.edges[s.count] = {float(p.x), float(p.y), float(u.x), float(u.y),
+                          float(inward.x), float(inward.y), float(len)};
       ++s.count;
     }
   s.ok = true;
   return s;
 }
+
+namespace {
 
 /// The point of the plane x_a = d shown at saved window point w (prevInv:
 /// inverse(prev)).
@@ -302,13 +293,10 @@ void rasterFan(const DepthTarget& t, const glm::dvec4* clip, int n) {
 
 }  // namespace
 
-void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                         const glm::dmat4& m, const int dims[3], unsigned faces,
-                         const double* activeLo, const double* activeHi,
-                         float* cover, int width, int height) {
+void drawSilhouetteBands(const Silhouette& sil, const glm::dmat4& prev, int prevWidth,
+                         int prevHeight, const glm::dmat4& m, const int dims[3],
+                         unsigned faces, float* cover, int width, int height) {
   const DepthTarget t = nearTarget(cover, width, height);
-  const Silhouette sil =
-      silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
   const glm::dmat4 prevInv = glm::inverse(prev);
   for (int f = 0; f < 6; ++f) {
     if (!(faces & (1u << f))) continue;
@@ -353,29 +341,8 @@ void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
   }
 }
 
-int silhouetteEdges(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                    const int dims[3], const double* activeLo,
-                    const double* activeHi, SilhouetteEdge* out) {
-  const Silhouette sil =
-      silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
-  if (!sil.ok) return -1;
-  for (int k = 0; k < sil.count; ++k) {
-    const glm::dvec4* s = sil.strips[k];  // p, q, q + n, p + n
-    const glm::dvec2 p(s[0]), along = glm::dvec2(s[1]) - p;
-    const glm::dvec2 u = along / std::sqrt(glm::dot(along, along)),
-                     n = (glm::dvec2(s[3]) - p) / kSilhouetteBand;
-    out[k] = {float(p.x), float(p.y), float(u.x), float(u.y), float(n.x), float(n.y),
-              float(std::sqrt(glm::dot(along, along)))};
-  }
-  return sil.count;
-}
-
-int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                         const glm::dmat4& m, const int dims[3],
-                         const double* activeLo, const double* activeHi,
-                         float* nearZ, int width, int height) {
-  const Silhouette sil =
-      silhouette(prev, prevWidth, prevHeight, dims, activeLo, activeHi);
+int drawSilhouetteWedges(const Silhouette& sil, const glm::dmat4& m, float* nearZ,
+                         int width, int height) {
   if (!sil.ok) return -1;
   const DepthTarget t = nearTarget(nearZ, width, height);
   int drawn = 0;

@@ -188,44 +188,9 @@ bool boxInsideView(const glm::dmat4& indexToClip, const int dims[3], int width,
 void drawBoxFaces(const glm::dmat4& indexToClip, const int dims[3],
                   unsigned faces, float* cover, int width, int height);
 
-/// Draws into cover (window z of m, nearest kept; not cleared) the band
-/// of each face in `faces` (bits as frontFaces) that lies within
-/// kSilhouetteBand saved pixels of an edge it shares with a face the saved
-/// frame (prev, prevWidth x prevHeight) saw from behind: between the last
-/// saved pixel centre that met the box and its silhouette, no saved ray
-/// sampled (SurfaceStart::seen() fails there), so an entry in the band is
-/// not seen even on a face the saved frame saw from the front. The band
-/// is the saved window's strip beside the edge, cut to each face's
-/// projection and mapped back onto the face. Without a silhouette to tell
-/// (a corner behind the saved eye, an edge seen end-on) every face in
-/// `faces` is drawn whole. An edge whose wedge (below) lies outside the box [activeLo,
-/// activeHi] (index space; both null: no such box), outside which the
-/// field reaches no isovalue, is left out.
-void drawSilhouetteBands(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                         const glm::dmat4& m, const int dims[3], unsigned faces,
-                         const double* activeLo, const double* activeHi,
-                         float* cover, int width, int height);
-
 /// The band's width in saved pixels: seen() reads the four pixel centres
 /// around a point's projection, all within sqrt(2) of it.
 constexpr double kSilhouetteBand = 1.5;
-
-/// Draws into nearZ (window z of m, nearest kept) the inner side of each
-/// saved silhouette edge's wedge: the box's part that projects within
-/// kSilhouetteBand saved pixels of the edge, between the face the saved
-/// frame saw and the one it did not. No saved ray sampled all of it, yet
-/// the mesh counts it as seen (its blocks' fronts lie behind it), so a ray
-/// that reaches it from inside the box searches from there; one that
-/// enters it through a face does so from its entry (drawSilhouetteBands
-/// and the exposed faces). The inner side is the plane of the saved rays
-/// through the edge's copy moved inwards, cut to the box. Returns the
-/// polygons drawn, or -1 if a corner of the box lies behind the saved eye
-/// or an edge is seen end-on. Edges are left out as drawSilhouetteBands
-/// leaves them out.
-int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                         const glm::dmat4& m, const int dims[3],
-                         const double* activeLo, const double* activeHi,
-                         float* nearZ, int width, int height);
 
 /// A saved silhouette edge in saved window pixels: from (x, y) along the
 /// unit (ux, uy) for len, the unit (nx, ny) pointing into the box's
@@ -234,12 +199,51 @@ struct SilhouetteEdge {
   float x, y, ux, uy, nx, ny, len;
 };
 
-/// The saved view's silhouette edges that drawSilhouetteWedges draws
-/// (the same ones left out), into out (room for 12). Returns their count,
-/// or -1 where drawSilhouetteWedges returns -1.
-int silhouetteEdges(const glm::dmat4& prev, int prevWidth, int prevHeight,
-                    const int dims[3], const double* activeLo,
-                    const double* activeHi, SilhouetteEdge* out);
+/// The saved view's silhouette of the box (docs/bsurf.md, "The saved
+/// silhouette's band and wedges"): per silhouette edge (one between a face
+/// the saved frame saw from the front and one it did not) the strip of the
+/// saved window within kSilhouetteBand of its projection, and the inner
+/// side of its wedge: the plane of the saved rays through the strip's
+/// inner line (reaching a band past each end, so that neighbouring edges'
+/// sides meet), cut to the box. Between the last saved pixel centre that
+/// met the box and the silhouette no saved ray sampled, yet the mesh
+/// counts that space as seen (its blocks' fronts lie behind it).
+struct Silhouette {
+  glm::dvec4 strips[12][4];  // saved window pixels as (x, y, 0, 1)
+  glm::dvec4 inner[12][12];  // index space
+  int innerCount[12] = {};
+  SilhouetteEdge edges[12];
+  int count = 0;
+  bool ok = false;  // false: a corner behind the saved eye, an edge end-on
+};
+
+/// The silhouette of the box (dims) in the saved view prev (fitted,
+/// prevWidth x prevHeight). An edge whose wedge lies outside the box
+/// [activeLo, activeHi] (index space; both null: no such box), outside
+/// which the field reaches no isovalue, is left out: no crossing lies in it.
+Silhouette savedSilhouette(const glm::dmat4& prev, int prevWidth, int prevHeight,
+                           const int dims[3], const double* activeLo,
+                           const double* activeHi);
+
+/// Draws into cover (window z of m, nearest kept; not cleared) the band
+/// of each face in `faces` (bits as frontFaces) that lies within
+/// kSilhouetteBand saved pixels of an edge of sil (the silhouette in the
+/// saved view prev, prevWidth x prevHeight), which SurfaceStart::seen()
+/// says is not seen even on a face the saved frame saw from the front.
+/// The band is the saved window's strip beside the edge, cut to each
+/// face's projection and mapped back onto the face. Without a silhouette
+/// to tell (!sil.ok) every face in `faces` is drawn whole.
+void drawSilhouetteBands(const Silhouette& sil, const glm::dmat4& prev, int prevWidth,
+                         int prevHeight, const glm::dmat4& m, const int dims[3],
+                         unsigned faces, float* cover, int width, int height);
+
+/// Draws into nearZ (window z of m, nearest kept) the inner side of each
+/// wedge of sil, so that a ray that reaches a wedge from inside the box
+/// searches from there; one that enters it through a face does so from
+/// its entry (drawSilhouetteBands, the exposed faces and seen()). Returns
+/// the polygons drawn, or -1 if !sil.ok.
+int drawSilhouetteWedges(const Silhouette& sil, const glm::dmat4& m, float* nearZ,
+                         int width, int height);
 
 /// Narrows the rays of a frame to start at the bounding surface.
 struct SurfaceStart {
@@ -278,11 +282,11 @@ struct SurfaceStart {
   // Face cells near a contour of the frame's surfaces on the box: rays
   // entering there search from their entry (entryMayBeUnseen covers them).
   const BoxContour* contour = nullptr;
-  // The saved silhouette's edges (silhouetteEdges). A point projecting
+  // The saved silhouette's edges (Silhouette::edges). A point projecting
   // within kSilhouetteBand of one lies in its wedge, past the inner side
   // drawn into the mesh, where a ray can drift into the strip no saved
   // ray sampled without meeting anything drawn: seen() says not seen.
-  SilhouetteEdge silhouette[12];
+  const SilhouetteEdge* silhouette = nullptr;
   int silhouetteCount = 0;
 
   /// Whether pixel i's ray enters through a face the saved frame saw from

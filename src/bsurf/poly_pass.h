@@ -52,17 +52,11 @@ class PolyPass {
   /// seen, and a ray heading back towards the saved eye leaves seen space
   /// there (docs/bsurf.md, "The near plane"). Returns the polygons drawn.
   int drawSavedNearPlane(const BlockGrid& grid, const glm::dmat4& m);
-  /// After drawMesh: draws drawSilhouetteWedges (bsurf.h) for the saved
-  /// view prev (prevWidth x prevHeight) and the new view fitted into the
-  /// first buffer. Returns the polygons drawn, or -1 if the saved view has
-  /// no silhouette to tell (no bounding surface then).
-  int drawSilhouetteWedges(const glm::dmat4& prev, int prevWidth,
-                           int prevHeight, const glm::dmat4& fitted,
-                           const int dims[3], const double* activeLo,
-                           const double* activeHi) {
-    return isc::drawSilhouetteWedges(prev, prevWidth, prevHeight, fitted, dims,
-                                     activeLo, activeHi, mNear.data(), mWidth,
-                                     mHeight);
+  /// After drawMesh: draws drawSilhouetteWedges (bsurf.h) of sil into the
+  /// first buffer, fitted mapping index space to the new view's clip space. Returns the polygons drawn, or
+  /// -1 if sil has no silhouette to tell (no bounding surface then).
+  int drawSilhouetteWedges(const Silhouette& sil, const glm::dmat4& fitted) {
+    return isc::drawSilhouetteWedges(sil, fitted, mNear.data(), mWidth, mHeight);
   }
   /// count quads (4 vertices of 3 floats each) mapped by m: nearest and
   /// farthest window z per pixel.

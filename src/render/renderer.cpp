@@ -386,10 +386,9 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   const int savedNear = prev.nearCut ? mPoly.drawSavedNearPlane(mGrid, m) : 0;
   const double *activeLo, *activeHi;
   activeBox(vol, activeLo, activeHi);
-  const int wedges = caps < 0 ? 0
-                              : mPoly.drawSilhouetteWedges(
-                                    prev.indexToClip, prev.width, prev.height,
-                                    fitted, vol.dims(), activeLo, activeHi);
+  mSilhouette = savedSilhouette(prev.indexToClip, prev.width, prev.height, vol.dims(),
+                                activeLo, activeHi);
+  const int wedges = caps < 0 ? 0 : mPoly.drawSilhouetteWedges(mSilhouette, fitted);
   s.ms_polygon += msSince(t1);
   if (caps < 0) return false;  // the near plane reaches behind the saved eye
   // No silhouette to tell (a corner behind the saved eye): a full frame,
@@ -738,24 +737,16 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
                                  ~frontFaces(prev.indexToClip, vol.dims());
         drawBoxFaces(fitted, vol.dims(), exposed, mEntryCover.data(),
                      int(mWidth), int(mHeight));
-        const double *activeLo, *activeHi;
-        activeBox(vol, activeLo, activeHi);
-        drawSilhouetteBands(
-            prev.indexToClip, prev.width, prev.height, fitted, vol.dims(),
-            frontFaces(fitted, vol.dims()) & ~exposed, activeLo, activeHi,
-            mEntryCover.data(), int(mWidth), int(mHeight));
+        drawSilhouetteBands(mSilhouette, prev.indexToClip, prev.width, prev.height, fitted,
+                            vol.dims(), frontFaces(fitted, vol.dims()) & ~exposed,
+                            mEntryCover.data(), int(mWidth), int(mHeight));
         mContour.draw(fitted, frontFaces(fitted, vol.dims()) & ~exposed, mEntryCover.data(),
                       int(mWidth), int(mHeight));
         start.entryMayBeUnseen = mEntryCover.data();
       }
       start.contour = &mContour;
-      {
-        const double *activeLo, *activeHi;
-        activeBox(vol, activeLo, activeHi);
-        start.silhouetteCount =
-            std::max(0, silhouetteEdges(prev.indexToClip, prev.width, prev.height, vol.dims(),
-                                        activeLo, activeHi, start.silhouette));
-      }
+      start.silhouette = mSilhouette.edges;
+      start.silhouetteCount = mSilhouette.ok ? mSilhouette.count : 0;
       poly.start = &start;
       s.full_frame = 0;
     }

@@ -158,6 +158,7 @@ class Renderer {
   std::vector<float> mEntryCover;  // box faces the saved frame saw from behind
   // PARC: macrocell ranges and the faces for the last isovalue range.
   BoxContour mContour;  // where the surfaces meet the box's faces
+  Silhouette mSilhouette;  // the saved view's, for the frame drawBoundingSurface set up
   ParcCells mParc;
   std::vector<float> mParcQuads;
   size_t mParcQuadCount = 0;

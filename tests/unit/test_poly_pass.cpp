@@ -639,9 +639,9 @@ TEST(SurfaceStart, SilhouetteBandsCoverEntriesTheSavedRaysMissedBeside) {
                        m = view(v[2], v[3], w, h);
       const unsigned faces = frontFaces(m, kDims) & frontFaces(prev, kDims);
       drawBoxFaces(m, kDims, 0u, cover.data(), w, h);  // clears to 2
-      drawSilhouetteBands(prev, w, h, m, kDims, faces,
-                          box ? active[box][0] : nullptr,
-                          box ? active[box][1] : nullptr, cover.data(), w, h);
+      const Silhouette sil = savedSilhouette(prev, w, h, kDims, box ? active[box][0] : nullptr,
+                                             box ? active[box][1] : nullptr);
+      drawSilhouetteBands(sil, prev, w, h, m, kDims, faces, cover.data(), w, h);
       size_t here = 0, covered = 0, onFaces = 0;
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
