@@ -53,8 +53,9 @@ class PolyPass {
   /// there (docs/bsurf.md, "The near plane"). Returns the polygons drawn.
   int drawSavedNearPlane(const BlockGrid& grid, const glm::dmat4& m);
   /// After drawMesh: draws drawSilhouetteWedges (bsurf.h) of sil into the
-  /// first buffer, fitted mapping index space to the new view's clip space. Returns the polygons drawn, or
-  /// -1 if sil has no silhouette to tell (no bounding surface then).
+  /// first buffer, fitted mapping index space to the new view's clip
+  /// space. Returns the polygons drawn, or -1 if sil has no silhouette to
+  /// tell (no bounding surface then).
   int drawSilhouetteWedges(const Silhouette& sil, const glm::dmat4& fitted) {
     return isc::drawSilhouetteWedges(sil, fitted, mNear.data(), mWidth, mHeight);
   }
