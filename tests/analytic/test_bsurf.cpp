@@ -202,6 +202,40 @@ TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
   }
 }
 
+/** Renders `before`, then `after`, with isbs and isbs-full (both
+ *  backends) beside minmax at size x size: minmax must see nothing before
+ *  the turn and more than 20 hits after it, and the turned frame must use
+ *  the bounding surface and match minmax exactly. */
+void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camera &before,
+                              const isc_camera &after, uint32_t size, float max_angle) {
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b)
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
+      RendererPtr r = makeRenderer(method, list[b], size);
+      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
+      ASSERT_EQ(setSurface(r.get(), iso), ISC_OK);
+      ASSERT_EQ(setSurface(ref.get(), iso), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, max_angle), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
+      const Frame f0 = renderFrame(r.get(), vol, size, size);
+      const Frame g0 = renderFrame(ref.get(), vol, size, size);
+      ASSERT_EQ(f0.status, ISC_OK);
+      EXPECT_EQ(g0.stats.rays_hit, 0u) << "the surface starts out of the reference's sight";
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+      const Frame f1 = renderFrame(r.get(), vol, size, size);
+      const Frame g1 = renderFrame(ref.get(), vol, size, size);
+      ASSERT_EQ(f1.status, ISC_OK);
+      EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
+      EXPECT_GT(g1.stats.rays_hit, 20u) << "the reference sees the surface after the turn";
+      EXPECT_EQ(differingPixels(f1, g1), 0u);
+      EXPECT_EQ(f1.stats.rays_hit, g1.stats.rays_hit);
+    }
+}
+
 // Where the far plane cuts the box, a miss saw nothing beyond it: a ball
 // beyond the far plane seen from -y comes inside it after a 25-degree turn
 // and must be found (docs/bsurf.md, "What a frame saves").
@@ -221,32 +255,7 @@ TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
     const Vec3 u(std::sin(a), std::cos(a), 0.0);
     return lookAt(c - u * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 157);
   };
-  int list[2];
-  const int nb = backends(list);
-  for (int b = 0; b < nb; ++b)
-    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
-      RendererPtr r = makeRenderer(method, list[b], 96);
-      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 96);
-      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
-      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
-      const isc_camera before = view(0.0), after = view(-25.0);
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
-      const Frame f0 = renderFrame(r.get(), vol.get(), 96, 96);
-      const Frame g0 = renderFrame(ref.get(), vol.get(), 96, 96);
-      ASSERT_EQ(f0.status, ISC_OK);
-      EXPECT_EQ(g0.stats.rays_hit, 0u) << "the ball starts beyond the far plane";
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
-      const Frame f1 = renderFrame(r.get(), vol.get(), 96, 96);
-      const Frame g1 = renderFrame(ref.get(), vol.get(), 96, 96);
-      ASSERT_EQ(f1.status, ISC_OK);
-      EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
-      EXPECT_GT(g1.stats.rays_hit, 20u) << "the reference sees the ball after the turn";
-      EXPECT_EQ(differingPixels(f1, g1), 0u);
-      EXPECT_EQ(f1.stats.rays_hit, g1.stats.rays_hit);
-    }
+  expectTurnFindsTheUnseen(vol.get(), v.iso, view(0.0), view(-25.0), 96, 30.0f);
 }
 
 // The near plane's counterpart (found by traverse_diff: an orthographic
@@ -271,33 +280,7 @@ TEST(BoundingSurface, SurfaceBeforeTheNearPlaneIsFoundWhenTurnedBack) {
     const Vec3 u(std::sin(a), std::cos(a), 0.0);
     return ortho(c - u * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
   };
-  int list[2];
-  const int nb = backends(list);
-  for (int b = 0; b < nb; ++b)
-    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
-      RendererPtr r = makeRenderer(method, list[b], 64);
-      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 64);
-      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
-      ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
-      const isc_camera before = view(0.0), after = view(170.0);
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
-      const Frame f0 = renderFrame(r.get(), vol.get(), 64, 64);
-      const Frame g0 = renderFrame(ref.get(), vol.get(), 64, 64);
-      ASSERT_EQ(f0.status, ISC_OK);
-      EXPECT_EQ(g0.stats.rays_hit, 0u) << "the ball starts in front of the near plane";
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
-      const Frame f1 = renderFrame(r.get(), vol.get(), 64, 64);
-      const Frame g1 = renderFrame(ref.get(), vol.get(), 64, 64);
-      ASSERT_EQ(f1.status, ISC_OK);
-      EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
-      EXPECT_GT(g1.stats.rays_hit, 20u) << "the reference sees the ball after the turn";
-      EXPECT_EQ(differingPixels(f1, g1), 0u);
-      EXPECT_EQ(f1.stats.rays_hit, g1.stats.rays_hit);
-    }
+  expectTurnFindsTheUnseen(vol.get(), v.iso, view(0.0), view(170.0), 64, 180.0f);
 }
 
 /** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
