@@ -24,8 +24,7 @@
  *     never an earlier one or one minmax does not see (docs/bsurf.md), and,
  *     where the frame resolves the voxels (a pixel spans at most a voxel
  *     at the box and the step is at most a voxel), at most
- *     kBsurfLatePixels (or 5% after small turns) of a frame's pixels may
- *     differ.
+ *     kBsurfLatePixels of a frame's pixels may differ.
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -743,12 +742,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         // feature between the previous frame's rays or samples is unseen.
         const bool resolved =
             step <= 1.0f && pixelFootprintVoxels(fv.desc, c, w, h) <= 1.0;
-        // After large turns at most kBsurfLatePixels, whatever the frame's
-        // size: each larger loss found there was a gap in the rules
-        // (docs/reliability.md, finding 41), none a feature stepped over.
-        const int allowed =
-            largeTurns ? kBsurfLatePixels : std::max(kBsurfLatePixels, int(w * h / 20));
-        if (resolved && late > allowed) {
+        // At most kBsurfLatePixels, whatever the frame's size: each larger
+        // loss found in a resolved frame was a gap in the rules
+        // (docs/reliability.md, findings 40 and 41), none a feature the
+        // saved frame stepped over.
+        if (resolved && late > kBsurfLatePixels) {
           char what[96];
           std::snprintf(what, sizeof what,
                         "method %d vs minmax, turntable frame %d (%d pixels)",
