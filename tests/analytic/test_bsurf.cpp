@@ -202,6 +202,22 @@ TEST(BoundingSurface, SurfaceExposedByATurnIsFound) {
   }
 }
 
+/** A 48^3 volume (its own copy of the voxels), 1 inside the ball of
+ *  `radius` around `centre`, else 0 (isosurface 0.5); null on failure. */
+VolumePtr ballVolume(Vec3 centre, double radius) {
+  const AnalyticVolume v = sampleWorld("a ball", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
+    const double dx = p.x - centre.x, dy = p.y - centre.y, dz = p.z - centre.z;
+    return dx * dx + dy * dy + dz * dz < radius * radius ? 1.0 : 0.0;
+  });
+  return makeVolume(v, ISC_VOLUME_COPY);
+}
+
+/** The +y axis turned by deg degrees about +z (towards +x). */
+Vec3 turnedY(double deg) {
+  const double a = deg * M_PI / 180.0;
+  return Vec3(std::sin(a), std::cos(a), 0.0);
+}
+
 /** Renders `before`, then `after`, with isbs and isbs-full (both
  *  backends) beside minmax at size x size: minmax must see nothing before
  *  the turn and more than 20 hits after it, and the turned frame must use
@@ -240,22 +256,15 @@ void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camer
 // beyond the far plane seen from -y comes inside it after a 25-degree turn
 // and must be found (docs/bsurf.md, "What a frame saves").
 TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
-  const Vec3 c(23.5, 23.5, 23.5), ball = c + Vec3(15, 12, 0);
-  AnalyticVolume v = sampleWorld("ball off the axis", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
-    const double dx = p.x - ball.x, dy = p.y - ball.y, dz = p.z - ball.z;
-    return dx * dx + dy * dy + dz * dz < 16.0 ? 1.0 : 0.0;
-  });
-  v.iso = 0.5;
-  VolumePtr vol = makeVolume(v);
+  const Vec3 c(23.5, 23.5, 23.5);
+  VolumePtr vol = ballVolume(c + Vec3(15, 12, 0), 4.0);
   ASSERT_TRUE(vol) << isc_last_error_message();
   // Eye 150 from the centre; far plane at 157: the ball (depth 162 +- 4 from
   // -y) lies beyond it, and at 154.5 +- 4 after the turn partly inside.
   auto view = [&](double deg) {
-    const double a = deg * M_PI / 180.0;
-    const Vec3 u(std::sin(a), std::cos(a), 0.0);
-    return lookAt(c - u * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 157);
+    return lookAt(c - turnedY(deg) * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 157);
   };
-  expectTurnFindsTheUnseen(vol.get(), v.iso, view(0.0), view(-25.0), 96, 30.0f);
+  expectTurnFindsTheUnseen(vol.get(), 0.5, view(0.0), view(-25.0), 96, 30.0f);
 }
 
 // The near plane's counterpart (found by traverse_diff: an orthographic
@@ -265,22 +274,15 @@ TEST(BoundingSurface, SurfaceBeyondTheFarPlaneIsFoundWhenTurnedIn) {
 // space it saw empty and head back towards its eye: they leave seen space
 // at its near plane, where the mesh has nothing of its own (no hit there).
 TEST(BoundingSurface, SurfaceBeforeTheNearPlaneIsFoundWhenTurnedBack) {
-  const Vec3 c(23.5, 23.5, 23.5), ball(23.5, 8.0, 23.5);
-  AnalyticVolume v = sampleWorld("ball near a face", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
-    const double dx = p.x - ball.x, dy = p.y - ball.y, dz = p.z - ball.z;
-    return dx * dx + dy * dy + dz * dz < 25.0 ? 1.0 : 0.0;
-  });
-  v.iso = 0.5;
-  VolumePtr vol = makeVolume(v);
+  const Vec3 c(23.5, 23.5, 23.5);
+  VolumePtr vol = ballVolume(Vec3(23.5, 8.0, 23.5), 5.0);
   ASSERT_TRUE(vol) << isc_last_error_message();
   // Orthographic, eye 123.5 from the centre, near plane at 120: y = 20
   // before the turn, which leaves the ball (y 3 to 13) in front of it.
   auto view = [&](double deg) {
-    const double a = deg * M_PI / 180.0;
-    const Vec3 u(std::sin(a), std::cos(a), 0.0);
-    return ortho(c - u * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
+    return ortho(c - turnedY(deg) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
   };
-  expectTurnFindsTheUnseen(vol.get(), v.iso, view(0.0), view(170.0), 64, 180.0f);
+  expectTurnFindsTheUnseen(vol.get(), 0.5, view(0.0), view(170.0), 64, 180.0f);
 }
 
 /** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
