@@ -14,10 +14,20 @@
 
 namespace isc {
 
+namespace {
+
+/// Corner c (bit a: the high end along axis a) of the box of dims, index
+/// space.
+glm::dvec4 boxCorner(const int dims[3], int c) {
+  return glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
+                    (c & 4) ? dims[2] - 1 : 0, 1.0);
+}
+
+}  // namespace
+
 bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   for (int c = 0; c < 8; ++c) {
-    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
-                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    const glm::dvec4 p = m * boxCorner(dims, c);
     if (p.w > 0.0 && p.z > p.w) return true;
   }
   return false;
@@ -25,8 +35,7 @@ bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
 
 bool nearPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   for (int c = 0; c < 8; ++c) {
-    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
-                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    const glm::dvec4 p = m * boxCorner(dims, c);
     if (!(p.w > 0.0) || p.z < -p.w) return true;
   }
   return false;
@@ -37,9 +46,7 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaise
   bool raised = false;
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
-    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0,
-                                        (c & 2) ? dims[1] - 1 : 0,
-                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    const glm::dvec4 p = m * boxCorner(dims, c);
     if (!(p.w > 0.0)) {
       lo = -1.0;  // a corner at or behind the eye: keep the camera's near
       continue;
@@ -118,8 +125,7 @@ bool boxInsideView(const glm::dmat4& m, const int dims[3], int width,
   // Pixel centres span NDC [-1 + 1/W, 1 - 1/W] (and likewise in y).
   const double sx = 1.0 - 1.0 / width, sy = 1.0 - 1.0 / height;
   for (int c = 0; c < 8; ++c) {
-    const glm::dvec4 p = m * glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
-                                        (c & 4) ? dims[2] - 1 : 0, 1.0);
+    const glm::dvec4 p = m * boxCorner(dims, c);
     if (!(p.w > 0.0) || !(std::fabs(p.x) < sx * p.w) || !(std::fabs(p.y) < sy * p.w) ||
         !(p.z > -p.w))
       return false;
@@ -173,9 +179,7 @@ Silhouette savedSilhouette(const glm::dmat4& prev, int prevWidth, int prevHeight
   glm::dvec2 win[8], centre;  // saved window pixels of the corners, the centre
   for (int c = 0; c < 9; ++c) {
     const glm::dvec4 p =
-        c < 8 ? glm::dvec4((c & 1) ? hi[0] : 0.0, (c & 2) ? hi[1] : 0.0,
-                           (c & 4) ? hi[2] : 0.0, 1.0)
-              : glm::dvec4(0.5 * hi[0], 0.5 * hi[1], 0.5 * hi[2], 1.0);
+        c < 8 ? boxCorner(dims, c) : glm::dvec4(0.5 * hi[0], 0.5 * hi[1], 0.5 * hi[2], 1.0);
     double depth;
     const glm::dvec2 w = savedWindow(prev, prevWidth, prevHeight, p, depth);
     if (!(depth > 0.0)) return s;
