@@ -282,6 +282,27 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+FrameMedians frame_medians(const isc_frame_stats *frames, size_t count) {
+  auto of = [&](auto field) {
+    std::vector<double> v(count);
+    for (size_t i = 0; i < count; ++i) v[i] = double(field(frames[i]));
+    return median(std::move(v));
+  };
+  FrameMedians m;
+  m.total = of([](const isc_frame_stats &s) { return s.ms_total; });
+  m.surface = of([](const isc_frame_stats &s) { return s.ms_surface; });
+  m.polygon = of([](const isc_frame_stats &s) { return s.ms_polygon; });
+  m.raycast = of([](const isc_frame_stats &s) { return s.ms_raycast; });
+  m.polygons = of([](const isc_frame_stats &s) { return s.polygons; });
+  m.rays_cast = of([](const isc_frame_stats &s) { return s.rays_cast; });
+  m.ruled_out = of([](const isc_frame_stats &s) { return s.rays_ruled_out; });
+  m.rays_hit = of([](const isc_frame_stats &s) { return s.rays_hit; });
+  m.samples = of([](const isc_frame_stats &s) { return s.samples; });
+  m.nodes_skipped = of([](const isc_frame_stats &s) { return s.nodes_skipped; });
+  m.cells_tested = of([](const isc_frame_stats &s) { return s.cells_tested; });
+  return m;
+}
+
 void print_volume_line(const VolumeSpec &v) {
   std::printf("volume: %s (%llux%llux%llu %s, spacing %g %g %g)\n", v.path.c_str(),
               (unsigned long long)v.dims[0], (unsigned long long)v.dims[1],
@@ -299,9 +320,8 @@ struct Row {
   int frames = 0;
   double first_ms = 0;
   double same_view_ms = 0;  // the first counted frame: the warm-up's camera again
-  double med_total = 0, min_total = 0, max_total = 0;
-  double med_raycast = 0, med_polygon = 0, med_surface = 0;
-  double rays_cast = 0, samples = 0, nodes_skipped = 0, cells_tested = 0, rays_hit = 0;
+  FrameMedians med;  // over the counted frames
+  double min_total = 0, max_total = 0;
   double vs_brute = NAN;  // NAN: brute not measured for this scene and isect
 };
 
@@ -357,15 +377,15 @@ void write_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol
     j.field("method", method_name(r.method)).field("isect", isect_name(r.isect));
     j.field("frames", r.frames);
     j.key("median_ms").begin_object();
-    j.field("total", r.med_total).field("raycast", r.med_raycast);
-    j.field("polygon", r.med_polygon).field("surface", r.med_surface);
+    j.field("total", r.med.total).field("raycast", r.med.raycast);
+    j.field("polygon", r.med.polygon).field("surface", r.med.surface);
     j.end_object();
     j.field("min_ms_total", r.min_total).field("max_ms_total", r.max_total);
     j.field("first_frame_ms", r.first_ms);
     j.field("same_view_ms", r.same_view_ms);
-    j.field("rays_cast", r.rays_cast).field("samples", r.samples);
-    j.field("nodes_skipped", r.nodes_skipped).field("cells_tested", r.cells_tested);
-    j.field("rays_hit", r.rays_hit);
+    j.field("rays_cast", r.med.rays_cast).field("samples", r.med.samples);
+    j.field("nodes_skipped", r.med.nodes_skipped).field("cells_tested", r.med.cells_tested);
+    j.field("rays_hit", r.med.rays_hit);
     j.field("vs_brute", r.vs_brute);  // null when brute was not measured
     j.end_object();
   }
@@ -492,31 +512,17 @@ int run_bench(Args &args, const char *) {
         isc_frame_stats st;
         render_at(rr, o.azimuth, st);
         row.first_ms = st.ms_total;
-        std::vector<double> total, raycast, polygon, surface, rays, samples, skipped, cells, hits;
-        for (int f = 0; f < o.frames; ++f) {
-          render_at(rr, o.azimuth + o.degrees_per_frame * f, st);
-          total.push_back(st.ms_total);
-          raycast.push_back(st.ms_raycast);
-          polygon.push_back(st.ms_polygon);
-          surface.push_back(st.ms_surface);
-          rays.push_back(double(st.rays_cast));
-          samples.push_back(double(st.samples));
-          skipped.push_back(double(st.nodes_skipped));
-          cells.push_back(double(st.cells_tested));
-          hits.push_back(double(st.rays_hit));
-        }
-        row.same_view_ms = total.front();
-        row.med_total = median(total);
-        row.min_total = *std::min_element(total.begin(), total.end());
-        row.max_total = *std::max_element(total.begin(), total.end());
-        row.med_raycast = median(raycast);
-        row.med_polygon = median(polygon);
-        row.med_surface = median(surface);
-        row.rays_cast = median(rays);
-        row.samples = median(samples);
-        row.nodes_skipped = median(skipped);
-        row.cells_tested = median(cells);
-        row.rays_hit = median(hits);
+        std::vector<isc_frame_stats> frames(size_t(o.frames));
+        for (int f = 0; f < o.frames; ++f)
+          render_at(rr, o.azimuth + o.degrees_per_frame * f, frames[size_t(f)]);
+        row.same_view_ms = frames.front().ms_total;
+        row.med = frame_medians(frames.data(), frames.size());
+        const auto [lo, hi] = std::minmax_element(
+            frames.begin(), frames.end(), [](const isc_frame_stats &a, const isc_frame_stats &b) {
+              return a.ms_total < b.ms_total;
+            });
+        row.min_total = lo->ms_total;
+        row.max_total = hi->ms_total;
         rows.push_back(row);
       }
     }
@@ -525,8 +531,8 @@ int run_bench(Args &args, const char *) {
   for (Row &r : rows)
     for (const Row &b : rows)
       if (b.method == ISC_METHOD_BRUTE && b.scene == r.scene && b.iso == r.iso &&
-          isect_name(b.isect) == isect_name(r.isect) && r.med_total > 0)
-        r.vs_brute = b.med_total / r.med_total;
+          isect_name(b.isect) == isect_name(r.isect) && r.med.total > 0)
+        r.vs_brute = b.med.total / r.med.total;
 
   TextTable table({"scene", "iso", "method", "isect", "first ms", "same view", "median ms", "min", "max",
                    "raycast", "polygon", "surface", "rays", "samples", "cells", "skipped",
@@ -536,11 +542,12 @@ int run_bench(Args &args, const char *) {
   for (const Row &r : rows)
     table.add_row({r.scene, json_number(r.iso), method_name(r.method), isect_name(r.isect),
                    format("%.2f", r.first_ms), format("%.2f", r.same_view_ms),
-                   format("%.2f", r.med_total),
+                   format("%.2f", r.med.total),
                    format("%.2f", r.min_total), format("%.2f", r.max_total),
-                   format("%.2f", r.med_raycast), format("%.2f", r.med_polygon),
-                   format("%.2f", r.med_surface), count_text(r.rays_cast), count_text(r.samples),
-                   count_text(r.cells_tested), count_text(r.nodes_skipped),
+                   format("%.2f", r.med.raycast), format("%.2f", r.med.polygon),
+                   format("%.2f", r.med.surface), count_text(r.med.rays_cast),
+                   count_text(r.med.samples), count_text(r.med.cells_tested),
+                   count_text(r.med.nodes_skipped),
                    std::isnan(r.vs_brute) ? "-" : format("%.1fx", r.vs_brute)});
   std::printf("\n%s\n", table.str().c_str());
 

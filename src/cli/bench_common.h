@@ -5,6 +5,7 @@
 
 #include <isocast.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,15 @@ std::string find_default_volume(std::vector<std::string> &tried);
 void use_default_volume(BenchOptions &o);
 
 double median(std::vector<double> v);
+
+// Frame statistics, each the median over a run of frames (NAN until set).
+struct FrameMedians {
+  double total = NAN, surface = NAN, polygon = NAN, raycast = NAN;  // ms
+  double polygons = NAN, rays_cast = NAN, ruled_out = NAN, rays_hit = NAN;
+  double samples = NAN, nodes_skipped = NAN, cells_tested = NAN;
+};
+// The medians of frames[0..count) (0 for every field when count is 0).
+FrameMedians frame_medians(const isc_frame_stats *frames, size_t count);
 // Prints "volume: PATH (XxYxZ TYPE, spacing SX SY SZ)".
 void print_volume_line(const VolumeSpec &v);
 std::string count_text(double v);

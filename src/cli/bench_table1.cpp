@@ -172,10 +172,7 @@ struct Row {
   bool supported = true;
   std::string error;  // why not, when unsupported
   std::vector<isc_frame_stats> frames;  // frame 0 first
-  // Medians over frames 1..N.
-  double total = NAN, surface = NAN, polygon = NAN, raycast = NAN;
-  double polygons = NAN, rays_cast = NAN, ruled_out = NAN, rays_hit = NAN, samples = NAN,
-         nodes_skipped = NAN;
+  FrameMedians med;     // over frames 1..N
   int full_frames = 0;  // among frames 1..N
   bool parc_best = false;
   double vs_brute = NAN, vs_parc_best = NAN;
@@ -370,32 +367,10 @@ void run_row(const BenchOptions &o, const LoadedVolume &vol, Row &row,
     row.two = TwoPass();
     return;
   }
-  std::vector<double> total, surface, polygon, raycast, polygons, rays, ruled, hits, samples,
-      skipped;
-  for (size_t f = 1; f < row.frames.size(); ++f) {
-    const isc_frame_stats &st = row.frames[f];
-    total.push_back(st.ms_total);
-    surface.push_back(st.ms_surface);
-    polygon.push_back(st.ms_polygon);
-    raycast.push_back(st.ms_raycast);
-    polygons.push_back(double(st.polygons));
-    rays.push_back(double(st.rays_cast));
-    ruled.push_back(double(st.rays_ruled_out));
-    hits.push_back(double(st.rays_hit));
-    samples.push_back(double(st.samples));
-    skipped.push_back(double(st.nodes_skipped));
-    row.full_frames += st.full_frame ? 1 : 0;
-  }
-  row.total = median(total);
-  row.surface = median(surface);
-  row.polygon = median(polygon);
-  row.raycast = median(raycast);
-  row.polygons = median(polygons);
-  row.rays_cast = median(rays);
-  row.ruled_out = median(ruled);
-  row.rays_hit = median(hits);
-  row.samples = median(samples);
-  row.nodes_skipped = median(skipped);
+  // Frame 0 (a full frame) is reported apart.
+  const size_t counted = row.frames.empty() ? 0 : row.frames.size() - 1;
+  row.med = frame_medians(row.frames.data() + 1, counted);
+  for (size_t f = 1; f <= counted; ++f) row.full_frames += row.frames[f].full_frame ? 1 : 0;
   TwoPass &t = row.two;
   if (!t.measured) return;
   auto later = [](const std::vector<double> &v) {
@@ -417,20 +392,22 @@ void compute_ratios(std::vector<Row> &rows) {
     for (const Row &q : rows)
       if (&q != &r && q.config.case_no == 2 && q.supported && same_group(q, r) &&
           q.config.backend == r.config.backend &&
-          (q.total < r.total || (q.total == r.total && q.config.parc_cell < r.config.parc_cell)))
+          (q.med.total < r.med.total ||
+           (q.med.total == r.med.total && q.config.parc_cell < r.config.parc_cell)))
         best = false;
     r.parc_best = best;
   }
   for (Row &r : rows) {
-    if (!r.supported || !(r.total > 0)) continue;
+    if (!r.supported || !(r.med.total > 0)) continue;
     for (const Row &b : rows)
-      if (b.config.case_no == 1 && b.supported && same_group(b, r)) r.vs_brute = b.total / r.total;
+      if (b.config.case_no == 1 && b.supported && same_group(b, r))
+        r.vs_brute = b.med.total / r.med.total;
     double parc = NAN;
     for (const Row &p : rows)
       if (p.parc_best && same_group(p, r) &&
           (!r.config.has_backend || p.config.backend == r.config.backend))
-        if (std::isnan(parc) || p.total < parc) parc = p.total;
-    r.vs_parc_best = parc / r.total;
+        if (std::isnan(parc) || p.med.total < parc) parc = p.med.total;
+    r.vs_parc_best = parc / r.med.total;
   }
 }
 
@@ -475,7 +452,7 @@ std::vector<PassComparison> compare_passes(const BenchOptions &o, const std::vec
     if (scene.isos.size() < 2 || !r.supported || !r.two.measured) continue;
     PassComparison c;
     c.row = i;
-    if (r.two.total > 0) c.ratio = r.total / r.two.total;
+    if (r.two.total > 0) c.ratio = r.med.total / r.two.total;
     for (float v : scene.isos) {
       long k = part_row(o, rows, r, v);
       if (k < 0) break;
@@ -483,8 +460,8 @@ std::vector<PassComparison> compare_passes(const BenchOptions &o, const std::vec
     }
     if (c.parts.size() == scene.isos.size()) {
       c.opaque_sum = 0;
-      for (size_t k : c.parts) c.opaque_sum += rows[k].total;
-      if (c.opaque_sum > 0) c.opaque_ratio = r.total / c.opaque_sum;
+      for (size_t k : c.parts) c.opaque_sum += rows[k].med.total;
+      if (c.opaque_sum > 0) c.opaque_ratio = r.med.total / c.opaque_sum;
     } else {
       c.parts.clear();
     }
@@ -516,9 +493,9 @@ void add_table_row(TextTable &t, const Row &r, const std::string &label, int fra
     t.add_row({label, poly, "unsupported", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"});
     return;
   }
-  t.add_row({label, poly, ms(r.total), ms(r.polygon), ms(r.raycast), ms(r.surface),
+  t.add_row({label, poly, ms(r.med.total), ms(r.med.polygon), ms(r.med.raycast), ms(r.med.surface),
              ratio(r.vs_brute), ratio(r.vs_parc_best), ms(r.frames[0].ms_total),
-             count_text(r.polygons), count_text(r.rays_cast), count_text(r.ruled_out),
+             count_text(r.med.polygons), count_text(r.med.rays_cast), count_text(r.med.ruled_out),
              format("%d/%d", r.full_frames, frames)});
 }
 
@@ -586,8 +563,9 @@ void print_tables(const BenchOptions &o, const std::vector<Row> &rows) {
         if (q.scene == r.scene && q.step_deg == o.table1_steps[k] && q.supported &&
             q.config.method == r.config.method && q.config.has_backend == r.config.has_backend &&
             q.config.backend == r.config.backend && q.config.parc_cell == r.config.parc_cell)
-          other = q.total;
-      cells.push_back(std::isnan(other) || !(r.total > 0) ? "-" : format("%.2f", other / r.total));
+          other = q.med.total;
+      const bool none = std::isnan(other) || !(r.med.total > 0);
+      cells.push_back(none ? "-" : format("%.2f", other / r.med.total));
     }
     t.add_row(cells);
   }
@@ -647,7 +625,7 @@ void print_pass_comparison(const BenchOptions &o, const std::vector<Row> &rows,
       std::vector<std::string> cells = {format("%g", r.step_deg), label,
                                         r.config.has_backend ? poly_backend_name(r.config.backend)
                                                              : "-",
-                                        ms(r.total)};
+                                        ms(r.med.total)};
       for (double v : r.two.pass_median) cells.push_back(ms(v));
       cells.push_back(ms(r.two.composite));
       cells.push_back(ms(r.two.total));
@@ -708,8 +686,8 @@ void print_pass_comparison(const BenchOptions &o, const std::vector<Row> &rows,
       std::vector<std::string> cells = {format("%g", r.step_deg), label,
                                         r.config.has_backend ? poly_backend_name(r.config.backend)
                                                              : "-",
-                                        ms(r.total)};
-      for (size_t k : c->parts) cells.push_back(ms(rows[k].total));
+                                        ms(r.med.total)};
+      for (size_t k : c->parts) cells.push_back(ms(rows[k].med.total));
       cells.push_back(ms(c->opaque_sum));
       cells.push_back(std::isnan(c->opaque_ratio) ? "-" : format("%.2f", c->opaque_ratio));
       if (paper) {
@@ -825,7 +803,7 @@ void pass_comparison_json(JsonWriter &j, const BenchOptions &o, const std::vecto
     else j.key("backend").null();
     if (r.config.parc_cell) j.field("parc_cell", r.config.parc_cell);
     else j.key("parc_cell").null();
-    j.field("one_pass_ms", r.total);
+    j.field("one_pass_ms", r.med.total);
     const TwoPass &t = r.two;
     const std::vector<isc_isosurface> surfs = scene_surfaces(o.scenes[r.scene]);
     j.key("two_pass").begin_object();
@@ -865,7 +843,7 @@ void pass_comparison_json(JsonWriter &j, const BenchOptions &o, const std::vecto
       for (size_t k : c.parts) {
         const Scene &ps = o.scenes[rows[k].scene];
         j.begin_object().field("scene", ps.name).field("isovalue", double(ps.isos[0]));
-        j.field("ms", rows[k].total).end_object();
+        j.field("ms", rows[k].med.total).end_object();
       }
       j.end_array();
       j.field("ms", c.opaque_sum).field("one_pass_over_opaque_sum", c.opaque_ratio);
@@ -942,13 +920,13 @@ void write_table1_json(AtomicFile &file, const BenchOptions &o, const LoadedVolu
     j.field("full_frame", f0.full_frame).field("polygons", f0.polygons);
     j.end_object();
     j.key("median_ms").begin_object();
-    j.field("total", r.total).field("surface", r.surface);
-    j.field("polygon", r.polygon).field("raycast", r.raycast);
+    j.field("total", r.med.total).field("surface", r.med.surface);
+    j.field("polygon", r.med.polygon).field("raycast", r.med.raycast);
     j.end_object();
     j.key("median").begin_object();
-    j.field("polygons", r.polygons).field("rays_cast", r.rays_cast);
-    j.field("rays_ruled_out", r.ruled_out).field("rays_hit", r.rays_hit);
-    j.field("samples", r.samples).field("nodes_skipped", r.nodes_skipped);
+    j.field("polygons", r.med.polygons).field("rays_cast", r.med.rays_cast);
+    j.field("rays_ruled_out", r.med.ruled_out).field("rays_hit", r.med.rays_hit);
+    j.field("samples", r.med.samples).field("nodes_skipped", r.med.nodes_skipped);
     j.end_object();
     j.field("full_frames", r.full_frames);
     j.field("vs_brute", r.vs_brute).field("vs_parc_best", r.vs_parc_best);
@@ -1025,7 +1003,7 @@ int run_table1(BenchOptions &o) {
                        percent(row.two.differing, row.two.pixels).c_str());
         std::printf("  %g deg  %-10s %-18s %-4s %s\n", step, o.scenes[si].name.c_str(),
                     case_label(c).c_str(), c.has_backend ? poly_backend_name(c.backend) : "-",
-                    row.supported ? (format("median %.2f ms, frame 0 %.2f ms", row.total,
+                    row.supported ? (format("median %.2f ms, frame 0 %.2f ms", row.med.total,
                                             row.frames[0].ms_total) +
                                      two)
                                         .c_str()
