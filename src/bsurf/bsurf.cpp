@@ -41,18 +41,24 @@ bool nearPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   return false;
 }
 
-glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised) {
+glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised,
+                         double farPad) {
   if (nearRaised) *nearRaised = false;
   bool raised = false;
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
-    const glm::dvec4 p = m * boxCorner(dims, c);
+    const glm::dvec4 corner = boxCorner(dims, c);
+    const glm::dvec4 p = m * corner;
     if (!(p.w > 0.0)) {
       lo = -1.0;  // a corner at or behind the eye: keep the camera's near
-      continue;
+    } else {
+      lo = std::min(lo, p.z / p.w);
+      hi = std::max(hi, p.z / p.w);
     }
-    lo = std::min(lo, p.z / p.w);
-    hi = std::max(hi, p.z / p.w);
+    glm::dvec4 grown = corner;
+    for (int a = 0; a < 3; ++a) grown[a] += (c >> a & 1) ? farPad : -farPad;
+    const glm::dvec4 q = m * grown;
+    if (q.w > 0.0) hi = std::max(hi, q.z / q.w);
   }
   lo = std::max(lo, -1.0);
   hi = std::min(hi, 1.0);

@@ -27,10 +27,14 @@ class BoxContour;
 /// round every face to window z 1. What lies nearer than that plane is not
 /// drawn; the rays that enter the box there search it themselves
 /// (SurfaceStart::tNearPlane); *nearRaised (if given) says whether the
-/// ratio moved the near plane.
+/// ratio moved the near plane. farPad (index units, >= 0) moves the far
+/// plane out to the box grown by farPad on every side (still clamped to
+/// the camera's far): a bounding surface's front up to the margin beyond a
+/// ray's exit must be drawn, or the ray that passes in front of it is
+/// ruled out instead of searching the margin before its exit.
 constexpr double kMaxDepthRatio = 4096.0;
 glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3],
-                         bool* nearRaised = nullptr);
+                         bool* nearRaised = nullptr, double farPad = 0.0);
 
 /// Whether the far plane of indexToClip cuts the box [0, n-1]^3 (a corner
 /// in front of the eye lies beyond it): rays then end there, not at the

@@ -683,13 +683,14 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   s.full_frame = 1;
   const glm::dmat4 indexToClip = mProjection * mView * vol.indexToWorld();
   bool nearRaised;
-  const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims(), &nearRaised);
+  const bool isbs = mMethod == ISC_METHOD_ISBS || mMethod == ISC_METHOD_ISBS_FULL;
+  const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims(), &nearRaised,
+                                          isbs ? double(mBsurfMargin) : 0.0);
   PolyFrame poly;
   poly.fitted = fitted;
   poly.parcIsos = &in.isos;
   SurfaceStart start;
   const bool clipping = !mClipPlanes.empty() || mClipBoxMode != ISC_CLIP_BOX_OFF;
-  const bool isbs = mMethod == ISC_METHOD_ISBS || mMethod == ISC_METHOD_ISBS_FULL;
   if (isbs) {
     FrameKey key;
     key.volume = vol.id();

@@ -246,6 +246,51 @@ TEST(Raster, ClipsAtNearAndFar) {
   }
 }
 
+// fitDepthToBox maps the box's depths onto [0, 1]; with a far pad the far
+// plane moves out to the box grown by the pad, so that a mesh front up to
+// the margin beyond a ray's exit is drawn (docs/bsurf.md, "The far side
+// and the margin"); the near plane stays at the box.
+TEST(FitDepth, FarPadMovesOnlyTheFarPlaneOutToTheGrownBox) {
+  const double pad = 4.0;
+  for (bool ortho : {false, true})
+    for (double az : {0.0, 30.0, 135.0, 250.0})
+      for (double el : {-89.0, -20.0, 10.0, 60.0}) {
+        SCOPED_TRACE(testing::Message() << "ortho " << ortho << " az " << az << " el " << el);
+        const glm::dvec3 c(31.5, 23.5, 19.5);
+        const double a = glm::radians(az), e = glm::radians(el);
+        const glm::dvec3 dir(std::cos(e) * std::sin(a), -std::cos(e) * std::cos(a),
+                             std::sin(e));
+        const glm::dvec3 up = std::fabs(el) > 80.0 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+        const glm::dmat4 v = glm::lookAt(c + 150.0 * dir, c, up);
+        const glm::dmat4 p = ortho ? glm::ortho(-60.0, 60.0, -60.0, 60.0, 60.0, 260.0)
+                                   : glm::perspective(glm::radians(35.0), 1.0, 60.0, 260.0);
+        auto windowZ = [](const glm::dmat4& m, const glm::dvec3& q) {
+          const glm::dvec4 h = m * glm::dvec4(q, 1.0);
+          return 0.5 * h.z / h.w + 0.5;
+        };
+        const glm::dmat4 tight = fitDepthToBox(p * v, kDims);
+        const glm::dmat4 padded = fitDepthToBox(p * v, kDims, nullptr, pad);
+        double boxNear[2] = {1, 1}, boxFar[2] = {0, 0}, grownFar = 0;
+        for (int k = 0; k < 8; ++k) {
+          const glm::dvec3 q((k & 1) ? kDims[0] - 1 : 0, (k & 2) ? kDims[1] - 1 : 0,
+                             (k & 4) ? kDims[2] - 1 : 0);
+          glm::dvec3 g = q;
+          for (int i = 0; i < 3; ++i) g[i] += (k >> i & 1) ? pad : -pad;
+          for (int f = 0; f < 2; ++f) {
+            const double z = windowZ(f ? padded : tight, q);
+            boxNear[f] = std::min(boxNear[f], z);
+            boxFar[f] = std::max(boxFar[f], z);
+          }
+          grownFar = std::max(grownFar, windowZ(padded, g));
+        }
+        EXPECT_NEAR(boxNear[0], 0.0, 1e-5);
+        EXPECT_NEAR(boxFar[0], 1.0, 1e-5);
+        EXPECT_NEAR(boxNear[1], 0.0, 1e-5);   // the near plane stays at the box
+        EXPECT_NEAR(grownFar, 1.0, 1e-5);     // the far plane holds the grown box
+        EXPECT_LT(boxFar[1], 1.0 - 1e-3);     // ... beyond the box's far corner
+      }
+}
+
 // The CPU rasterizer and OpenGL agree on the bounding surface of several
 // view changes, within OpenGL's float precision (kDepthTolerance), except
 // where a pixel centre lies within rounding of a polygon's edge.
