@@ -24,7 +24,10 @@
  *     never an earlier one or one minmax does not see (docs/bsurf.md), and,
  *     where the frame resolves the voxels (a pixel spans at most a voxel
  *     at the box and the step is at most a voxel), at most
- *     kBsurfLatePixels of a frame's pixels may differ.
+ *     kBsurfLatePixels of a frame's pixels may differ, not counting those
+ *     whose surface lies between rays of the previous frame that all
+ *     passed it (betweenPassingRays: a feature thinner than a pixel, which
+ *     a voxel-wide pixel does not rule out).
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -157,10 +160,12 @@ int differingPixels(const Image &a, const Image &b, int *first) {
 }
 
 /// isbs against minmax: pixels where isbs shows a later surface or none
-/// (allowed, counted), and the first where it shows an earlier one, one
-/// minmax does not, or where neither shows one but their outputs differ
-/// (a violation), else -1.
-int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first) {
+/// (allowed, counted unless excused(i)), and the first where it shows an
+/// earlier one, one minmax does not, or where neither shows one but their
+/// outputs differ (a violation), else -1.
+template <class Excused>
+int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first,
+                    Excused &&excused) {
   int late = 0;
   *violation = *first = -1;
   for (size_t i = 0; i < a.depth.size(); ++i) {
@@ -178,6 +183,7 @@ int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first) 
       if (*violation < 0) *violation = int(i);
       continue;
     }
+    if (excused(i)) continue;
     if (*first < 0) *first = int(i);
     ++late;
   }
@@ -388,6 +394,72 @@ double hostEyeDepth(const isc_camera &cam, const HostDepth &host, size_t i) {
   if (!(v < 1.0f)) return HUGE_VAL;
   const double ndc = 2.0 * v - 1.0, a = cam.projection[10], b = cam.projection[14];
   return isPerspective(cam) ? b / (ndc + a) : (b - ndc) / a;
+}
+
+/** Whether the segment a..b (index space) meets the box [0, n-1]^3. */
+bool segmentMeetsBox(const isct::Vec3 &a, const isct::Vec3 &b, const uint64_t dims[3]) {
+  double t0 = 0.0, t1 = 1.0;
+  const double pa[3] = {a.x, a.y, a.z}, pb[3] = {b.x, b.y, b.z};
+  for (int k = 0; k < 3; ++k) {
+    const double hi = double(dims[k] - 1), d = pb[k] - pa[k];
+    if (d == 0.0) {
+      if (pa[k] < 0.0 || pa[k] > hi) return false;
+      continue;
+    }
+    double u = (0.0 - pa[k]) / d, v = (hi - pa[k]) / d;
+    if (u > v) std::swap(u, v);
+    t0 = std::max(t0, u);
+    t1 = std::min(t1, v);
+  }
+  return t0 <= t1;
+}
+
+/** Whether the surface at eye depth `depth` on pixel i of a frame under
+ *  `cam` lies between rays of the previous frame (under `prev`, image
+ *  `prevIm` of the same renderer, no clipping) that all passed it: it lies
+ *  between that camera's near and far planes, and the four pixel centres
+ *  around its projection there have rays that met the box, showed nothing
+ *  and ended behind it. Such a feature is thinner than that frame's
+ *  pixels, which stepped over it, so the bounding surface may skip it
+ *  (docs/bsurf.md): its loss is no gap in the rules. A pixel of at most a
+ *  voxel does not rule it out: the trilinear field's solid can be thinner
+ *  than a voxel along a ridge (reliability finding 43). */
+bool betweenPassingRays(const isc_volume_desc &vd, const isc_camera &cam,
+                        const isc_camera &prev, const Image &prevIm, size_t i, float depth,
+                        uint32_t w, uint32_t h) {
+  if (!std::isfinite(depth)) return false;
+  const double a = cam.projection[10], b = cam.projection[14], d = depth;
+  const double ndcZ = isPerspective(cam) ? b / d - a : b - a * d;
+  const isct::Vec3 ndc(2.0 * (double(i % w) + 0.5) / w - 1.0,
+                       1.0 - 2.0 * (double(i / w) + 0.5) / h, ndcZ);
+  const isct::Mat4 prevView = isct::Mat4::fromArray(prev.view);
+  const isct::Mat4 prevClip = isct::Mat4::fromArray(prev.projection) * prevView;
+  isct::Mat4 inv, prevInv;
+  if (!isct::invert(isct::Mat4::fromArray(cam.projection) * isct::Mat4::fromArray(cam.view),
+                    &inv) ||
+      !isct::invert(prevClip * indexToWorld(vd), &prevInv))
+    return false;
+  const isct::Vec3 p = isct::transformPoint(inv, ndc);
+  const double pw[4] = {p.x, p.y, p.z, 1.0};
+  double q[4];
+  isct::mul4(prevClip, pw, q);
+  if (!(q[3] > 0.0) || !(std::fabs(q[2] / q[3]) < 1.0)) return false;  // near to far
+  const double sx = (q[0] / q[3] + 1.0) * 0.5 * w - 0.5;
+  const double sy = (1.0 - q[1] / q[3]) * 0.5 * h - 0.5;
+  if (!(sx >= 0.0 && sy >= 0.0 && sx <= w - 1.0 && sy <= h - 1.0)) return false;
+  const double prevDepth = -isct::transformPoint(prevView, p).z;
+  const int x0 = int(sx), y0 = int(sy);
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dx = 0; dx < 2; ++dx) {
+      const int x = std::min(x0 + dx, int(w) - 1), y = std::min(y0 + dy, int(h) - 1);
+      const size_t j = size_t(y) * w + size_t(x);
+      if (prevIm.rgba[4 * j + 3] != 0 || !(prevIm.depth[j] > prevDepth)) return false;
+      const double cx = 2.0 * (x + 0.5) / w - 1.0, cy = 1.0 - 2.0 * (y + 0.5) / h;
+      if (!segmentMeetsBox(isct::transformPoint(prevInv, isct::Vec3(cx, cy, -1.0)),
+                           isct::transformPoint(prevInv, isct::Vec3(cx, cy, 1.0)), vd.dims))
+        return false;
+    }
+  return true;
 }
 
 /** Rays end at the host's geometry: no depth output lies behind it. */
@@ -717,6 +789,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                      "max angle");
     applyExtras(acc, x);
     Orbit o = orbit;
+    isc_camera prevCam{};
+    Image prevA;
     for (int frame = 0; frame < 4; ++frame) {
       isc_camera c;
       if (!orbitCamera(fv.desc, o, double(w) / h, &c)) break;
@@ -729,7 +803,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       checkAgainstHost(b, x.host, c, w, "minmax, turntable");
       if (method != ISC_METHOD_PARC) {
         int violation;
-        const int late = bsurfLatePixels(a, b, &violation, &first);
+        const int late = bsurfLatePixels(a, b, &violation, &first, [&](size_t i) {
+          return frame > 0 && !x.clipping() &&
+                 betweenPassingRays(fv.desc, c, prevCam, prevA, i, b.depth[i], w, h);
+        });
         if (violation >= 0) {
           char what[96];
           std::snprintf(what, sizeof what,
@@ -744,8 +821,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             step <= 1.0f && pixelFootprintVoxels(fv.desc, c, w, h) <= 1.0;
         // At most kBsurfLatePixels, whatever the frame's size: each larger
         // loss found in a resolved frame was a gap in the rules
-        // (docs/reliability.md, findings 40 and 41), none a feature the
-        // saved frame stepped over.
+        // (docs/reliability.md, findings 40 to 42), but for features the
+        // saved frame stepped over between rays that all passed them
+        // (finding 43), which bsurfLatePixels does not count.
         if (resolved && late > kBsurfLatePixels) {
           char what[96];
           std::snprintf(what, sizeof what,
@@ -762,6 +840,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         reportDiff(what, a, b, first, w);
         fail("an accelerated method differs from minmax:", what);
       }
+      prevCam = c;
+      prevA = a;
       o.azimuth += dAz;
       o.elevation = std::max(-89.0, std::min(89.0, o.elevation + dEl));
     }
