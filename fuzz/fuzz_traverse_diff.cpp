@@ -272,7 +272,10 @@ double storedVoxel(const FuzzVolume &fv, uint64_t i, uint64_t j, uint64_t k) {
 /** True if some voxel, rescaled, equals v (as the library compares it). */
 /** An isovalue moved off the stored values: if v (rescaled) is within
  *  rounding of a voxel's value, the same stored value plus a clear gap
- *  (0.37 for integer types, 1e-3 relative for floats), rescaled back. */
+ *  (0.37 for integer types, 1e-3 relative for floats), rescaled back and
+ *  rounded to float; the gap doubles until that float still lies half
+ *  the gap clear (a rescaled value of -1000 with slope 0.01 rounds a gap
+ *  of 1e-5 away). */
 float awayFromStoredValues(const FuzzVolume &fv, float v) {
   const isc_volume_desc &d = fv.desc;
   const double stored = (double(v) - d.rescale_intercept) / d.rescale_slope;
@@ -282,12 +285,18 @@ float awayFromStoredValues(const FuzzVolume &fv, float v) {
         const double sv = storedVoxel(fv, i, j, k);
         const double tol = 1e-4 * std::max(1.0, std::fabs(sv));
         if (!(std::fabs(sv - stored) <= tol)) continue;
-        const double gap = d.type == ISC_VOXEL_FLOAT32
-                               ? 1e-3 * std::max(1.0, std::fabs(sv))
-                               : 0.37;
-        const double moved = (sv + gap) * d.rescale_slope + d.rescale_intercept;
+        const double gap0 = d.type == ISC_VOXEL_FLOAT32
+                                ? 1e-3 * std::max(1.0, std::fabs(sv))
+                                : 0.37;
         const double fmax = std::numeric_limits<float>::max();
-        return float(std::max(-fmax, std::min(fmax, moved)));
+        float out = v;
+        for (double gap = gap0; gap < 1e6 * gap0; gap *= 2.0) {
+          const double moved = (sv + gap) * d.rescale_slope + d.rescale_intercept;
+          out = float(std::max(-fmax, std::min(fmax, moved)));
+          const double back = (double(out) - d.rescale_intercept) / d.rescale_slope;
+          if (std::fabs(back - sv) >= 0.5 * gap0) break;
+        }
+        return out;
       }
   return v;
 }
