@@ -25,9 +25,10 @@
  *     where the frame resolves the voxels (a pixel spans at most a voxel
  *     at the box and the step is at most a voxel), at most
  *     kBsurfLatePixels of a frame's pixels may differ, not counting those
- *     whose surface lies between rays of the previous frame that all
- *     passed it (betweenPassingRays: a feature thinner than a pixel, which
- *     a voxel-wide pixel does not rule out).
+ *     whose surface the previous frame lost too (a loss counted where it
+ *     first occurs) or lies between rays of the previous frame that all
+ *     passed it (a feature thinner than a pixel, which a voxel-wide pixel
+ *     does not rule out; lateExcused).
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -160,14 +161,15 @@ int differingPixels(const Image &a, const Image &b, int *first) {
 }
 
 /// isbs against minmax: pixels where isbs shows a later surface or none
-/// (allowed, counted unless excused(i)), and the first where it shows an
+/// (allowed, marked in lateMask, counted unless excused(i)), and the first where it shows an
 /// earlier one, one minmax does not, or where neither shows one but their
 /// outputs differ (a violation), else -1.
 template <class Excused>
 int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first,
-                    Excused &&excused) {
+                    std::vector<uint8_t> *lateMask, Excused &&excused) {
   int late = 0;
   *violation = *first = -1;
+  lateMask->assign(a.depth.size(), 0);
   for (size_t i = 0; i < a.depth.size(); ++i) {
     const bool same = std::memcmp(&a.depth[i], &b.depth[i], 4) == 0 &&
                       std::memcmp(&a.rgba[4 * i], &b.rgba[4 * i], 4) == 0;
@@ -183,6 +185,7 @@ int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first,
       if (*violation < 0) *violation = int(i);
       continue;
     }
+    (*lateMask)[i] = 1;
     if (excused(i)) continue;
     if (*first < 0) *first = int(i);
     ++late;
@@ -423,51 +426,86 @@ bool segmentMeetsBox(const isct::Vec3 &a, const isct::Vec3 &b, const uint64_t di
   return t0 <= t1;
 }
 
-/** Whether the surface at eye depth `depth` on pixel i of a frame under
- *  `cam` lies between rays of the previous frame (under `prev`, image
- *  `prevIm` of the same renderer, no clipping) that all passed it: it lies
- *  between that camera's near and far planes, and the four pixel centres
- *  around its projection there have rays that met the box, showed nothing
- *  and ended behind it. Such a feature is thinner than that frame's
- *  pixels, which stepped over it, so the bounding surface may skip it
- *  (docs/bsurf.md): its loss is no gap in the rules. A pixel of at most a
- *  voxel does not rule it out: the trilinear field's solid can be thinner
- *  than a voxel along a ridge (reliability finding 43). */
-bool betweenPassingRays(const isc_volume_desc &vd, const isc_camera &cam,
-                        const isc_camera &prev, const Image &prevIm, size_t i, float depth,
-                        uint32_t w, uint32_t h) {
+/** The previous frame of a turntable, as the bounding surface saved it. */
+struct PrevFrame {
+  isc_camera cam{};
+  Image im;                   // its image, from the same renderer
+  std::vector<uint8_t> late;  // its late pixels against minmax
+};
+
+/** The surface at eye depth `depth` on pixel i of a frame under `cam`,
+ *  projected into the previous frame under `prev`: false unless it lies
+ *  between that camera's near and far planes and among its pixel centres
+ *  (x0, y0 the upper-left of the four around it; prevDepth its eye depth
+ *  there). */
+bool projectIntoPrev(const isc_camera &cam, const isc_camera &prev, size_t i, float depth,
+                     uint32_t w, uint32_t h, int *x0, int *y0, double *prevDepth) {
   if (!std::isfinite(depth)) return false;
   const double a = cam.projection[10], b = cam.projection[14], d = depth;
   const double ndcZ = isPerspective(cam) ? b / d - a : b - a * d;
   const isct::Vec3 ndc(2.0 * (double(i % w) + 0.5) / w - 1.0,
                        1.0 - 2.0 * (double(i / w) + 0.5) / h, ndcZ);
   const isct::Mat4 prevView = isct::Mat4::fromArray(prev.view);
-  const isct::Mat4 prevClip = isct::Mat4::fromArray(prev.projection) * prevView;
-  isct::Mat4 inv, prevInv;
+  isct::Mat4 inv;
   if (!isct::invert(isct::Mat4::fromArray(cam.projection) * isct::Mat4::fromArray(cam.view),
-                    &inv) ||
-      !isct::invert(prevClip * indexToWorld(vd), &prevInv))
+                    &inv))
     return false;
   const isct::Vec3 p = isct::transformPoint(inv, ndc);
   const double pw[4] = {p.x, p.y, p.z, 1.0};
   double q[4];
-  isct::mul4(prevClip, pw, q);
+  isct::mul4(isct::Mat4::fromArray(prev.projection) * prevView, pw, q);
   if (!(q[3] > 0.0) || !(std::fabs(q[2] / q[3]) < 1.0)) return false;  // near to far
   const double sx = (q[0] / q[3] + 1.0) * 0.5 * w - 0.5;
   const double sy = (1.0 - q[1] / q[3]) * 0.5 * h - 0.5;
   if (!(sx >= 0.0 && sy >= 0.0 && sx <= w - 1.0 && sy <= h - 1.0)) return false;
-  const double prevDepth = -isct::transformPoint(prevView, p).z;
-  const int x0 = int(sx), y0 = int(sy);
-  for (int dy = 0; dy < 2; ++dy)
-    for (int dx = 0; dx < 2; ++dx) {
-      const int x = std::min(x0 + dx, int(w) - 1), y = std::min(y0 + dy, int(h) - 1);
-      const size_t j = size_t(y) * w + size_t(x);
-      if (prevIm.rgba[4 * j + 3] != 0 || !(prevIm.depth[j] > prevDepth)) return false;
-      const double cx = 2.0 * (x + 0.5) / w - 1.0, cy = 1.0 - 2.0 * (y + 0.5) / h;
-      if (!segmentMeetsBox(isct::transformPoint(prevInv, isct::Vec3(cx, cy, -1.0)),
-                           isct::transformPoint(prevInv, isct::Vec3(cx, cy, 1.0)), vd.dims))
-        return false;
-    }
+  *x0 = int(sx);
+  *y0 = int(sy);
+  *prevDepth = -isct::transformPoint(prevView, p).z;
+  return true;
+}
+
+/** Pixel j of the four centres around (x0, y0), clamped to the frame. */
+size_t aroundPixel(int x0, int y0, int k, uint32_t w, uint32_t h) {
+  const int x = std::min(x0 + (k & 1), int(w) - 1), y = std::min(y0 + (k >> 1), int(h) - 1);
+  return size_t(y) * w + size_t(x);
+}
+
+/** Whether a late pixel's surface (eye depth `depth` on pixel i under
+ *  `cam`) is excused:
+ *  - lost before: one of the four pixel centres around its projection
+ *    into the previous frame was late there too, a loss that frame
+ *    counted (or, unresolved, did not bound), saved as empty and carried
+ *    over (reliability finding 45);
+ *  - between passing rays (not with clipping, whose planes may keep the
+ *    saved rays from sampling beside it): the four centres' rays met the
+ *    box, showed nothing and ended behind it. Such a feature is thinner
+ *    than that frame's pixels, which stepped over it, so the bounding
+ *    surface may skip it (docs/bsurf.md): its loss is no gap in the
+ *    rules. A pixel of at most a voxel does not rule it out: the
+ *    trilinear field's solid can be thinner than a voxel along a ridge
+ *    (finding 43). */
+bool lateExcused(const isc_volume_desc &vd, const isc_camera &cam, const PrevFrame &prev,
+                 bool clipping, size_t i, float depth, uint32_t w, uint32_t h) {
+  int x0, y0;
+  double prevDepth;
+  if (!projectIntoPrev(cam, prev.cam, i, depth, w, h, &x0, &y0, &prevDepth)) return false;
+  for (int k = 0; k < 4; ++k)
+    if (prev.late[aroundPixel(x0, y0, k, w, h)]) return true;
+  if (clipping) return false;
+  isct::Mat4 prevInv;
+  if (!isct::invert(isct::Mat4::fromArray(prev.cam.projection) *
+                        isct::Mat4::fromArray(prev.cam.view) * indexToWorld(vd),
+                    &prevInv))
+    return false;
+  for (int k = 0; k < 4; ++k) {
+    const size_t j = aroundPixel(x0, y0, k, w, h);
+    if (prev.im.rgba[4 * j + 3] != 0 || !(prev.im.depth[j] > prevDepth)) return false;
+    const double cx = 2.0 * (double(j % w) + 0.5) / w - 1.0;
+    const double cy = 1.0 - 2.0 * (double(j / w) + 0.5) / h;
+    if (!segmentMeetsBox(isct::transformPoint(prevInv, isct::Vec3(cx, cy, -1.0)),
+                         isct::transformPoint(prevInv, isct::Vec3(cx, cy, 1.0)), vd.dims))
+      return false;
+  }
   return true;
 }
 
@@ -798,8 +836,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                      "max angle");
     applyExtras(acc, x);
     Orbit o = orbit;
-    isc_camera prevCam{};
-    Image prevA;
+    PrevFrame prev;
+    std::vector<uint8_t> late;
     for (int frame = 0; frame < 4; ++frame) {
       isc_camera c;
       if (!orbitCamera(fv.desc, o, double(w) / h, &c)) break;
@@ -812,9 +850,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       checkAgainstHost(b, x.host, c, w, "minmax, turntable");
       if (method != ISC_METHOD_PARC) {
         int violation;
-        const int late = bsurfLatePixels(a, b, &violation, &first, [&](size_t i) {
-          return frame > 0 && !x.clipping() &&
-                 betweenPassingRays(fv.desc, c, prevCam, prevA, i, b.depth[i], w, h);
+        const int lateCount = bsurfLatePixels(a, b, &violation, &first, &late, [&](size_t i) {
+          return frame > 0 && lateExcused(fv.desc, c, prev, x.clipping(), i, b.depth[i], w, h);
         });
         if (violation >= 0) {
           char what[96];
@@ -833,11 +870,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         // (docs/reliability.md, findings 40 to 42), but for features the
         // saved frame stepped over between rays that all passed them
         // (finding 43), which bsurfLatePixels does not count.
-        if (resolved && late > kBsurfLatePixels) {
+        if (resolved && lateCount > kBsurfLatePixels) {
           char what[96];
           std::snprintf(what, sizeof what,
                         "method %d vs minmax, turntable frame %d (%d pixels)",
-                        method, frame, late);
+                        method, frame, lateCount);
           reportDiff(what, a, b, first, w);
           fail("the bounding surface skipped too many surfaces:", what);
         }
@@ -849,8 +886,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         reportDiff(what, a, b, first, w);
         fail("an accelerated method differs from minmax:", what);
       }
-      prevCam = c;
-      prevA = a;
+      prev.cam = c;
+      prev.im = a;
+      prev.late.swap(late);
       o.azimuth += dAz;
       o.elevation = std::max(-89.0, std::min(89.0, o.elevation + dEl));
     }
