@@ -819,7 +819,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
 
   // 2. accelerated methods on a turntable, when this build has them (not
   // on overflowing ranges, above).
-  for (int method : {ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+  const int methods[] = {ISC_METHOD_PARC, ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL};
+  isc_renderer *rb = isc_renderer_create(w, h);
+  ISC_FUZZ_CHECK(rb, "renderer");
+  applyExtras(rb, x);
+  setCommon(rb, ISC_METHOD_BRUTE, mode, step, secant, node, beta);
+  for (int method : methods) {
     if (overflowingRange) break;
     isc_renderer *acc = isc_renderer_create(w, h);
     ISC_FUZZ_CHECK(acc, "renderer");
@@ -844,6 +849,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       ISC_FUZZ_CHECK(isc_renderer_set_camera(acc, &c) == ISC_OK, "camera");
       ISC_FUZZ_CHECK(isc_renderer_set_camera(r, &c) == ISC_OK, "camera");
       const Image a = render(acc, vol, w, h, x.host), b = render(r, vol, w, h, x.host);
+      // 1 again at the turntable's later cameras, once (the first method's
+      // pass): finding 46 showed minmax and brute apart only there.
+      if (method == methods[0] && frame > 0) {
+        ISC_FUZZ_CHECK(isc_renderer_set_camera(rb, &c) == ISC_OK, "camera");
+        const Image bb = render(rb, vol, w, h, x.host);
+        if (differingPixels(b, bb, &first) != 0) {
+          reportDiff("minmax vs brute, turntable", b, bb, first, w);
+          fail("minmax and brute differ on a turntable frame");
+        }
+      }
       char name[48];
       std::snprintf(name, sizeof name, "method %d, turntable frame %d", method, frame);
       checkAgainstHost(a, x.host, c, w, name);
@@ -895,6 +910,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     isc_renderer_destroy(acc);
   }
 
+  isc_renderer_destroy(rb);
   isc_renderer_destroy(r);
   isc_volume_destroy(vol);
   return 0;

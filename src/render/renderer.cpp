@@ -579,13 +579,18 @@ Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
     stored[kept] = order[i].stored;
     in.sorted[kept++] = order[i].index;
   }
-  // Float voxels: lerps may round an ulp past their corners; never skip a
-  // node whose range comes within a few ulps of an isovalue.
-  float tol = 0.0f;
+  // Lerps round: a sample may lie a few ulps of the data's magnitude past
+  // its corners (a + f (b - a) at f = 1 is not b), integer voxels too
+  // (reliability finding 46: int16 corners -18 and 485 sampled -18.00002
+  // at a face, under the isovalue -18.0000019). Never skip a node whose
+  // range comes within that (about 4.5 ulps for three lerps) of an
+  // isovalue; for float voxels also within 4 ulps of the isovalue itself.
+  const float eps = std::numeric_limits<float>::epsilon();
+  const float mag = std::max({1.0f, std::fabs(vol.minStored()), std::fabs(vol.maxStored())});
+  float tol = std::isfinite(mag) ? 8.0f * eps * mag : 0.0f;
   if (vol.type() == ISC_VOXEL_FLOAT32)
     for (int j = 0; j < kept; ++j)
-      tol = std::max(tol, 4.0f * std::numeric_limits<float>::epsilon() *
-                              std::max(1.0f, std::fabs(stored[j])));
+      tol = std::max(tol, 4.0f * eps * std::max(1.0f, std::fabs(stored[j])));
   in.params.setIsovalues(stored, kept, tol);
   in.params.step = mStep;
   in.params.secantSteps = mSecantSteps;
