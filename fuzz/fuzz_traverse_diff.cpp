@@ -8,7 +8,8 @@
  * beta:
  *  1. ISC_METHOD_MINMAX against ISC_METHOD_BRUTE: skipping must be
  *     invisible, so RGBA and depth must be identical bit for bit (the
- *     contract tests/analytic/test_minmax_vs_brute.cpp also holds).
+ *     contract tests/analytic/test_minmax_vs_brute.cpp also holds), at
+ *     the first camera and at each later one of the turntable below.
  *  2. A turntable of 4 frames (small azimuth steps, so frame-to-frame reuse
  *     applies; or, with the angle limit lifted, turns of up to 180 degrees
  *     of azimuth and 90 of elevation) with ISC_METHOD_PARC, ISC_METHOD_ISBS and
