@@ -162,9 +162,9 @@ int differingPixels(const Image &a, const Image &b, int *first) {
 }
 
 /// isbs against minmax: pixels where isbs shows a later surface or none
-/// (allowed, marked in lateMask, counted unless excused(i)), and the first where it shows an
-/// earlier one, one minmax does not, or where neither shows one but their
-/// outputs differ (a violation), else -1.
+/// (allowed, marked in lateMask, counted unless excused(i)), and the first
+/// where it shows an earlier one, one minmax does not, or where neither
+/// shows one but their outputs differ (a violation), else -1.
 template <class Excused>
 int bsurfLatePixels(const Image &a, const Image &b, int *violation, int *first,
                     std::vector<uint8_t> *lateMask, Excused &&excused) {
@@ -883,9 +883,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             step <= 1.0f && pixelFootprintVoxels(fv.desc, c, w, h) <= 1.0;
         // At most kBsurfLatePixels, whatever the frame's size: each larger
         // loss found in a resolved frame was a gap in the rules
-        // (docs/reliability.md, findings 40 to 42), but for features the
-        // saved frame stepped over between rays that all passed them
-        // (finding 43), which bsurfLatePixels does not count.
+        // (docs/reliability.md, findings 40 to 42); lateExcused keeps out
+        // of the count the features the saved frame stepped over between
+        // rays that all passed them (finding 43) and losses carried over
+        // from the frame before (finding 45).
         if (resolved && lateCount > kBsurfLatePixels) {
           char what[96];
           std::snprintf(what, sizeof what,
