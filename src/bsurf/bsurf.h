@@ -52,14 +52,16 @@ enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
 struct SavedFrame {
   std::vector<float> z;
   std::vector<uint8_t> kind;
-  // With clipping: the ray's level where it entered what the clip keeps
-  // (kNoLevel: no ray), for the entry-level rule (SurfaceStart::seen).
+  // With clipping or nearCut (levels): the ray's level where it entered
+  // what the clip keeps, or at the near plane (kNoLevel: not known), for
+  // the entry-level rule (SurfaceStart::seen) and markLevelWalls.
   std::vector<uint8_t> level;
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
   bool farCut = false;   // farPlaneCutsBox for this frame's camera
   bool nearCut = false;  // nearPlaneCutsBox for this frame's camera
+  bool levels = false;   // level holds the entry levels
   bool valid = false;
 
   /// Heap bytes held (capacities, not sizes).
@@ -70,6 +72,16 @@ struct SavedFrame {
 
 /// SavedFrame::level of a pixel without a ray.
 constexpr uint8_t kNoLevel = 0xFF;
+
+/// Where rays enter inside the box (on a clip plane, or at a near plane
+/// that cuts it), two neighbouring saved rays that entered at different
+/// levels have a surface between them that neither sampled, in front of
+/// their hits: saves each such pixel (one with a known level and a
+/// neighbour of the 8 around it with another known one) as a hit at its
+/// entry, entryZ[i] (window z), so the mesh bounds the space there.
+/// Returns the number of pixels changed. scratch: working memory, kept
+/// by the caller so that later frames allocate nothing.
+int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint8_t>& scratch);
 
 /// The saved frame reduced to k x k blocks: a block is a hit if any pixel
 /// of it or of the ring of pixels around it is (at the nearest such hit),

@@ -36,7 +36,10 @@ struct Renderer::PolyFrame {
   const IsoRanges* parcIsos = nullptr;
   float* saveZ = nullptr;  // isbs: this frame's depth, for the next
   uint8_t* saveKind = nullptr;
-  uint8_t* saveLevel = nullptr;  // isbs with clipping: entry levels
+  // isbs with clipping or a near plane cutting the box: entry levels and
+  // the window z of each entry (markLevelWalls).
+  uint8_t* saveLevel = nullptr;
+  float* saveEntryZ = nullptr;
   // isbs: a miss entering through a marked contour cell is saved as a hit
   // at its entry (docs/bsurf.md, "Contours on the box").
   const BoxContour* saveContour = nullptr;
@@ -591,7 +594,14 @@ struct PixelOut {
   double hostNdcZ = std::numeric_limits<double>::quiet_NaN();
   double tHost = HUGE_VAL;   // the host's geometry along the ray
   int entryLevel = -1;       // with saveLevel: the level at the first segment's start
+  double tEntry = 0.0;       // and that start
 };
+
+/// Whether a frame's pixels need their rays' entry levels: to save them,
+/// or for the saved frame's entry-level rule (SurfaceStart::seen).
+inline bool needsEntryLevel(const Renderer::PolyFrame& p) noexcept {
+  return p.saveLevel || (p.start && p.start->prevLevel);
+}
 
 /// Writes pixel x of a row from its composite: colour over the background,
 /// depth of the first visible surface (else the host's, else none), and
@@ -671,8 +681,11 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
     }
     f.poly->saveKind[i] = kind;
     f.poly->saveZ[i] = z;
-    if (f.poly->saveLevel)
+    if (f.poly->saveLevel) {
       f.poly->saveLevel[i] = px.entryLevel < 0 ? kNoLevel : uint8_t(px.entryLevel);
+      f.poly->saveEntryZ[i] =
+          px.entryLevel < 0 ? 1.0f : fittedZ(*f.poly, *px.ray, px.tEntry);
+    }
   }
 }
 
@@ -694,10 +707,12 @@ inline void writeEmpty(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int
 
 /// writeEmpty for pixels [xa, xb) of row y, a buffer at a time. (writeEmpty
 /// stays a separate one-pixel copy: calling this with xb = xa + 1 cost 0.5%
-/// of an isbs-full bone frame's instructions.)
+/// of an isbs-full bone frame's instructions.) Forced inline: two copies of
+/// traceRow (traceRowWith) made GCC call it, 0.2 M instructions a bone frame.
 template <class T, class Smp>
-inline void writeEmptyRun(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int xa, int xb,
-                          int y, uint8_t kind) noexcept {
+__attribute__((always_inline)) inline void writeEmptyRun(const FrameT<T, Smp>& f, uint8_t* rgba,
+                                                         float* depth, int xa, int xb, int y,
+                                                         uint8_t kind) noexcept {
   if (rgba)
     for (int x = xa; x < xb; ++x) std::memcpy(rgba + size_t(x) * 4, f.backgroundBytes, 4);
   if (depth) std::fill(depth + xa, depth + xb, f.noDepth);
@@ -742,11 +757,13 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
     }
     sg.n = kept;
   }
-  // Where the clip lets the ray in, its level: saved for the next frame
-  // and compared with the saved one (SurfaceStart::seen).
-  if (f.poly->saveLevel && sg.n > 0)
+  // Where the clip (or the near plane) lets the ray in, its level: saved
+  // for the next frame and compared with the saved one (SurfaceStart::seen).
+  if (needsEntryLevel(*f.poly) && sg.n > 0) {
+    px.tEntry = sg.seg[0].tEnter;
     px.entryLevel = f.params.levelOf(
-        float(fieldAt(f.sampler.g, f.sampler.cellMax, sg.seg[0], sg.seg[0].tEnter)));
+        float(fieldAt(f.sampler.g, f.sampler.cellMax, sg.seg[0], px.tEntry)));
+  }
   // Ruled out: nothing to search, but caps lie at segment starts whatever
   // the polygon pass says (PARC's macrocells inside the solid are
   // inactive, yet a clip through them shows a cap).
@@ -780,8 +797,11 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
 /// Traces one row of a tile. Sampled rays with min-max skipping and
 /// nothing but one segment go in batches (traceSampledBatch), so that
 /// several rays' dependency chains overlap; the others one by one.
-template <class T, class Smp>
-void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
+/// Levels: the frame needs its rays' entry levels (needsEntryLevel); a
+/// template parameter, so that frames without them run the same code as
+/// before they existed (Table 1's instruction counts).
+template <bool Levels, class T, class Smp>
+void traceRowWith(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
   const size_t row = size_t(f.bottomUp ? y : f.height - 1 - y);
   uint8_t* rgba = f.rgba ? f.rgba + row * f.rgbaPitch : nullptr;
   float* depth = f.depth ? reinterpret_cast<float*>(
@@ -796,6 +816,7 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
   const int ix1 = f.innerSpans ? f.innerSpans[2 * y + 1] : 0;
   Ray batch[kBatch];
   int batchX[kBatch];
+  int batchLevel[kBatch];
   Composite acc[kBatch];
   int queued = 0;
   const int surfaces = f.params.count;
@@ -815,6 +836,10 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
     for (int i = 0; i < queued; ++i) {
       PixelOut px;
       px.ray = &batch[i];
+      if constexpr (Levels) {
+        px.entryLevel = batchLevel[i];
+        px.tEntry = batch[i].tEnter;
+      }
       writePixel(f, rgba, depth, batchX[i], y, px, acc[i], st);
       acc[i] = Composite();
     }
@@ -865,13 +890,35 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       writeEmpty(f, rgba, depth, x, y, kNoBox);
       continue;
     }
+    // A ray that enters inside the box (the near plane cuts it): its level
+    // there, saved and compared as tracePixel does (in float, as samples
+    // are: a level differs from fieldAt's only within rounding of an
+    // isovalue, where the surface touches the entry anyway).
+    int level = -1;
+    if constexpr (Levels) {
+      const float t = float(ray.tEnter);
+      level = f.params.levelOf(f.sampler(float(ray.o[0]) + t * float(ray.d[0]),
+                                         float(ray.o[1]) + t * float(ray.d[1]),
+                                         float(ray.o[2]) + t * float(ray.d[2])));
+    }
+    auto writeRuledOut = [&] {
+      if constexpr (Levels) {
+        PixelOut px;
+        px.ray = &ray;
+        px.entryLevel = level;
+        px.tEntry = ray.tEnter;
+        writePixel(f, rgba, depth, x, y, px, Composite(), st);
+      } else {
+        writeEmpty(f, rgba, depth, x, y, kMiss);
+      }
+    };
     if (start) {  // one segment: the bounding surface's start directly
       double t;
-      const bool live = start->startT(x, y, ray, t);
+      const bool live = start->startT(x, y, ray, t, level);
       ray.tStart = std::max(ray.tEnter, t);
       ray.nearSurface = ray.tStart > ray.tEnter;
       if (!live || !(ray.tStart < ray.tExit)) {  // ruled out
-        writeEmpty(f, rgba, depth, x, y, kMiss);
+        writeRuledOut();
         continue;
       }
     } else if (f.poly->parc) {
@@ -885,14 +932,23 @@ void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcep
       ray = sg.seg[0];
     }
     if (!clipToActive(f, ray)) {  // nothing it could cross
-      writeEmpty(f, rgba, depth, x, y, kMiss);
+      writeRuledOut();
       continue;
     }
     ++st.raysCast;
+    if constexpr (Levels) batchLevel[queued] = level;
     batchX[queued++] = x;
     if (queued == kBatch) flush();
   }
   if (queued > 0) flush();
+}
+
+template <class T, class Smp>
+void traceRow(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noexcept {
+  if (needsEntryLevel(*f.poly))
+    traceRowWith<true>(f, y, x0, x1, st);
+  else
+    traceRowWith<false>(f, y, x0, x1, st);
 }
 
 template <class T, class Smp>

@@ -96,7 +96,8 @@ uint64_t Renderer::memoryBytes() const noexcept {
   n += mPool.memoryBytes() + bytes(mThreadStats) + bytes(mSpans) +
        bytes(mActiveSpans) + bytes(mInnerSpans);
   n += mSaved[0].memoryBytes() + mSaved[1].memoryBytes() + mGrid.memoryBytes();
-  n += mPoly.memoryBytes() + bytes(mEntryCover);
+  n += mPoly.memoryBytes() + bytes(mEntryCover) + bytes(mEntryZ) +
+       bytes(mWallScratch);
   n += mParc.memoryBytes() + bytes(mParcQuads) + mContour.memoryBytes();
   n += bytes(mHostCopy);
   return n;
@@ -713,6 +714,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       f.kind.resize(pixels);
       f.level.resize(pixels);
     }
+    mEntryZ.resize(pixels);
+    mWallScratch.reserve((size_t(mWidth) + 2) * (size_t(mHeight) + 2) + mWidth);
     mGrid.reserve(int(mWidth), int(mHeight));
     if (mContour.volumeId() != vol.id()) mContour.build(vol);
     if (!(mContour.selected() == in.isos)) mContour.select(in.isos);
@@ -731,7 +734,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       start.blockK = mGrid.k;
       start.blockCols = mGrid.cols;
       // The clip state is the saved frame's (a change makes a full frame).
-      if (clipping) start.prevLevel = prev.level.data();
+      if (prev.levels) start.prevLevel = prev.level.data();
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
       // saw from behind need the per-ray test before being ruled out. Not
@@ -760,7 +763,12 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     poly.saveZ = next.z.data();
     poly.saveKind = next.kind.data();
     poly.saveContour = &mContour;
-    if (clipping) poly.saveLevel = next.level.data();
+    // Rays that enter inside the box (on a clip plane, or at a near plane
+    // cutting it) save their entry levels (markLevelWalls, below).
+    if (clipping || nearPlaneCutsBox(indexToClip, vol.dims())) {
+      poly.saveLevel = next.level.data();
+      poly.saveEntryZ = mEntryZ.data();
+    }
     mSavedKey = key;
   } else {
     mSaved[0].valid = mSaved[1].valid = false;
@@ -818,6 +826,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     saved.viewRotation = glm::dmat3(mView);
     saved.width = int(mWidth);
     saved.height = int(mHeight);
+    saved.levels = poly.saveLevel != nullptr;
+    if (saved.levels) markLevelWalls(saved, mEntryZ.data(), mWallScratch);
     saved.valid = true;
   }
 

@@ -285,6 +285,24 @@ TEST(BoundingSurface, SurfaceBeforeTheNearPlaneIsFoundWhenTurnedBack) {
   expectTurnFindsTheUnseen(vol.get(), 0.5, view(0.0), view(170.0), 64, 180.0f);
 }
 
+// Where the near plane cuts the box, saved rays start inside it, some
+// inside the solid: the solid's wall runs between saved rays of different
+// entry levels from the near plane on, in front of their hits, and no saved
+// ray crossed it (found by traverse_diff, with a clip plane). Saved with a
+// near plane at y = 20 across the wall x = 23.5 of the half-space x < 23.5,
+// every saved ray misses; turned by 90 degrees, the new rays run at a
+// constant saved depth from the seen face x = 47 across the wall.
+TEST(BoundingSurface, WallBetweenEntryLevelsIsFoundWhenTurnedAcross) {
+  const Vec3 c(23.5, 23.5, 23.5);
+  const AnalyticVolume v = sampleWorld("half-space", 48, 48, 48, Mat4::identity(), false,
+                                       [](Vec3 p) { return p.x < 23.5 ? 1.0 : 0.0; });
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_COPY);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const isc_camera before = ortho(c - turnedY(0.0) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
+  const isc_camera after = ortho(c - turnedY(-80.0) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
+  expectTurnFindsTheUnseen(vol.get(), 0.5, before, after, 64, 180.0f);
+}
+
 /** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
  *  per voxel of x), tilting and sliding a little each frame, orthographic
  *  at 24 x 24 around c: isbs and isbs-full (both backends) must match
