@@ -76,9 +76,10 @@ constexpr uint8_t kNoLevel = 0xFF;
 /// Where rays enter inside the box (on a clip plane, or at a near plane
 /// that cuts it), two neighbouring saved rays that entered at different
 /// levels have a surface between them that neither sampled, in front of
-/// their hits: saves each such pixel (one with a known level and a
-/// neighbour of the 8 around it with another known one) as a hit at its
-/// entry, entryZ[i] (window z), so the mesh bounds the space there.
+/// their hits: saves each such pixel (one with a known level and, among
+/// the 8 around it, one with another level or a miss without one) as a
+/// hit at its entry, entryZ[i] (window z), so the mesh bounds the space
+/// there.
 /// Returns the number of pixels changed. scratch: working memory, kept
 /// by the caller so that later frames allocate nothing.
 int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint8_t>& scratch);

@@ -733,7 +733,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       start.blockKind = mGrid.kind.data();
       start.blockK = mGrid.k;
       start.blockCols = mGrid.cols;
-      // The clip state is the saved frame's (a change makes a full frame).
+      // Its entry levels, if it saved them (clipping, which is the same in
+      // both frames, or a near plane that cut the box).
       if (prev.levels) start.prevLevel = prev.level.data();
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
