@@ -273,9 +273,9 @@ double storedVoxel(const FuzzVolume &fv, uint64_t i, uint64_t j, uint64_t k) {
   }
 }
 
-/** True if some voxel, rescaled, equals v (as the library compares it). */
-/** An isovalue moved off the stored values: if v (rescaled) is within
- *  rounding of a voxel's value, the same stored value plus a clear gap
+/** An isovalue moved off the stored values: if v (rescaled, in double,
+ *  as exact mode and the reference compare it) is within 1e-12 of a
+ *  voxel's value (relative), the same stored value plus a clear gap
  *  (0.37 for integer types, 1e-3 relative for floats), rescaled back and
  *  rounded to float; the gap doubles until that float still lies half
  *  the gap clear (a rescaled value of -1000 with slope 0.01 rounds a gap
@@ -287,7 +287,7 @@ float awayFromStoredValues(const FuzzVolume &fv, float v) {
     for (uint64_t j = 0; j < d.dims[1]; ++j)
       for (uint64_t i = 0; i < d.dims[0]; ++i) {
         const double sv = storedVoxel(fv, i, j, k);
-        const double tol = 1e-4 * std::max(1.0, std::fabs(sv));
+        const double tol = 1e-12 * std::max(1.0, std::fabs(sv));
         if (!(std::fabs(sv - stored) <= tol)) continue;
         const double gap0 = d.type == ISC_VOXEL_FLOAT32
                                 ? 1e-3 * std::max(1.0, std::fabs(sv))
@@ -574,8 +574,8 @@ Extras makeExtras(Data &in, const FuzzVolume &fv, const isc_camera &cam, float i
   x.surfaces.push_back({iso, {kColors[0][0], kColors[0][1], kColors[0][2], alpha()}});
   for (int k = 1; k <= more; ++k) {
     float v = pickIsovalue(in, lo, hi);
-    // As for the first (the KNOWN ISSUE below): clear of stored values.
-    if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES"))
+    // As for the first (below): clear of stored values.
+    if (mode == ISC_INTERSECT_EXACT)
       v = awayFromStoredValues(fv, v);
     const float a = alpha();
     // Distinct values, also once rounded to stored floats: equal ones are
@@ -756,14 +756,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   isc_volume_value_range(vol, &lo, &hi);
   float iso = pickIsovalue(in, lo, hi);
   const int mode = int(in.range(0, 3));
-  // KNOWN ISSUE (fuzz/crashes/README.md, "exact-touch-at-isovalue-
-  // rescaled"): the library compares in float the isovalue the reference
-  // tracer compares in double; an isovalue within float rounding of a
-  // stored value (a plateau) is then inside for one and not the other.
-  // Exact mode avoids such isovalues against the reference;
-  // ISC_FUZZ_KNOWN_ISSUES=1 keeps them.
-  if (mode == ISC_INTERSECT_EXACT && !std::getenv("ISC_FUZZ_KNOWN_ISSUES"))
-    iso = awayFromStoredValues(fv, iso);
+  // An isovalue on a stored value (a plateau at it) is ill-posed for the
+  // reference check: the field there touches it, and the lerps' rounding
+  // decides inside from outside, so exact mode moves it clear. Isovalues
+  // within float rounding of a stored value stay: the library carries
+  // them in double into exact mode (fuzz/crashes/README.md,
+  // "exact-touch-at-isovalue-rescaled").
+  if (mode == ISC_INTERSECT_EXACT) iso = awayFromStoredValues(fv, iso);
   float step = float(in.range(0, 3) ? in.unit(0.25, 2) : in.unit(1.0 / 64, 16));
   if (step < 0.25f && w * h > 144)
     step = 0.25f;  // tiny steps on small viewports only

@@ -575,7 +575,10 @@ typedef struct isc_isosurface {
  *
  * The renderer sorts them by value (a stable sort: the given order need
  * not be sorted); of surfaces with equal values only the first given is
- * rendered. A ray's level is the interval between consecutive values its
+ * rendered (values are equal when they are once converted to stored units
+ * and rounded to float). ISC_INTERSECT_EXACT compares the field with each
+ * value converted in double, unrounded (since v0.4); the sampled modes,
+ * whose samples are floats, with the float. A ray's level is the interval between consecutive values its
  * field lies in; every change of level along the ray is a crossing of the
  * surfaces between, shaded with their colours and composited front to back
  * (alpha is opacity) until the ray leaves the volume or its opacity reaches

@@ -423,7 +423,8 @@ bool addCap(const FrameT<T, Smp>& f, const Ray& s, int capFace, Composite& acc) 
     const RayLanes lanes(lat.o, lat.d);
     v = f.sampler.at(lanes.o + lat.tAt(0) * lanes.d);
   }
-  const int band = f.params.levelOf(v);
+  const int band = f.params.mode == ISC_INTERSECT_EXACT ? f.params.levelOfExact(v)
+                                                        : f.params.levelOf(float(v));
   if (band == 0) return false;
   const float grey =
       std::min(1.0f, std::max(0.0f, float((v - f.capLo) * f.capInvWidth)));

@@ -563,21 +563,26 @@ Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
   // slope reverses it); values equal once rounded to float are one.
   struct S {
     float stored;
+    double exact;  // before rounding, for exact mode
     int index;
   } order[kMaxIsovalues];
   int n = 0;
-  for (size_t i = 0; i < mLevels.size(); ++i)
-    order[n++] = {float(vol.toStored(mLevels[i].surface.value)), int(i)};
+  for (size_t i = 0; i < mLevels.size(); ++i) {
+    const double v = vol.toStored(mLevels[i].surface.value);
+    order[n++] = {float(v), v, int(i)};
+  }
   // Insertion sort, stable (std::stable_sort may allocate, and a frame
   // after the first must not).
   for (int i = 1; i < n; ++i)
     for (int k = i; k > 0 && order[k].stored < order[k - 1].stored; --k)
       std::swap(order[k], order[k - 1]);
   float stored[kMaxIsovalues];
+  double exact[kMaxIsovalues];
   int kept = 0;
   for (int i = 0; i < n; ++i) {
     if (kept > 0 && order[i].stored == stored[kept - 1]) continue;
     stored[kept] = order[i].stored;
+    exact[kept] = order[i].exact;
     in.sorted[kept++] = order[i].index;
   }
   // Lerps round: a sample may lie a few ulps of the data's magnitude past
@@ -592,7 +597,7 @@ Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
   if (vol.type() == ISC_VOXEL_FLOAT32)
     for (int j = 0; j < kept; ++j)
       tol = std::max(tol, 4.0f * eps * std::max(1.0f, std::fabs(stored[j])));
-  in.params.setIsovalues(stored, kept, tol);
+  in.params.setIsovalues(stored, kept, tol, exact);
   in.params.step = mStep;
   in.params.secantSteps = mSecantSteps;
   in.params.mode = mIntersect;

@@ -156,6 +156,10 @@ constexpr int kMaxIsovalues = 16;
 struct TraceParams {
   int count = 0;                 // isovalues, ascending and distinct
   float iso[kMaxIsovalues];      // stored units
+  // The same in double, as the user's values convert (exact mode compares
+  // with these: rounding to float could move an isovalue onto a plateau
+  // of stored values, or off it).
+  double isoExact[kMaxIsovalues];
   float isoLo[kMaxIsovalues];    // skip a node only if its range lies
   float isoHi[kMaxIsovalues];    //   outside every [isoLo, isoHi]
   int32_t isoLoInt[kMaxIsovalues];  // the same for integer voxels:
@@ -166,12 +170,16 @@ struct TraceParams {
 
   /// Sets n ascending, distinct isovalues (stored units), each widened by
   /// tol for the node test (float voxels: lerps may round an ulp past
-  /// their corners).
-  void setIsovalues(const float* values, int n, float tol) noexcept {
+  /// their corners). exact: the same in double (null: values), each
+  /// within float rounding of its value, so the node test's tolerance
+  /// holds it too.
+  void setIsovalues(const float* values, int n, float tol,
+                    const double* exact = nullptr) noexcept {
     count = n;
     const double lim = 2147483647.0;
     for (int j = 0; j < n; ++j) {
       iso[j] = values[j];
+      isoExact[j] = exact ? exact[j] : double(values[j]);
       isoLo[j] = values[j] - tol;
       isoHi[j] = values[j] + tol;
       // Integer voxels: hi < iso <=> hi < ceil(iso); lo > iso <=> lo > floor(iso).
@@ -186,6 +194,12 @@ struct TraceParams {
     int l = v >= iso[0] ? 1 : 0;
     if (l && count > 1)
       while (l < count && v >= iso[l]) ++l;
+    return l;
+  }
+  /// levelOf in exact mode's arithmetic.
+  int levelOfExact(double v) const noexcept {
+    int l = 0;
+    while (l < count && v >= isoExact[l]) ++l;
     return l;
   }
   /// The same with the count known at compile time when K is 1 or 2 (the
@@ -983,7 +997,7 @@ struct CellWalk {
     if constexpr (!Multi) {
       // One surface: only the bound the band can cross is needed for the
       // cheap test; the full check runs on the few cells it passes.
-      const double iso = p.iso[0];
+      const double iso = p.isoExact[0];
       bool reaches = false;
       if (band) {
         double mn = corner[0];
@@ -1007,17 +1021,17 @@ struct CellWalk {
         mn = std::min(mn, corner[n]);
         mx = std::max(mx, corner[n]);
       }
-      const bool up = band < p.count && mx >= double(p.iso[band]);
-      const bool down = band > 0 && mn < double(p.iso[band - 1]);
+      const bool up = band < p.count && mx >= p.isoExact[band];
+      const bool down = band > 0 && mn < p.isoExact[band - 1];
       if (!(up || down) || !usable(corner)) return false;
       for (int a = 0; a < 3; ++a) u0[a] = r.o[a] + lo * r.d[a] - cell[a];
       double tau = HUGE_VAL, tu;
       int to = band;
-      if (up && cellFirstRoot(corner, double(p.iso[band]), u0, r.d, hi - lo, false, tu)) {
+      if (up && cellFirstRoot(corner, p.isoExact[band], u0, r.d, hi - lo, false, tu)) {
         tau = tu;
         to = band + 1;
       }
-      if (down && cellFirstRoot(corner, double(p.iso[band - 1]), u0, r.d, hi - lo, true, tu) &&
+      if (down && cellFirstRoot(corner, p.isoExact[band - 1], u0, r.d, hi - lo, true, tu) &&
           tu < tau) {
         tau = tu;
         to = band - 1;
@@ -1124,7 +1138,9 @@ struct ExactRay {
   }
 
  private:
-  int entryBand() const noexcept { return p.levelOf(fieldAt(S.g, S.cellMax, r, r.tEnter)); }
+  int entryBand() const noexcept {
+    return p.levelOfExact(fieldAt(S.g, S.cellMax, r, r.tEnter));
+  }
 
   /// to, or the next double past from where from + step rounds to from
   /// itself (t of 1e17 on a ray from 1e17 voxels away): the search always

@@ -296,6 +296,43 @@ TEST(Extremes, PlateauExactlyAtTheIsovalue) {
   }
 }
 
+TEST(Extremes, ExactModeComparesTheIsovalueInDouble) {
+  // int16, rescale 1 / -1000: stored 1000 (world 0) for z <= 5, 0 above.
+  // The isovalue 1e-6 is stored 1000.000001, which rounds to 1000 in float:
+  // exact mode must see the plateau as outside (the field never reaches
+  // the isovalue: no surface), as the value in double says; the sampled
+  // modes compare in float and see the plateau's top z = 5 (found by
+  // traverse_diff: fuzz/crashes/README.md, "exact-touch-at-isovalue-rescaled").
+  const int n = 12;
+  std::vector<int16_t> vox(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) vox[size_t(i + n * (j + n * k))] = k <= 5 ? 1000 : 0;
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = ISC_VOXEL_INT16;
+  d.data = vox.data();
+  d.dims[0] = d.dims[1] = d.dims[2] = uint64_t(n);
+  d.rescale_intercept = -1000.0;
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const float iso = 1e-6f;
+  ASSERT_EQ(float((double(iso) + 1000.0) / 1.0), 1000.0f) << "the premise: float rounds onto 1000";
+  // Orthographic, looking down -z from above the plateau.
+  const isc_camera cam = ortho(Vec3(5.5, 5.5, 21.0), Vec3(5.5, 5.5, 5.5), Vec3(0, 1, 0),
+                               5.0, 1.0, 0.5, 40.0);
+  RendererPtr r = makeRenderer(16, 16, cam, iso);
+  ASSERT_TRUE(r);
+  for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX})
+    for (int mode : kModes) {
+      const std::string what = std::string(method == ISC_METHOD_BRUTE ? "brute" : "minmax") +
+                               ", " + intersectName(mode);
+      Frame f = renderMode(r.get(), vol.get(), 16, 16, method, mode);
+      expectSane(f, what);
+      EXPECT_EQ(hitCount(f), mode == ISC_INTERSECT_EXACT ? 0 : 16 * 16) << what;
+    }
+}
+
 // --- non-finite and tiny voxels --------------------------------------------
 
 TEST(Extremes, NanAndInfVoxelsGiveNoNanAndMinmaxEqualsBrute) {
