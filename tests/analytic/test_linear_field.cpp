@@ -205,3 +205,32 @@ TEST_F(LinearField, RaysStartingInsideAreMeasured) {
 }
 
 }  // namespace
+
+// The oracle itself: a bump of the field over the isovalue far narrower
+// than its substeps (found by traverse_diff: a uint16 cell whose field
+// along a ray rose 0.29 over the isovalue for 0.0085 voxel; the reference
+// sampled every 0.021 voxel and saw nothing, while exact mode found it).
+// One cell, the field independent of z; along the face diagonal it is the
+// parabola 4 s (1 - s) + 0.3 s^2, s in [0, 1], peaking at s* = 4 / 7.4.
+TEST(ReferenceTracer, FindsABumpNarrowerThanASubstep) {
+  RefVolume v;
+  v.dims[0] = v.dims[1] = v.dims[2] = 2;
+  v.fill([](int i, int j, int) { return i == j ? (i ? 0.3 : 0.0) : 2.0; });
+  ReferenceTracer tracer(v);  // 64 substeps: 0.022 voxel along the diagonal
+  const double sStar = 4.0 / 7.4;
+  const double peak = 4.0 * sStar * (1.0 - sStar) + 0.3 * sStar * sStar;
+  const double iso = peak - 1e-6;  // inside for |s - s*| < 5.2e-4
+  RefRay ray;
+  ray.box_hit = true;
+  ray.o = Vec3(0, 0, 0.5);
+  ray.d = Vec3(1, 1, 0) * (1.0 / std::sqrt(2.0));
+  ray.t_enter = 0.0;
+  ray.t_exit = std::sqrt(2.0);
+  ray.t_near_far = ray.t_exit;
+  const RefHit h = tracer.trace(RefCamera(), ray, iso);
+  ASSERT_TRUE(h.hit) << "the bump is " << 2 * std::sqrt(1e-6 / 3.7) << " of s wide";
+  // Roots of 3.7 (s - s*)^2 = 1e-6, t = sqrt(2) s.
+  const double half = std::sqrt(1e-6 / 3.7);
+  EXPECT_NEAR(h.t, std::sqrt(2.0) * (sStar - half), 1e-7);
+  EXPECT_NEAR(h.t_next, std::sqrt(2.0) * (sStar + half), 1e-7);
+}

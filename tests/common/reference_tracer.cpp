@@ -224,9 +224,42 @@ RefHit ReferenceTracer::trace(const RefCamera &cam, const RefRay &ray, double is
       continue;
     }
     auto inside = [&](double t) { return evalCell(cell, o + d * t, nullptr) - iso >= 0; };
+    // Within one cell the field along the ray is a cubic in t (each corner's
+    // weight is a product of three linear factors). Its extrema are sampled
+    // too, so that between samples it is monotone and a crossing, however
+    // thin (a bump over the isovalue narrower than a substep), shows as a
+    // change of state. The cubic from four equally spaced values: Newton's
+    // forward differences in x = 3 (t - ta) / (tb - ta).
+    std::vector<double> at;
+    at.reserve(size_t(mSubsteps) + 3);
+    for (int s = 0; s <= mSubsteps; ++s)
+      at.push_back(s == mSubsteps ? tb : ta + (tb - ta) * s / mSubsteps);
+    if (tb > ta) {
+      double f[4];
+      for (int k = 0; k < 4; ++k)
+        f[k] = evalCell(cell, o + d * (k == 3 ? tb : ta + (tb - ta) * k / 3.0), nullptr);
+      const double d1 = f[1] - f[0], d2 = f[2] - 2 * f[1] + f[0],
+                   d3 = f[3] - 3 * f[2] + 3 * f[1] - f[0];
+      // p'(x) = (d3 / 2) x^2 + (d2 - d3) x + (d1 - d2 / 2 + d3 / 3)
+      const double qa = 0.5 * d3, qb = d2 - d3, qc = d1 - 0.5 * d2 + d3 / 3.0;
+      // The roots without cancellation (q of the larger magnitude): along
+      // a nearly flat-curved piece qa is tiny, and (-qb + sq) / (2 qa)
+      // would lose the root near the piece's start.
+      double roots[2];
+      int nr = 0;
+      const double disc = qb * qb - 4 * qa * qc;
+      if (disc >= 0) {
+        const double q = -0.5 * (qb + std::copysign(std::sqrt(disc), qb));
+        if (qa != 0) roots[nr++] = q / qa;
+        if (q != 0) roots[nr++] = qc / q;
+      }
+      for (int k = 0; k < nr; ++k)
+        if (roots[k] > 0 && roots[k] < 3) at.push_back(ta + (tb - ta) * roots[k] / 3.0);
+      std::sort(at.begin(), at.end());
+    }
     double tPrev = ta;
-    for (int s = 0; s <= mSubsteps; ++s) {
-      double t = (s == mSubsteps) ? tb : ta + (tb - ta) * s / mSubsteps;
+    for (size_t s = 0; s < at.size(); ++s) {
+      const double t = at[s];
       Vec3 grad;
       double g = evalCell(cell, o + d * t, &grad) - iso;
       bool st = g >= 0;
