@@ -604,6 +604,18 @@ inline bool needsEntryLevel(const Renderer::PolyFrame& p) noexcept {
   return p.saveLevel || (p.start && p.start->prevLevel);
 }
 
+/// A ray's level at t, where it enters what the clip keeps (or at the near
+/// plane), for the bounding surface's entry-level rules: one float sample,
+/// as the sampled modes take theirs (near an isovalue it may differ from
+/// exact mode's own level only where the surface touches that point).
+template <class T, class Smp>
+int entryLevelAt(const FrameT<T, Smp>& f, const Ray& r, double t) noexcept {
+  const float tf = float(t);
+  return f.params.levelOf(f.sampler(float(r.o[0]) + tf * float(r.d[0]),
+                                    float(r.o[1]) + tf * float(r.d[1]),
+                                    float(r.o[2]) + tf * float(r.d[2])));
+}
+
 /// Writes pixel x of a row from its composite: colour over the background,
 /// depth of the first visible surface (else the host's, else none), and
 /// the saved frame's depth.
@@ -762,8 +774,7 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
   // for the next frame and compared with the saved one (SurfaceStart::seen).
   if (needsEntryLevel(*f.poly) && sg.n > 0) {
     px.tEntry = sg.seg[0].tEnter;
-    px.entryLevel = f.params.levelOf(
-        float(fieldAt(f.sampler.g, f.sampler.cellMax, sg.seg[0], px.tEntry)));
+    px.entryLevel = entryLevelAt(f, sg.seg[0], px.tEntry);
   }
   // Ruled out: nothing to search, but caps lie at segment starts whatever
   // the polygon pass says (PARC's macrocells inside the solid are
@@ -892,16 +903,9 @@ void traceRowWith(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noe
       continue;
     }
     // A ray that enters inside the box (the near plane cuts it): its level
-    // there, saved and compared as tracePixel does (in float, as samples
-    // are: a level differs from fieldAt's only within rounding of an
-    // isovalue, where the surface touches the entry anyway).
+    // there, saved and compared as tracePixel does.
     int level = -1;
-    if constexpr (Levels) {
-      const float t = float(ray.tEnter);
-      level = f.params.levelOf(f.sampler(float(ray.o[0]) + t * float(ray.d[0]),
-                                         float(ray.o[1]) + t * float(ray.d[1]),
-                                         float(ray.o[2]) + t * float(ray.d[2])));
-    }
+    if constexpr (Levels) level = entryLevelAt(f, ray, ray.tEnter);
     auto writeRuledOut = [&] {
       if constexpr (Levels) {
         PixelOut px;

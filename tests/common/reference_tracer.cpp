@@ -199,6 +199,8 @@ RefHit ReferenceTracer::trace(const RefCamera &cam, const RefRay &ray, double is
     }
   };
 
+  std::vector<double> at;  // one piece's sample points
+  at.reserve(size_t(mSubsteps) + 3);
   for (size_t p = 0; p + 1 < ts.size(); ++p) {
     double ta = ts[p], tb = ts[p + 1];
     if (!(tb > ta) && !(first && ts.size() == 2)) continue;
@@ -230,8 +232,7 @@ RefHit ReferenceTracer::trace(const RefCamera &cam, const RefRay &ray, double is
     // thin (a bump over the isovalue narrower than a substep), shows as a
     // change of state. The cubic from four equally spaced values: Newton's
     // forward differences in x = 3 (t - ta) / (tb - ta).
-    std::vector<double> at;
-    at.reserve(size_t(mSubsteps) + 3);
+    at.clear();
     for (int s = 0; s <= mSubsteps; ++s)
       at.push_back(s == mSubsteps ? tb : ta + (tb - ta) * s / mSubsteps);
     if (tb > ta) {
