@@ -6,8 +6,10 @@
  * centre, maps the ray into index space, clips it to the box [0,n-1]^3,
  * splits it at every cell boundary it crosses (all plane crossings sorted:
  * no DDA state to get wrong), and inside each piece samples the cell's
- * trilinear interpolant densely, bisecting every change of the inside state
- * (v >= iso is inside) to 1e-9 voxel. Slow and simple on purpose.
+ * trilinear interpolant densely and at its extrema along the ray (a cubic
+ * there: between samples it is then monotone, so no crossing hides
+ * between two), bisecting every change of the inside state (v >= iso is
+ * inside) to 1e-9 voxel. Slow and simple on purpose.
  *
  * A cell whose 8 corners are all below iso - margin or all >= iso + margin
  * is skipped: the trilinear interpolant is a convex combination of its
