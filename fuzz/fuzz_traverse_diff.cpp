@@ -374,8 +374,14 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
       }
       for (const double iso : isoStored) {
         const isct::RefHit hit = tracer.trace(rc, ray, iso);
+        // The field at the box's entry or exit equal to the isovalue to
+        // rounding (2e-13 over it at an exit, found by this target): the
+        // ray touches the surface on the boundary, and rounding decides.
+        const double touch = 1e-12 * std::max(1.0, std::fabs(iso));
         excused = excused || (hit.box_hit && hit.starts_inside) ||
-                  hit.clearance < kGrazeEps;
+                  hit.clearance < kGrazeEps ||
+                  (hit.box_hit && (std::fabs(hit.g_entry) <= touch ||
+                                   std::fabs(hit.g_exit) <= touch));
         if (hit.hit && (!ref.hit || hit.t < ref.t)) ref = hit;
       }
       if (excused) continue;

@@ -297,6 +297,12 @@ RefHit ReferenceTracer::trace(const RefCamera &cam, const RefRay &ray, double is
     h.p_world = transformPoint(mVol.index_to_world, h.p_index);
     h.depth = eyeDepth(cam, h.p_index);
   }
+  {
+    const Vec3 pe = o + d * ray.t_exit;
+    loadCell(clampCell(pe.x, mVol.dims[0]), clampCell(pe.y, mVol.dims[1]),
+             clampCell(pe.z, mVol.dims[2]), &cell);
+    h.g_exit = evalCell(cell, pe, nullptr) - iso;
+  }
   double limit = h.hit ? h.t + 1.0 : kInf;
   for (const auto &e : extrema)
     if (e.first <= limit) h.clearance = std::min(h.clearance, e.second);

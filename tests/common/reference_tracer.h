@@ -64,6 +64,7 @@ struct RefHit {
   /** The field at box entry is already >= iso. */
   bool starts_inside = false;
   double g_entry = 0;  ///< f - iso at box entry
+  double g_exit = 0;   ///< f - iso at box exit
   double t = std::numeric_limits<double>::infinity();       ///< first crossing
   double t_next = std::numeric_limits<double>::infinity();  ///< the next one
   double depth = std::numeric_limits<double>::infinity();   ///< -z_eye (world)
