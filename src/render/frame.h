@@ -808,7 +808,10 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
 
 /// Traces one row of a tile. Sampled rays with min-max skipping and
 /// nothing but one segment go in batches (traceSampledBatch), so that
-/// several rays' dependency chains overlap; the others one by one.
+/// several rays' dependency chains overlap; the others one by one. A
+/// clipped ray goes in as what the clip keeps of it, after its cap (one
+/// thread, instructions per frame of the clipped turntables: minmax bone
+/// 38.23 M -> 39.53 M, yet 6% faster; isbs-full bone 48.80 M -> 48.40 M).
 /// Levels: the frame needs its rays' entry levels (needsEntryLevel); a
 /// template parameter, so that frames without them run the same code as
 /// before they existed (Table 1's instruction counts).
@@ -820,8 +823,7 @@ void traceRowWith(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noe
                                reinterpret_cast<uint8_t*>(f.depth) +
                                row * f.depthPitch)
                          : nullptr;
-  const bool batched = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT &&
-                       !f.clipping && !f.host;
+  const bool batched = f.levelsOrNull && f.params.mode != ISC_INTERSECT_EXACT && !f.host;
   const int sx0 = f.spans[2 * y], sx1 = f.spans[2 * y + 1];
   const int ax0 = f.activeSpans[2 * y], ax1 = f.activeSpans[2 * y + 1];
   const int ix0 = f.innerSpans ? f.innerSpans[2 * y] : 0;
@@ -829,6 +831,7 @@ void traceRowWith(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noe
   Ray batch[kBatch];
   int batchX[kBatch];
   int batchLevel[kBatch];
+  double boxEnter[kBatch], boxExit[kBatch];  // with clipping: the box's range
   Composite acc[kBatch];
   int queued = 0;
   const int surfaces = f.params.count;
@@ -851,6 +854,10 @@ void traceRowWith(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noe
       if constexpr (Levels) {
         px.entryLevel = batchLevel[i];
         px.tEntry = batch[i].tEnter;
+      }
+      if (f.clipping) {  // the pixel's outputs take the ray's whole box range
+        batch[i].tEnter = boxEnter[i];
+        batch[i].tExit = boxExit[i];
       }
       writePixel(f, rgba, depth, batchX[i], y, px, acc[i], st);
       acc[i] = Composite();
@@ -900,6 +907,46 @@ void traceRowWith(FrameT<T, Smp>& f, int y, int x0, int x1, ThreadStats& st) noe
     Ray& ray = batch[queued];
     if (!setupRay(f, x, y, ray)) {
       writeEmpty(f, rgba, depth, x, y, kNoBox);
+      continue;
+    }
+    if (f.clipping) {
+      // What the clip keeps of the ray: tracePixel's steps up to the
+      // traversal, which the batch does (same results, bit for bit).
+      Segments sg;
+      clipSegments(f, ray, sg);
+      if (sg.n != 1) {
+        if (sg.n == 0) {  // clipped away: nothing on it
+          PixelOut px;
+          px.ray = &ray;
+          writePixel(f, rgba, depth, x, y, px, Composite(), st);
+        } else {  // a clip box kept outside cut the ray in two
+          tracePixel(f, x, y, rgba, depth, st, nullptr);
+        }
+        continue;
+      }
+      Ray& seg = sg.seg[0];
+      int level = -1;
+      if constexpr (Levels) level = entryLevelAt(f, seg, seg.tEnter);
+      const bool live = narrowSegments(f, x, y, sg, level) && sg.live[0] && clipToActive(f, seg);
+      Composite& a = acc[queued];
+      // A cap lies at the segment's start, even where the search is ruled out.
+      if (addCap(f, seg, sg.capFace[0], a) || !live) {
+        if (live || a.visible > 0) ++st.raysCast;
+        PixelOut px;
+        px.ray = &ray;
+        px.entryLevel = level;
+        px.tEntry = seg.tEnter;
+        writePixel(f, rgba, depth, x, y, px, a, st);
+        a = Composite();
+        continue;
+      }
+      ++st.raysCast;
+      boxEnter[queued] = ray.tEnter;
+      boxExit[queued] = ray.tExit;
+      ray = seg;
+      batchLevel[queued] = level;
+      batchX[queued++] = x;
+      if (queued == kBatch) flush();
       continue;
     }
     // A ray that enters inside the box (the near plane cuts it): its level
