@@ -34,6 +34,8 @@ class BoxContour {
   void select(const IsoRanges& isos) noexcept;
   uint64_t volumeId() const noexcept { return mVolumeId; }
   const IsoRanges& selected() const noexcept { return mIsos; }
+  /// The faces with a marked cell (bit 2a + side, as frontFaces).
+  unsigned markedFaces() const noexcept { return mMarkedFaces; }
 
   /// Whether index-space point p, on the box within rounding, lies in a
   /// marked cell of a face it is on.

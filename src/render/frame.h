@@ -572,6 +572,14 @@ inline bool entersNearContour(const BoxContour& contour, const Ray& ray) noexcep
                                    ray.o[2] + ray.tEnter * ray.d[2]));
 }
 
+/// Whether ray leaves the box through a marked cell of contour (not at a
+/// far plane that cuts the box: that point lies on no face).
+inline bool exitsNearContour(const BoxContour& contour, const Ray& ray) noexcept {
+  return contour.marked(glm::dvec3(ray.o[0] + ray.tExit * ray.d[0],
+                                   ray.o[1] + ray.tExit * ray.d[1],
+                                   ray.o[2] + ray.tExit * ray.d[2]));
+}
+
 /// Window z of the fitted projection at t along ray.
 inline float fittedZ(const Renderer::PolyFrame& p, const Ray& ray, double t) noexcept {
   const glm::dvec4 c = p.fitted * glm::dvec4(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
@@ -804,6 +812,53 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
     return;
   }
   writePixel(f, rgba, depth, x, y, px, acc, st);
+}
+
+/// After a bounding-surface frame: saves as a hit at its exit each miss
+/// beside a hit (among the 8 around it) whose ray left the box through a
+/// marked contour cell. The surface meets that face beside the exit, and
+/// between the two rays it may come nearer than the neighbour's hit where
+/// neither sampled (rising to the face between them); the exit's depth,
+/// dilated into the neighbour's block, bounds that space for the mesh
+/// (docs/bsurf.md, "What a frame saves"). Returns the number of pixels
+/// changed.
+template <class T, class Smp>
+int markExitContours(const FrameT<T, Smp>& f) noexcept {
+  const Renderer::PolyFrame& p = *f.poly;
+  // Changed pixels hold this until the scan is done: they are no hits for
+  // the pixels after them.
+  constexpr uint8_t kExitHit = kHit + 1;
+  const int w = f.width, h = f.height;
+  uint8_t* kind = p.saveKind;
+  // A hit in the column (one pixel of padding on either side), then the
+  // misses beside one: branch-free, so that both vectorize; memchr finds
+  // the few candidates.
+  uint8_t nearHit[ISC_MAX_VIEWPORT + 2], candidate[ISC_MAX_VIEWPORT];
+  nearHit[0] = nearHit[w + 1] = 0;
+  int changed = 0;
+  for (int y = 0; y < h; ++y) {
+    uint8_t* r1 = kind + size_t(y) * size_t(w);
+    const uint8_t* r0 = y > 0 ? r1 - w : r1;
+    const uint8_t* r2 = y + 1 < h ? r1 + w : r1;
+    for (int x = 0; x < w; ++x)
+      nearHit[x + 1] = uint8_t((r0[x] == kHit) | (r1[x] == kHit) | (r2[x] == kHit));
+    for (int x = 0; x < w; ++x)
+      candidate[x] = uint8_t((nearHit[x] | nearHit[x + 1] | nearHit[x + 2]) & (r1[x] == kMiss));
+    for (const uint8_t* c = candidate;
+         (c = static_cast<const uint8_t*>(std::memchr(c, 1, size_t(candidate + w - c))));
+         ++c) {
+      const int x = int(c - candidate);
+      Ray ray;
+      if (!setupRay(f, x, y, ray) || !exitsNearContour(*p.saveContour, ray)) continue;
+      r1[x] = kExitHit;
+      p.saveZ[size_t(y) * size_t(w) + size_t(x)] = fittedZ(p, ray, ray.tExit);
+      ++changed;
+    }
+  }
+  if (changed > 0)
+    for (size_t i = 0, n = size_t(w) * size_t(h); i < n; ++i)
+      kind[i] = kind[i] == kExitHit ? uint8_t(kHit) : kind[i];
+  return changed;
 }
 
 /// Traces one row of a tile. Sampled rays with min-max skipping and

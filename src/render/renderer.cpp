@@ -552,6 +552,10 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.tilesX = (f.width + kFrameTileX - 1) / kFrameTileX;
   f.tileCount = f.tilesX * ((f.height + kFrameTileY - 1) / kFrameTileY);
   mPool.run(&tileTask<T, Smp>, &f);
+  // Misses that left the box beside a surface meeting a face the rays
+  // leave through (only back faces are left through).
+  if (poly.saveContour && (poly.saveContour->markedFaces() & ~frontFaces(poly.fitted, f.dims)))
+    markExitContours(f);
 }
 
 Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {

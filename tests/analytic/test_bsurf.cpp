@@ -600,3 +600,57 @@ TEST(BoundingSurface, SurfaceNearAFaceIsFoundAfterLargeTurns) {
       }
     }
 }
+
+
+// A surface rising to the face the saved rays leave through: in a slab
+// 1.5 thick (spacing 0.1 along z, 2 and 1.5 across) the plane rises along
+// y to the top face, the solid above it. Seen from below at 10 degrees,
+// a saved ray that hit the plane and its neighbour that left through the
+// top face just beside the plane's line there bracket a strip of the
+// plane nearer than the hit, which neither sampled; seen from below at 70
+// degrees, rays run through that strip in front of every saved depth
+// (found by traverse_diff: 24 pixels of 32 x 32). A miss that left the box
+// through a marked contour cell beside a hit is saved as a hit at its
+// exit, so the mesh bounds the strip (docs/bsurf.md, "What a frame
+// saves"). Without that rule isbs and isbs-full lose 2 pixels here.
+TEST(BoundingSurface, SurfaceRisingToTheExitFaceIsFound) {
+  Mat4 m = Mat4::identity();
+  m(0, 0) = 2.0;
+  m(1, 1) = 1.5;
+  m(2, 2) = 0.1;
+  const double top = 15 * 0.1;
+  AnalyticVolume v = sampleWorld("plane rising to the top face", 12, 16, 16, m, false,
+                                 [&](Vec3 p) { return p.z - (0.75 * top + 0.15 * (p.y - 11.0)); });
+  v.iso = 0.0;
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  const Vec3 c = (lo + hi) * 0.5;
+  const isc_camera before = ortho(c + orbitDir(10, -10) * 60.0, c, {0, 0, 1}, 14.0, 1.0, 20, 100);
+  const isc_camera after = ortho(c + orbitDir(190, -70) * 60.0, c, {0, 0, 1}, 14.0, 1.0, 20, 100);
+  int list[2];
+  const int nb = backends(list);
+  RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 32);
+  ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+  const Frame g = renderFrame(ref.get(), vol.get(), 32, 32);
+  ASSERT_EQ(g.status, ISC_OK);
+  EXPECT_GT(g.stats.rays_hit, 200u) << "the plane shows after the turn";
+  for (int b = 0; b < nb; ++b)
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
+      RendererPtr r = makeRenderer(method, list[b], 32);
+      ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
+      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+      ASSERT_EQ(renderFrame(r.get(), vol.get(), 32, 32).status, ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+      const Frame f = renderFrame(r.get(), vol.get(), 32, 32);
+      ASSERT_EQ(f.status, ISC_OK);
+      EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
+      EXPECT_GT(f.stats.rays_ruled_out, 100u) << "the surface should rule out pixels";
+      EXPECT_EQ(differingPixels(f, g), 0u);
+      EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
+    }
+}
