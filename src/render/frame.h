@@ -820,10 +820,10 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
 /// between the two rays it may come nearer than the neighbour's hit where
 /// neither sampled (rising to the face between them); the exit's depth,
 /// dilated into the neighbour's block, bounds that space for the mesh
-/// (docs/bsurf.md, "What a frame saves"). Returns the number of pixels
-/// changed.
+/// (docs/bsurf.md, "What a frame saves"). scratch: 2 width + 2 bytes of
+/// working memory. Returns the number of pixels changed.
 template <class T, class Smp>
-int markExitContours(const FrameT<T, Smp>& f) noexcept {
+int markExitContours(const FrameT<T, Smp>& f, uint8_t* scratch) noexcept {
   const Renderer::PolyFrame& p = *f.poly;
   // Changed pixels hold this until the scan is done: they are no hits for
   // the pixels after them.
@@ -833,7 +833,7 @@ int markExitContours(const FrameT<T, Smp>& f) noexcept {
   // A hit in the column (one pixel of padding on either side), then the
   // misses beside one: branch-free, so that both vectorize; memchr finds
   // the few candidates.
-  uint8_t nearHit[ISC_MAX_VIEWPORT + 2], candidate[ISC_MAX_VIEWPORT];
+  uint8_t *nearHit = scratch, *candidate = scratch + w + 2;
   nearHit[0] = nearHit[w + 1] = 0;
   int changed = 0;
   for (int y = 0; y < h; ++y) {

@@ -554,8 +554,10 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   mPool.run(&tileTask<T, Smp>, &f);
   // Misses that left the box beside a surface meeting a face the rays
   // leave through (only back faces are left through).
-  if (poly.saveContour && (poly.saveContour->markedFaces() & ~frontFaces(poly.fitted, f.dims)))
-    markExitContours(f);
+  if (poly.saveContour && (poly.saveContour->markedFaces() & ~frontFaces(poly.fitted, f.dims))) {
+    mWallScratch.resize(2 * size_t(f.width) + 2);  // within what render() reserved
+    markExitContours(f, mWallScratch.data());
+  }
 }
 
 Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
@@ -724,6 +726,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       f.level.resize(pixels);
     }
     mEntryZ.resize(pixels);
+    // markLevelWalls' and markExitContours' working memory.
     mWallScratch.reserve((size_t(mWidth) + 2) * (size_t(mHeight) + 2) + mWidth);
     mGrid.reserve(int(mWidth), int(mHeight));
     if (mContour.volumeId() != vol.id()) mContour.build(vol);
