@@ -841,6 +841,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     }
     ISC_FUZZ_CHECK(st == ISC_OK, "set method");
     setCommon(acc, method, mode, step, secant, node, beta);
+    // The bounding surface in clipped and near-cut views too (isbs-full
+    // renders those as minmax frames by default).
+    ISC_FUZZ_CHECK(isc_renderer_set_int(acc, ISC_PARAM_BSURF_CUT_VIEWS, 1) == ISC_OK, "cut views");
     setCommon(r, ISC_METHOD_MINMAX, mode, step, secant, node, beta);
     if (largeTurns)
       ISC_FUZZ_CHECK(isc_renderer_set_float(acc, ISC_PARAM_BSURF_MAX_ANGLE, 180.0f) == ISC_OK,

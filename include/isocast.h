@@ -510,6 +510,15 @@ typedef enum isc_param {
   ISC_PARAM_BSURF_MAX_ANGLE = 303,
   /** int, PARC macrocell size in cells per side; default 4, bounds [2, 16]. */
   ISC_PARAM_PARC_CELL = 304,
+  /** int, 0 or 1: whether ISC_METHOD_ISBS_FULL uses the bounding surface in
+   *  views whose rays start inside the volume (clip planes, a clip box, or
+   *  a near plane that cuts the volume's box). Default 0: such frames are
+   *  rendered as ISC_METHOD_MINMAX frames (reported as full frames), the
+   *  same image at its speed; there the surface costs more per pixel than
+   *  it saves (1.2 to 2.0 times min-max's time on the CT scenes of
+   *  docs/bsurf.md). ISC_METHOD_ISBS keeps its surface either way.
+   *  Bounds [0, 1]. */
+  ISC_PARAM_BSURF_CUT_VIEWS = 305,
 
   /* --- shading, 200s --- */
   /** float, ambient coefficient; default 0.15, bounds [0, 1]. */

@@ -222,6 +222,9 @@ bool parse_accel_flag(const std::string &f, Args &args, AccelOptions &o) {
   } else if (f == "--bsurf-max-angle") {
     o.max_angle = parse_float_param(args.value(f), f, ISC_PARAM_BSURF_MAX_ANGLE);
     o.have_max_angle = true;
+  } else if (f == "--bsurf-cut-views") {
+    o.cut_views = parse_int_param(args.value(f), f, ISC_PARAM_BSURF_CUT_VIEWS);
+    o.have_cut_views = true;
   } else if (f == "--parc-cell") {
     o.parc_cell = parse_int_param(args.value(f), f, ISC_PARAM_PARC_CELL);
     o.have_parc_cell = true;
@@ -246,6 +249,9 @@ void apply_accel(isc_renderer *r, const AccelOptions &o) {
   if (o.have_max_angle)
     check(isc_renderer_set_float(r, ISC_PARAM_BSURF_MAX_ANGLE, o.max_angle), r,
           "cannot set --bsurf-max-angle");
+  if (o.have_cut_views)
+    check(isc_renderer_set_int(r, ISC_PARAM_BSURF_CUT_VIEWS, o.cut_views), r,
+          "cannot set --bsurf-cut-views");
   if (o.have_parc_cell)
     check(isc_renderer_set_int(r, ISC_PARAM_PARC_CELL, o.parc_cell), r, "cannot set --parc-cell");
   if (o.have_brick)

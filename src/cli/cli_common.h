@@ -93,16 +93,17 @@ float parse_float_param(const std::string &text, const std::string &flag, isc_pa
 // only when given (otherwise the library default stays).
 struct AccelOptions {
   bool have_backend = false, have_block = false, have_margin = false, have_max_angle = false,
-       have_parc_cell = false, have_brick = false;
+       have_parc_cell = false, have_brick = false, have_cut_views = false;
   isc_poly_backend backend = ISC_POLY_CPU;
   int32_t block = 1;
   float margin = 2;
   float max_angle = 30;
   int32_t parc_cell = 4;
   isc_brick_mode brick = ISC_BRICK_AUTO;
+  int32_t cut_views = 0;
 };
 // Parses flag (one of --bsurf-backend, --bsurf-block, --bsurf-margin,
-// --bsurf-max-angle, --parc-cell, --brick) and its value from args into
+// --bsurf-max-angle, --bsurf-cut-views, --parc-cell, --brick) and its value from args into
 // opts; false if flag is none of them.
 bool parse_accel_flag(const std::string &flag, Args &args, AccelOptions &opts);
 // Sets the given knobs on the renderer; throws iscli::Error naming the flag.

@@ -19,6 +19,7 @@ const ParamInfo kParams[] = {
     {ISC_PARAM_BSURF_MARGIN, "bsurf_margin", true, 0, 1024, 4},
     {ISC_PARAM_BSURF_MAX_ANGLE, "bsurf_max_angle", true, 0, 180, 30},
     {ISC_PARAM_PARC_CELL, "parc_cell", false, 2, 16, 4},
+    {ISC_PARAM_BSURF_CUT_VIEWS, "bsurf_cut_views", false, 0, 1, 0},
     {ISC_PARAM_AMBIENT, "ambient", true, 0, 1, 0.15},
     {ISC_PARAM_DIFFUSE, "diffuse", true, 0, 1, 0.75},
     {ISC_PARAM_SPECULAR, "specular", true, 0, 1, 0.25},

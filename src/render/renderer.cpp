@@ -259,6 +259,7 @@ void Renderer::setInt(int param, int32_t value) {
       break;
     case ISC_PARAM_BSURF_BLOCK: mBsurfBlock = value; break;
     case ISC_PARAM_PARC_CELL: mParcCell = value; break;
+    case ISC_PARAM_BSURF_CUT_VIEWS: mBsurfCutViews = value != 0; break;
     case ISC_PARAM_CAP:
       mCap = value != 0;
       ++mStateVersion;
@@ -315,6 +316,7 @@ int32_t Renderer::getInt(int param) const {
     case ISC_PARAM_POLY_BACKEND: return mPolyBackend;
     case ISC_PARAM_BSURF_BLOCK: return mBsurfBlock;
     case ISC_PARAM_PARC_CELL: return mParcCell;
+    case ISC_PARAM_BSURF_CUT_VIEWS: return mBsurfCutViews ? 1 : 0;
     case ISC_PARAM_CAP: return mCap ? 1 : 0;
     default: return 0;
   }
@@ -700,14 +702,19 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   s.full_frame = 1;
   const glm::dmat4 indexToClip = mProjection * mView * vol.indexToWorld();
   bool nearRaised;
-  const bool isbs = mMethod == ISC_METHOD_ISBS || mMethod == ISC_METHOD_ISBS_FULL;
+  const bool clipping = !mClipPlanes.empty() || mClipBoxMode != ISC_CLIP_BOX_OFF;
+  const bool nearCut = nearPlaneCutsBox(indexToClip, vol.dims());
+  // Where rays start inside the box, isbs-full frames are min-max frames
+  // unless asked otherwise (ISC_PARAM_BSURF_CUT_VIEWS): every pixel's ray
+  // is set up and tested there, which costs more than the surface saves.
+  const bool isbs = mMethod == ISC_METHOD_ISBS ||
+                    (mMethod == ISC_METHOD_ISBS_FULL && (mBsurfCutViews || !(clipping || nearCut)));
   const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims(), &nearRaised,
                                           isbs ? double(mBsurfMargin) : 0.0);
   PolyFrame poly;
   poly.fitted = fitted;
   poly.parcIsos = &in.isos;
   SurfaceStart start;
-  const bool clipping = !mClipPlanes.empty() || mClipBoxMode != ISC_CLIP_BOX_OFF;
   if (isbs) {
     FrameKey key;
     key.volume = vol.id();
@@ -778,7 +785,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     poly.saveContour = &mContour;
     // Rays that enter inside the box (on a clip plane, or at a near plane
     // cutting it) save their entry levels (markLevelWalls, below).
-    if (clipping || nearPlaneCutsBox(indexToClip, vol.dims())) {
+    if (clipping || nearCut) {
       poly.saveLevel = next.level.data();
       poly.saveEntryZ = mEntryZ.data();
     }
@@ -835,7 +842,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     SavedFrame& saved = mSaved[mSavedCurrent];
     saved.indexToClip = fitted;
     saved.farCut = farPlaneCutsBox(indexToClip, vol.dims());
-    saved.nearCut = nearPlaneCutsBox(indexToClip, vol.dims());
+    saved.nearCut = nearCut;
     saved.viewRotation = glm::dmat3(mView);
     saved.width = int(mWidth);
     saved.height = int(mHeight);

@@ -142,6 +142,7 @@ class Renderer {
   float mBsurfMargin = 4.0f;
   float mBsurfMaxAngle = 30.0f;
   int mParcCell = 4;
+  bool mBsurfCutViews = false;  // ISC_PARAM_BSURF_CUT_VIEWS
   ThreadPool mPool;
   std::vector<ThreadStats> mThreadStats;
   std::vector<int> mSpans;        // per row, the pixel span the box may cover

@@ -56,6 +56,10 @@ RendererPtr makeRenderer(int method, int backend, uint32_t size) {
   EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, method), ISC_OK);
   EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, backend), ISC_OK);
   EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, 2), ISC_OK);
+  // These tests hold the bounding surface to its rules, in views whose rays
+  // start inside the volume too (isbs-full renders those as minmax frames
+  // unless asked: BoundingSurface.CutViewsAreMinMaxFramesByDefault).
+  EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BSURF_CUT_VIEWS, 1), ISC_OK);
   return r;
 }
 
@@ -653,4 +657,60 @@ TEST(BoundingSurface, SurfaceRisingToTheExitFaceIsFound) {
       EXPECT_EQ(differingPixels(f, g), 0u);
       EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
     }
+}
+
+// Where rays start inside the volume (a clip plane, or a near plane that
+// cuts the box), isbs-full renders minmax frames by default: the same
+// images, each a full frame; ISC_PARAM_BSURF_CUT_VIEWS = 1 brings the
+// bounding surface back, and isbs keeps it either way.
+TEST(BoundingSurface, CutViewsAreMinMaxFramesByDefault) {
+  const Vec3 c(23.5, 23.5, 23.5);
+  VolumePtr vol = ballVolume(c, 12.0);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const double plane[4] = {1, 0, 0, -20.0};  // keeps x >= 20
+  auto view = [&](int f, bool inside) {
+    const Vec3 dir = orbitDir(30 + 5 * f, 15);
+    // inside: the near plane 10 from an eye 30 from the centre cuts the box.
+    return inside ? lookAt(c + dir * 30.0, c, {0, 0, 1}, 60, 1.0, 10, 200)
+                  : lookAt(c + dir * 150.0, c, {0, 0, 1}, 30, 1.0, 50, 300);
+  };
+  for (bool inside : {false, true}) {
+    SCOPED_TRACE(inside ? "near plane cuts the box" : "clip plane");
+    auto make = [&](int method, int cutViews) {
+      RendererPtr r(isc_renderer_create(64, 64));
+      EXPECT_TRUE(r);
+      EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+      if (cutViews >= 0) {
+        EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BSURF_CUT_VIEWS, cutViews), ISC_OK);
+      }
+      EXPECT_EQ(setSurface(r.get(), 0.5), ISC_OK);
+      if (!inside) {
+        EXPECT_EQ(isc_renderer_set_clip_planes(r.get(), plane, 1), ISC_OK);
+      }
+      return r;
+    };
+    RendererPtr ref = make(ISC_METHOD_MINMAX, -1), dflt = make(ISC_METHOD_ISBS_FULL, -1);
+    RendererPtr on = make(ISC_METHOD_ISBS_FULL, 1), isbs = make(ISC_METHOD_ISBS, -1);
+    int32_t v = -1;
+    ASSERT_EQ(isc_renderer_get_int(dflt.get(), ISC_PARAM_BSURF_CUT_VIEWS, &v), ISC_OK);
+    EXPECT_EQ(v, 0);
+    for (int f = 0; f < 4; ++f) {
+      const isc_camera cam = view(f, inside);
+      for (isc_renderer *q : {ref.get(), dflt.get(), on.get(), isbs.get()})
+        ASSERT_EQ(isc_renderer_set_camera(q, &cam), ISC_OK);
+      const Frame g = renderFrame(ref.get(), vol.get(), 64, 64);
+      const Frame d = renderFrame(dflt.get(), vol.get(), 64, 64);
+      const Frame o = renderFrame(on.get(), vol.get(), 64, 64);
+      const Frame s = renderFrame(isbs.get(), vol.get(), 64, 64);
+      ASSERT_EQ(g.status, ISC_OK);
+      EXPECT_GT(g.stats.rays_hit, 200u) << "the ball shows";
+      EXPECT_EQ(d.stats.full_frame, 1u);
+      EXPECT_EQ(d.rgba, g.rgba);
+      EXPECT_EQ(std::memcmp(d.depth.data(), g.depth.data(), g.depth.size() * 4), 0);
+      EXPECT_EQ(d.stats.rays_cast, g.stats.rays_cast);
+      EXPECT_EQ(o.stats.full_frame, f == 0 ? 1u : 0u);
+      EXPECT_EQ(s.stats.full_frame, f == 0 ? 1u : 0u);
+      EXPECT_EQ(differingPixels(o, g), 0u);
+    }
+  }
 }

@@ -482,6 +482,9 @@ TEST(Clipping, ChangingTheClipMakesTheNextIsbsFrameFull) {
   RendererPtr r = makeR(frontCamera(), ISC_INTERSECT_LINEAR);
   ASSERT_EQ(setSurface(r.get(), -16.0), ISC_OK);
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS_FULL), ISC_OK);
+  // The bounding surface with clipping too (by default isbs-full renders
+  // clipped views as minmax frames).
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BSURF_CUT_VIEWS, 1), ISC_OK);
   EXPECT_EQ(renderFrame(r.get(), vol.get(), kW, kH).stats.full_frame, 1u);
   EXPECT_EQ(renderFrame(r.get(), vol.get(), kW, kH).stats.full_frame, 0u);
   const double plane[4] = {0, 0, -1, kC.z};

@@ -839,6 +839,7 @@ const ParamDoc kParams[] = {
     {ISC_PARAM_BSURF_MARGIN, "BSURF_MARGIN", true, 0, 1024, 4},
     {ISC_PARAM_BSURF_MAX_ANGLE, "BSURF_MAX_ANGLE", true, 0, 180, 30},
     {ISC_PARAM_PARC_CELL, "PARC_CELL", false, 2, 16, 4},
+    {ISC_PARAM_BSURF_CUT_VIEWS, "BSURF_CUT_VIEWS", false, 0, 1, 0},
     {ISC_PARAM_AMBIENT, "AMBIENT", true, 0, 1, 0.15},
     {ISC_PARAM_DIFFUSE, "DIFFUSE", true, 0, 1, 0.75},
     {ISC_PARAM_SPECULAR, "SPECULAR", true, 0, 1, 0.25},
@@ -847,7 +848,7 @@ const ParamDoc kParams[] = {
     {ISC_PARAM_CAP_LEVEL, "CAP_LEVEL", true, -1e30, 1e30, 0},
     {ISC_PARAM_CAP_WIDTH, "CAP_WIDTH", true, 0, 1e30, 0},
 };
-const int kUnknownParams[] = {0, -1, 99, 109, 150, 199, 204, 299, 305, 399, 403, 999, 0x7FFFFFFF};
+const int kUnknownParams[] = {0, -1, 99, 109, 150, 199, 204, 299, 306, 399, 403, 999, 0x7FFFFFFF};
 
 TEST(ParamBounds, EveryParameterAsDocumented) {
   for (const ParamDoc &d : kParams) {
