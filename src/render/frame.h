@@ -565,19 +565,11 @@ bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
   return brute(StepRay<Smp, 0>(f.sampler, f.params, s));
 }
 
-/// Whether ray enters the box through a marked cell of contour.
-inline bool entersNearContour(const BoxContour& contour, const Ray& ray) noexcept {
-  return contour.marked(glm::dvec3(ray.o[0] + ray.tEnter * ray.d[0],
-                                   ray.o[1] + ray.tEnter * ray.d[1],
-                                   ray.o[2] + ray.tEnter * ray.d[2]));
-}
-
-/// Whether ray leaves the box through a marked cell of contour (not at a
-/// far plane that cuts the box: that point lies on no face).
-inline bool exitsNearContour(const BoxContour& contour, const Ray& ray) noexcept {
-  return contour.marked(glm::dvec3(ray.o[0] + ray.tExit * ray.d[0],
-                                   ray.o[1] + ray.tExit * ray.d[1],
-                                   ray.o[2] + ray.tExit * ray.d[2]));
+/// Whether the point at t along ray (its box entry or exit) lies in a
+/// marked cell of contour (a far plane that cuts the box is on no face).
+inline bool contourMarkedAt(const BoxContour& contour, const Ray& ray, double t) noexcept {
+  return contour.marked(glm::dvec3(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                                   ray.o[2] + t * ray.d[2]));
 }
 
 /// Window z of the fitted projection at t along ray.
@@ -693,7 +685,7 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
       z = fittedZ(*f.poly, *px.ray, std::max(px.tHost, px.ray->tEnter));
     } else if (px.ray && f.poly->saveContour &&
                !(f.poly->start && f.poly->start->entryOnSeenFace(i)) &&
-               entersNearContour(*f.poly->saveContour, *px.ray)) {
+               contourMarkedAt(*f.poly->saveContour, *px.ray, px.ray->tEnter)) {
       // Its neighbours may have entered on the surface's other side: the
       // space beside it, in front of their hits, was not seen. (An entry
       // the coverage buffer puts on a seen face is off the marked cells.)
@@ -849,7 +841,7 @@ int markExitContours(const FrameT<T, Smp>& f, uint8_t* scratch) noexcept {
          ++c) {
       const int x = int(c - candidate);
       Ray ray;
-      if (!setupRay(f, x, y, ray) || !exitsNearContour(*p.saveContour, ray)) continue;
+      if (!setupRay(f, x, y, ray) || !contourMarkedAt(*p.saveContour, ray, ray.tExit)) continue;
       r1[x] = kExitHit;
       p.saveZ[size_t(y) * size_t(w) + size_t(x)] = fittedZ(p, ray, ray.tExit);
       ++changed;
