@@ -41,35 +41,36 @@ bool nearPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   return false;
 }
 
-int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint8_t>& scratch) {
-  // Each pixel's code in a frame one pixel wider on every side: its level,
-  // kUnknown for a miss without one (its ray crossed nothing, so no level
-  // was taken: it may have been at another), kNoLevel (no ray, the border)
-  // otherwise; then a pixel of known level is on a wall when a code around
-  // it is another, kNoLevel aside. Branch-free per row, so it vectorizes.
-  constexpr uint8_t kUnknown = kNoLevel - 1;
+int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>& scratch) {
+  // Each pixel's code in a frame one pixel wider on every side: its
+  // levelCode, kUnknown for a miss without one (its ray crossed nothing, so
+  // no level was taken: it may have been at another), kNoLevel (no ray, the
+  // border) otherwise; then a pixel of known level is on a wall when a code
+  // around it is another, kNoLevel aside (so also beside a ray cut in two
+  // where it is not). Branch-free per row, so it vectorizes.
+  constexpr uint16_t kUnknown = kNoLevel - 1;
   const int w = saved.width, h = saved.height, pw = w + 2;
   scratch.assign(size_t(pw) * size_t(h + 2) + size_t(w), kNoLevel);
-  uint8_t* code = scratch.data();
-  uint8_t* wall = code + size_t(pw) * size_t(h + 2);  // one row's result
+  uint16_t* code = scratch.data();
+  uint16_t* wall = code + size_t(pw) * size_t(h + 2);  // one row's result
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const size_t i = size_t(y) * size_t(w) + size_t(x);
-      const uint8_t l = saved.level[i];
+      const uint16_t l = saved.level[i];
       code[size_t(y + 1) * size_t(pw) + size_t(x + 1)] =
           l != kNoLevel ? l : saved.kind[i] == kMiss ? kUnknown : kNoLevel;
     }
   int changed = 0;
   for (int y = 0; y < h; ++y) {
-    const uint8_t* r0 = code + size_t(y) * size_t(pw);
-    const uint8_t* r1 = r0 + pw;
-    const uint8_t* r2 = r1 + pw;
+    const uint16_t* r0 = code + size_t(y) * size_t(pw);
+    const uint16_t* r1 = r0 + pw;
+    const uint16_t* r2 = r1 + pw;
     for (int x = 0; x < w; ++x) {
-      const uint8_t c = r1[x + 1];
-      uint8_t d = 0;
-      for (const uint8_t* r : {r0, r1, r2})
-        for (int k = 0; k < 3; ++k) d |= uint8_t((r[x + k] != c) & (r[x + k] != kNoLevel));
-      wall[x] = uint8_t(d & (c < kUnknown));
+      const uint16_t c = r1[x + 1];
+      uint16_t d = 0;
+      for (const uint16_t* r : {r0, r1, r2})
+        for (int k = 0; k < 3; ++k) d |= uint16_t((r[x + k] != c) & (r[x + k] != kNoLevel));
+      wall[x] = uint16_t(d & (c < kUnknown));
     }
     for (int x = 0; x < w; ++x) {
       if (!wall[x]) continue;
@@ -602,7 +603,7 @@ bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
   }
   if (prevLevel && level >= 0)
     for (size_t j : idx)
-      if (prevLevel[j] != uint8_t(level)) return false;
+      if (prevLevel[j] != levelCode(level, -1)) return false;
   return true;
 }
 

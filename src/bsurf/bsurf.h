@@ -52,10 +52,11 @@ enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
 struct SavedFrame {
   std::vector<float> z;
   std::vector<uint8_t> kind;
-  // With clipping or nearCut (levels): the ray's level where it entered
-  // what the clip keeps, or at the near plane (kNoLevel: not known), for
-  // the entry-level rule (SurfaceStart::seen) and markLevelWalls.
-  std::vector<uint8_t> level;
+  // With clipping or nearCut (levels): the ray's levelCode where it
+  // entered what the clip keeps, or at the near plane (kNoLevel: not
+  // known), for the entry-level rule (SurfaceStart::seen) and
+  // markLevelWalls.
+  std::vector<uint16_t> level;
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
@@ -66,12 +67,22 @@ struct SavedFrame {
 
   /// Heap bytes held (capacities, not sizes).
   uint64_t memoryBytes() const noexcept {
-    return z.capacity() * sizeof(float) + kind.capacity() + level.capacity();
+    return z.capacity() * sizeof(float) + kind.capacity() + level.capacity() * sizeof(uint16_t);
   }
 };
 
 /// SavedFrame::level of a pixel without a ray.
-constexpr uint8_t kNoLevel = 0xFF;
+constexpr uint16_t kNoLevel = 0xFFFF;
+
+/// SavedFrame::level of a ray that entered at level `first` and, where a
+/// clip box kept outside cut it in two, entered its second part at level
+/// `second` (-1: one part). The two parts' levels both count: behind the
+/// hole the saved rays sampled from the second entry on, so two of them
+/// entering there at different levels have a surface between them too.
+/// Levels are at most ISC_MAX_ISOSURFACES, so codes stay below kNoLevel.
+inline uint16_t levelCode(int first, int second) noexcept {
+  return uint16_t(first | (second + 1) << 8);
+}
 
 /// Where rays enter inside the box (on a clip plane, or at a near plane
 /// that cuts it), two neighbouring saved rays that entered at different
@@ -82,7 +93,7 @@ constexpr uint8_t kNoLevel = 0xFF;
 /// there.
 /// Returns the number of pixels changed. scratch: working memory, kept
 /// by the caller so that later frames allocate nothing.
-int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint8_t>& scratch);
+int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>& scratch);
 
 /// The saved frame reduced to k x k blocks: a block is a hit if any pixel
 /// of it or of the ring of pixels around it is (at the nearest such hit),
@@ -282,10 +293,11 @@ struct SurfaceStart {
   const float* blockZ = nullptr;
   const uint8_t* blockKind = nullptr;
   int blockK = 1, blockCols = 0;
-  // With clipping, the saved entry levels: a ray whose entry level differs
-  // from that of a saved pixel around it entered on the other side of a
-  // surface cut by the clip, so that pixel's ray says nothing for it.
-  const uint8_t* prevLevel = nullptr;
+  // With clipping, the saved entry levels (levelCode): a ray whose entry
+  // level differs from that of a saved pixel around it entered on the other
+  // side of a surface cut by the clip, so that pixel's ray says nothing for
+  // it.
+  const uint16_t* prevLevel = nullptr;
   double margin = 0.0;
   // fitDepthToBox raised the near plane: rays may enter the box before it.
   bool nearRaised = false;
@@ -322,7 +334,8 @@ struct SurfaceStart {
   /// four pixel centres around its projection, none of them outside the
   /// box, in front of the depth of the mesh block it projects into (if
   /// blockZ), and (with prevLevel, for level >= 0) each of them entered at
-  /// `level`.
+  /// `level` in one part (a saved ray cut in two by a clip box kept outside
+  /// may have reached p's depth behind the hole, at another level).
   bool seen(const glm::dvec3& p, int level = -1) const noexcept;
 
   /// Whether the saved frame's window z grows along the whole ray (where

@@ -38,7 +38,7 @@ struct Renderer::PolyFrame {
   uint8_t* saveKind = nullptr;
   // isbs with clipping or a near plane cutting the box: entry levels and
   // the window z of each entry (markLevelWalls).
-  uint8_t* saveLevel = nullptr;
+  uint16_t* saveLevel = nullptr;
   float* saveEntryZ = nullptr;
   // isbs: a miss entering through a marked contour cell is saved as a hit
   // at its entry (docs/bsurf.md, "Contours on the box").
@@ -447,13 +447,19 @@ bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg,
                     int entryLevel = -1) noexcept {
   const Renderer::PolyFrame& p = *f.poly;
   if (p.start) {
+    // The bounding surface holds for the first segment only. A second one
+    // (a clip box kept outside) enters behind the hole, where the saved
+    // rays took their own levels and nothing saw the way the ray came by:
+    // it is searched from its entry, like min-max's.
     double t;
-    if (!p.start->startT(x, y, sg.seg[0], t, entryLevel)) return false;
-    for (int i = 0; i < sg.n; ++i) {
-      sg.seg[i].tStart = std::max(sg.seg[i].tEnter, t);
-      sg.seg[i].nearSurface = sg.seg[i].tStart > sg.seg[i].tEnter;
-      sg.live[i] = sg.seg[i].tStart < sg.seg[i].tExit;
+    if (!p.start->startT(x, y, sg.seg[0], t, entryLevel)) {
+      if (sg.n < 2) return false;
+      t = sg.seg[0].tExit;
     }
+    Ray& r = sg.seg[0];
+    r.tStart = std::max(r.tEnter, t);
+    r.nearSurface = r.tStart > r.tEnter;
+    sg.live[0] = r.tStart < r.tExit;
     return true;
   }
   if (!p.parc) return true;
@@ -596,6 +602,7 @@ struct PixelOut {
   double tHost = HUGE_VAL;   // the host's geometry along the ray
   int entryLevel = -1;       // with saveLevel: the level at the first segment's start
   double tEntry = 0.0;       // and that start
+  int entryLevel2 = -1;      // the level at the second segment's start, if any
 };
 
 /// Whether a frame's pixels need their rays' entry levels: to save them,
@@ -695,7 +702,8 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
     f.poly->saveKind[i] = kind;
     f.poly->saveZ[i] = z;
     if (f.poly->saveLevel) {
-      f.poly->saveLevel[i] = px.entryLevel < 0 ? kNoLevel : uint8_t(px.entryLevel);
+      f.poly->saveLevel[i] =
+          px.entryLevel < 0 ? kNoLevel : levelCode(px.entryLevel, px.entryLevel2);
       f.poly->saveEntryZ[i] =
           px.entryLevel < 0 ? 1.0f : fittedZ(*f.poly, *px.ray, px.tEntry);
     }
@@ -733,7 +741,7 @@ __attribute__((always_inline)) inline void writeEmptyRun(const FrameT<T, Smp>& f
     const size_t i = size_t(y) * size_t(f.width) + size_t(xa), n = size_t(xb - xa);
     std::memset(f.poly->saveKind + i, kind, n);
     std::fill(f.poly->saveZ + i, f.poly->saveZ + i + n, 1.0f);
-    if (f.poly->saveLevel) std::memset(f.poly->saveLevel + i, kNoLevel, n);
+    if (f.poly->saveLevel) std::fill(f.poly->saveLevel + i, f.poly->saveLevel + i + n, kNoLevel);
   }
 }
 
@@ -775,6 +783,7 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
   if (needsEntryLevel(*f.poly) && sg.n > 0) {
     px.tEntry = sg.seg[0].tEnter;
     px.entryLevel = entryLevelAt(f, sg.seg[0], px.tEntry);
+    if (sg.n == 2) px.entryLevel2 = entryLevelAt(f, sg.seg[1], sg.seg[1].tEnter);
   }
   // Ruled out: nothing to search, but caps lie at segment starts whatever
   // the polygon pass says (PARC's macrocells inside the solid are

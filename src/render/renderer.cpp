@@ -97,7 +97,7 @@ uint64_t Renderer::memoryBytes() const noexcept {
        bytes(mActiveSpans) + bytes(mInnerSpans);
   n += mSaved[0].memoryBytes() + mSaved[1].memoryBytes() + mGrid.memoryBytes();
   n += mPoly.memoryBytes() + bytes(mEntryCover) + bytes(mEntryZ) +
-       bytes(mWallScratch);
+       bytes(mLevelScratch) + bytes(mWallScratch);
   n += mParc.memoryBytes() + bytes(mParcQuads) + mContour.memoryBytes();
   n += bytes(mHostCopy);
   return n;
@@ -734,7 +734,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     }
     mEntryZ.resize(pixels);
     // markLevelWalls' and markExitContours' working memory.
-    mWallScratch.reserve((size_t(mWidth) + 2) * (size_t(mHeight) + 2) + mWidth);
+    mLevelScratch.reserve((size_t(mWidth) + 2) * (size_t(mHeight) + 2) + mWidth);
+    mWallScratch.reserve(2 * size_t(mWidth) + 2);
     mGrid.reserve(int(mWidth), int(mHeight));
     if (mContour.volumeId() != vol.id()) mContour.build(vol);
     if (!(mContour.selected() == in.isos)) mContour.select(in.isos);
@@ -847,7 +848,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     saved.width = int(mWidth);
     saved.height = int(mHeight);
     saved.levels = poly.saveLevel != nullptr;
-    if (saved.levels) markLevelWalls(saved, mEntryZ.data(), mWallScratch);
+    if (saved.levels) markLevelWalls(saved, mEntryZ.data(), mLevelScratch);
     saved.valid = true;
   }
 

@@ -158,7 +158,8 @@ class Renderer {
   PolyPass mPoly;
   std::vector<float> mEntryCover;  // box faces the saved frame saw from behind
   std::vector<float> mEntryZ;      // this frame's entry depths (markLevelWalls)
-  std::vector<uint8_t> mWallScratch;  // markLevelWalls' and markExitContours' working memory
+  std::vector<uint16_t> mLevelScratch;  // markLevelWalls' working memory
+  std::vector<uint8_t> mWallScratch;    // markExitContours' working memory
   // PARC: macrocell ranges and the faces for the last isovalue range.
   BoxContour mContour;  // where the surfaces meet the box's faces
   Silhouette mSilhouette;  // the saved view's, for the frame drawBoundingSurface set up

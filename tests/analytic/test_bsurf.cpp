@@ -225,9 +225,12 @@ Vec3 turnedY(double deg) {
 /** Renders `before`, then `after`, with isbs and isbs-full (both
  *  backends) beside minmax at size x size: minmax must see nothing before
  *  the turn and more than 20 hits after it, and the turned frame must use
- *  the bounding surface and match minmax exactly. */
+ *  the bounding surface and match minmax exactly. `setup` prepares each
+ *  renderer (clipping). */
 void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camera &before,
-                              const isc_camera &after, uint32_t size, float max_angle) {
+                              const isc_camera &after, uint32_t size, float max_angle,
+                              const std::function<void(isc_renderer *)> &setup =
+                                  [](isc_renderer *) {}) {
   int list[2];
   const int nb = backends(list);
   for (int b = 0; b < nb; ++b)
@@ -237,6 +240,8 @@ void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camer
       RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
       ASSERT_EQ(setSurface(r.get(), iso), ISC_OK);
       ASSERT_EQ(setSurface(ref.get(), iso), ISC_OK);
+      setup(r.get());
+      setup(ref.get());
       ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, max_angle), ISC_OK);
       ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
       ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
@@ -305,6 +310,41 @@ TEST(BoundingSurface, WallBetweenEntryLevelsIsFoundWhenTurnedAcross) {
   const isc_camera before = ortho(c - turnedY(0.0) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
   const isc_camera after = ortho(c - turnedY(-80.0) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 120, 250);
   expectTurnFindsTheUnseen(vol.get(), 0.5, before, after, 64, 180.0f);
+}
+
+// The same behind a hole a clip box kept outside cuts (caps off): the
+// first view's rays pass the slab y in [5, 20] (or its part x in [10,
+// 38]) and take their levels afresh behind it, so those entering the
+// block 10 < x < 23.5, y > 12 and those beside it all miss, and its walls
+// x = 10.5 and 23.5 behind the hole are sampled by none. Turned by 10 to
+// 60 degrees, rays that enter where the first view saw empty and come
+// through the hole, or past its side, cross those walls (240 of 250 hit
+// pixels were lost at 10 degrees when only the first part's entry levels
+// counted).
+TEST(BoundingSurface, WallBehindAClipBoxHoleIsFound) {
+  const Vec3 c(23.5, 23.5, 23.5);
+  const AnalyticVolume v =
+      sampleWorld("block behind the hole", 48, 48, 48, Mat4::identity(), false,
+                  [](Vec3 p) { return p.x > 10.0 && p.x < 23.5 && p.y > 12.0 ? 1.0 : 0.0; });
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_COPY);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  for (double x0 : {-100.0, 10.0}) {
+    isc_clip_box box;
+    isc_clip_box_init(&box);
+    box.mode = ISC_CLIP_BOX_OUTSIDE;
+    const double lo[3] = {x0, 5, -100}, hi[3] = {x0 < 0 ? 148.0 : 38.0, 20, 148};
+    for (int a = 0; a < 3; ++a) box.lo[a] = lo[a], box.hi[a] = hi[a];
+    auto setup = [&](isc_renderer *r) {
+      ASSERT_EQ(isc_renderer_set_clip_box(r, &box), ISC_OK);
+      ASSERT_EQ(isc_renderer_set_int(r, ISC_PARAM_CAP, 0), ISC_OK);
+    };
+    const isc_camera before = ortho(c - turnedY(0.0) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 50, 250);
+    for (double deg : {-45.0, -30.0, -10.0, 10.0, 20.0, 26.0, 30.0, 34.0, 45.0, 60.0}) {
+      SCOPED_TRACE(testing::Message() << "hole from x " << x0 << ", turn " << deg);
+      const isc_camera after = ortho(c - turnedY(deg) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 50, 250);
+      expectTurnFindsTheUnseen(vol.get(), 0.5, before, after, 64, 180.0f, setup);
+    }
+  }
 }
 
 /** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
@@ -714,3 +754,4 @@ TEST(BoundingSurface, CutViewsAreMinMaxFramesByDefault) {
     }
   }
 }
+
