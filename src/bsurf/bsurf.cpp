@@ -45,10 +45,14 @@ int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>
   // Each pixel's code in a frame one pixel wider on every side: its
   // levelCode, kUnknown for a miss without one (its ray crossed nothing, so
   // no level was taken: it may have been at another), kNoLevel (no ray, the
-  // border) otherwise; then a pixel of known level is on a wall when a code
-  // around it is another, kNoLevel aside (so also beside a ray cut in two
-  // where it is not). Branch-free per row, so it vectorizes.
+  // border) otherwise. A pixel of known level is on a wall when a code
+  // around it is another, kNoLevel aside: from its entry on (kFirst) if
+  // the first parts' levels differ or only one of the two rays was cut in
+  // two (the hole's outline), else (kSecond: rays in two parts whose
+  // second parts' levels differ) from its second part's entry, behind the
+  // hole. Branch-free per row, so it vectorizes.
   constexpr uint16_t kUnknown = kNoLevel - 1;
+  constexpr uint16_t kFirst = 1, kSecond = 2;
   const int w = saved.width, h = saved.height, pw = w + 2;
   scratch.assign(size_t(pw) * size_t(h + 2) + size_t(w), kNoLevel);
   uint16_t* code = scratch.data();
@@ -67,18 +71,23 @@ int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>
     const uint16_t* r2 = r1 + pw;
     for (int x = 0; x < w; ++x) {
       const uint16_t c = r1[x + 1];
-      uint16_t d = 0;
+      uint16_t first = 0, any = 0;
       for (const uint16_t* r : {r0, r1, r2})
-        for (int k = 0; k < 3; ++k) d |= uint16_t((r[x + k] != c) & (r[x + k] != kNoLevel));
-      wall[x] = uint16_t(d & (c < kUnknown));
+        for (int k = 0; k < 3; ++k) {
+          const uint16_t n = r[x + k], other = uint16_t((n != c) & (n != kNoLevel));
+          any |= other;
+          first |= uint16_t(other & ((((n ^ c) & 0xFF) != 0) | ((n >> 8 == 0) != (c >> 8 == 0))));
+        }
+      wall[x] = uint16_t((first ? kFirst : any ? kSecond : 0) & -uint16_t(c < kUnknown));
     }
     for (int x = 0; x < w; ++x) {
       if (!wall[x]) continue;
       const size_t i = size_t(y) * size_t(w) + size_t(x);
-      if (!(entryZ[i] == entryZ[i])) continue;  // NaN: no depth to bound
-      if (saved.kind[i] == kHit && !(entryZ[i] < saved.z[i])) continue;
+      const float z = wall[x] == kFirst ? entryZ[i] : saved.cut[2 * i + 1];
+      if (!(z == z)) continue;  // NaN: no depth to bound
+      if (saved.kind[i] == kHit && !(z < saved.z[i])) continue;
       saved.kind[i] = kHit;
-      saved.z[i] = entryZ[i];
+      saved.z[i] = z;
       ++changed;
     }
   }
@@ -602,8 +611,17 @@ bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
     if (blockKind[b] == kNoBox || !(pz < blockZ[b])) return false;
   }
   if (prevLevel && level >= 0)
-    for (size_t j : idx)
-      if (prevLevel[j] != levelCode(level, -1)) return false;
+    for (size_t j : idx) {
+      const uint16_t code = prevLevel[j];
+      if (code == kNoLevel) return false;
+      int saved = code & 0xFF;
+      if (code >> 8) {
+        const float from = prevCut[2 * j], to = prevCut[2 * j + 1];
+        if (!(from <= to)) return false;  // no depths to tell the parts by
+        if (pz + pz > from + to) saved = (code >> 8) - 1;
+      }
+      if (saved != level) return false;
+    }
   return true;
 }
 

@@ -57,6 +57,10 @@ struct SavedFrame {
   // known), for the entry-level rule (SurfaceStart::seen) and
   // markLevelWalls.
   std::vector<uint16_t> level;
+  // For a ray in two parts: the window z where its first part ends and
+  // its second begins (2 per pixel), to tell which part's level holds at
+  // a depth.
+  std::vector<float> cut;
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
@@ -67,7 +71,8 @@ struct SavedFrame {
 
   /// Heap bytes held (capacities, not sizes).
   uint64_t memoryBytes() const noexcept {
-    return z.capacity() * sizeof(float) + kind.capacity() + level.capacity() * sizeof(uint16_t);
+    return (z.capacity() + cut.capacity()) * sizeof(float) + kind.capacity() +
+           level.capacity() * sizeof(uint16_t);
   }
 };
 
@@ -90,7 +95,8 @@ inline uint16_t levelCode(int first, int second) noexcept {
 /// their hits: saves each such pixel (one with a known level and, among
 /// the 8 around it, one with another level or a miss without one) as a
 /// hit at its entry, entryZ[i] (window z), so the mesh bounds the space
-/// there.
+/// there; at its second part's entry (saved.cut) where only the second
+/// parts' levels differ, since the wall starts behind the hole.
 /// Returns the number of pixels changed. scratch: working memory, kept
 /// by the caller so that later frames allocate nothing.
 int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>& scratch);
@@ -298,6 +304,7 @@ struct SurfaceStart {
   // side of a surface cut by the clip, so that pixel's ray says nothing for
   // it.
   const uint16_t* prevLevel = nullptr;
+  const float* prevCut = nullptr;  // SavedFrame::cut, with prevLevel
   double margin = 0.0;
   // fitDepthToBox raised the near plane: rays may enter the box before it.
   bool nearRaised = false;
@@ -334,8 +341,9 @@ struct SurfaceStart {
   /// four pixel centres around its projection, none of them outside the
   /// box, in front of the depth of the mesh block it projects into (if
   /// blockZ), and (with prevLevel, for level >= 0) each of them entered at
-  /// `level` in one part (a saved ray cut in two by a clip box kept outside
-  /// may have reached p's depth behind the hole, at another level).
+  /// `level` (for a saved ray a clip box kept outside cut in two, the
+  /// level of the part nearer p's depth: in front of the hole's middle the
+  /// first, behind it the second).
   bool seen(const glm::dvec3& p, int level = -1) const noexcept;
 
   /// Whether the saved frame's window z grows along the whole ray (where

@@ -40,6 +40,7 @@ struct Renderer::PolyFrame {
   // the window z of each entry (markLevelWalls).
   uint16_t* saveLevel = nullptr;
   float* saveEntryZ = nullptr;
+  float* saveCut = nullptr;  // SavedFrame::cut
   // isbs: a miss entering through a marked contour cell is saved as a hit
   // at its entry (docs/bsurf.md, "Contours on the box").
   const BoxContour* saveContour = nullptr;
@@ -444,23 +445,24 @@ inline bool activeAt(const Renderer::PolyFrame& p, const Ray& ray, double t) noe
 /// the pixel out. Segments left empty get tStart >= tExit.
 template <class T, class Smp>
 bool narrowSegments(const FrameT<T, Smp>& f, int x, int y, Segments& sg,
-                    int entryLevel = -1) noexcept {
+                    int entryLevel = -1, int entryLevel2 = -1) noexcept {
   const Renderer::PolyFrame& p = *f.poly;
   if (p.start) {
-    // The bounding surface holds for the first segment only. A second one
-    // (a clip box kept outside) enters behind the hole, where the saved
-    // rays took their own levels and nothing saw the way the ray came by:
-    // it is searched from its entry, like min-max's.
-    double t;
-    if (!p.start->startT(x, y, sg.seg[0], t, entryLevel)) {
-      if (sg.n < 2) return false;
-      t = sg.seg[0].tExit;
+    // Each segment from its own entry: a second one (a clip box kept
+    // outside) enters behind the hole, which no saved ray sampled, so its
+    // entry must be seen at its own level.
+    const int level[2] = {entryLevel, entryLevel2};
+    bool any = false;
+    for (int i = 0; i < sg.n; ++i) {
+      Ray& r = sg.seg[i];
+      double t;
+      if (!p.start->startT(x, y, r, t, level[i])) t = r.tExit;
+      r.tStart = std::max(r.tEnter, t);
+      r.nearSurface = r.tStart > r.tEnter;
+      sg.live[i] = r.tStart < r.tExit;
+      any |= sg.live[i];
     }
-    Ray& r = sg.seg[0];
-    r.tStart = std::max(r.tEnter, t);
-    r.nearSurface = r.tStart > r.tEnter;
-    sg.live[0] = r.tStart < r.tExit;
-    return true;
+    return any;
   }
   if (!p.parc) return true;
   const size_t i = size_t(y) * size_t(f.width) + size_t(x);
@@ -603,6 +605,7 @@ struct PixelOut {
   int entryLevel = -1;       // with saveLevel: the level at the first segment's start
   double tEntry = 0.0;       // and that start
   int entryLevel2 = -1;      // the level at the second segment's start, if any
+  double tCut[2] = {0.0, 0.0};  // with it: where the first segment ends, the second starts
 };
 
 /// Whether a frame's pixels need their rays' entry levels: to save them,
@@ -706,6 +709,9 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
           px.entryLevel < 0 ? kNoLevel : levelCode(px.entryLevel, px.entryLevel2);
       f.poly->saveEntryZ[i] =
           px.entryLevel < 0 ? 1.0f : fittedZ(*f.poly, *px.ray, px.tEntry);
+      if (px.entryLevel2 >= 0)
+        for (int k = 0; k < 2; ++k)
+          f.poly->saveCut[2 * i + k] = fittedZ(*f.poly, *px.ray, px.tCut[k]);
     }
   }
 }
@@ -783,12 +789,16 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
   if (needsEntryLevel(*f.poly) && sg.n > 0) {
     px.tEntry = sg.seg[0].tEnter;
     px.entryLevel = entryLevelAt(f, sg.seg[0], px.tEntry);
-    if (sg.n == 2) px.entryLevel2 = entryLevelAt(f, sg.seg[1], sg.seg[1].tEnter);
+    if (sg.n == 2) {
+      px.entryLevel2 = entryLevelAt(f, sg.seg[1], sg.seg[1].tEnter);
+      px.tCut[0] = sg.seg[0].tExit;
+      px.tCut[1] = sg.seg[1].tEnter;
+    }
   }
   // Ruled out: nothing to search, but caps lie at segment starts whatever
   // the polygon pass says (PARC's macrocells inside the solid are
   // inactive, yet a clip through them shows a cap).
-  if (sg.n > 0 && !narrowSegments(f, x, y, sg, px.entryLevel))
+  if (sg.n > 0 && !narrowSegments(f, x, y, sg, px.entryLevel, px.entryLevel2))
     for (int i = 0; i < sg.n; ++i) sg.live[i] = false;
   for (int i = 0; i < sg.n; ++i)
     if (sg.live[i] && !clipToActive(f, sg.seg[i])) sg.live[i] = false;

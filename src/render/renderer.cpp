@@ -731,6 +731,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       f.z.resize(pixels);
       f.kind.resize(pixels);
       f.level.resize(pixels);
+      f.cut.resize(2 * pixels);
     }
     mEntryZ.resize(pixels);
     // markLevelWalls' and markExitContours' working memory.
@@ -755,7 +756,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       start.blockCols = mGrid.cols;
       // Its entry levels, if it saved them (clipping, which is the same in
       // both frames, or a near plane that cut the box).
-      if (prev.levels) start.prevLevel = prev.level.data();
+      if (prev.levels) {
+        start.prevLevel = prev.level.data();
+        start.prevCut = prev.cut.data();
+      }
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
       // saw from behind need the per-ray test before being ruled out. Not
@@ -789,6 +793,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     if (clipping || nearCut) {
       poly.saveLevel = next.level.data();
       poly.saveEntryZ = mEntryZ.data();
+      poly.saveCut = next.cut.data();
     }
     mSavedKey = key;
   } else {

@@ -748,3 +748,42 @@ TEST(SurfaceStart, SilhouetteBandsCoverEntriesTheSavedRaysMissedBeside) {
       << "the active boxes must leave some bands out";
   EXPECT_LT(drawnPerBox[2], drawnPerBox[0]);
 }
+
+// A saved ray that a clip box kept outside cut in two took one level in
+// front of the hole and another behind it: an entry is compared with the
+// part nearer its depth (in front of the hole's middle the first, behind
+// it the second), never with a level the saved ray did not have there.
+TEST(SurfaceStart, SeenComparesThePartOfASavedRayCutInTwo) {
+  const int w = 4, h = 4, n = w * h;
+  SurfaceStart s;
+  s.width = w;
+  s.height = h;
+  // Orthographic: index x, y in [0, 4] to the viewport, window z = z / 100.
+  s.prevIndexToClipF = glm::mat4(0.5f, 0, 0, 0, 0, 0.5f, 0, 0, 0, 0, 0.02f, 0, -1, -1, -1, 1);
+  std::vector<float> z(n, 0.9f), cut(2 * n);
+  std::vector<uint8_t> kind(n, kHit);
+  std::vector<uint16_t> level(n, levelCode(1, 0));
+  for (int i = 0; i < n; ++i) cut[2 * i] = 0.3f, cut[2 * i + 1] = 0.5f;
+  s.prevZ = z.data();
+  s.prevHitNear = z.data();
+  s.prevKind = kind.data();
+  s.prevLevel = level.data();
+  s.prevCut = cut.data();
+  auto seen = [&](double depth, int l) { return s.seen(glm::dvec3(2.0, 2.0, depth), l); };
+  EXPECT_TRUE(seen(20, 1));   // window z 0.2: in front of the hole, the first part
+  EXPECT_FALSE(seen(20, 0));
+  EXPECT_TRUE(seen(45, 0));   // 0.45: behind the hole's middle (0.4), the second
+  EXPECT_FALSE(seen(45, 1));
+  EXPECT_TRUE(seen(60, 0));   // 0.6: behind the hole
+  EXPECT_FALSE(seen(60, 1));
+  EXPECT_FALSE(seen(95, 0));  // behind the saved hits
+  for (uint16_t &c : level) c = levelCode(1, -1);  // rays in one part
+  EXPECT_TRUE(seen(60, 1));
+  EXPECT_FALSE(seen(60, 0));
+  level[5] = levelCode(1, 0);  // one of the four in two parts, no depths to tell them by
+  cut[10] = cut[11] = NAN;
+  EXPECT_FALSE(seen(20, 1));
+  EXPECT_FALSE(seen(60, 0));
+  level[5] = kNoLevel;  // no level known
+  EXPECT_FALSE(seen(60, 1));
+}
