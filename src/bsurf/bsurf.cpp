@@ -95,8 +95,9 @@ int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>
 }
 
 glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised,
-                         double farPad) {
+                         double farPad, double* farZ) {
   if (nearRaised) *nearRaised = false;
+  if (farZ) *farZ = 1.0;
   bool raised = false;
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
@@ -114,7 +115,7 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaise
     if (q.w > 0.0) hi = std::max(hi, q.z / q.w);
   }
   lo = std::max(lo, -1.0);
-  hi = std::min(hi, 1.0);
+  if (!(farPad > 0.0)) hi = std::min(hi, 1.0);
   // Perspective: z_ndc = c0 + c1 / w, c0 its limit far away along the
   // direction w grows in. The near plane at most kMaxDepthRatio times
   // nearer than the farthest corner: (c0 - lo) / (c0 - hi) <= the ratio.
@@ -139,6 +140,7 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaise
   glm::dmat4 r = m;
   for (int col = 0; col < 4; ++col) r[col][2] = a * m[col][2] + b * m[col][3];
   if (nearRaised) *nearRaised = raised;
+  if (farZ) *farZ = 0.5 * (a + b) + 0.5;  // camera NDC z = 1
   return r;
 }
 
@@ -488,9 +490,9 @@ void BlockGrid::build(const SavedFrame& f, int blockSize, ThreadPool& pool) {
     }
   });
   // Where the saved frame's far plane cut the box, its misses saw nothing
-  // beyond that plane (saved z = 1 is the plane there): they are drawn as
-  // rectangles at it, so a new ray that crosses it starts there instead of
-  // being ruled out.
+  // beyond that plane (their saved z, Renderer::PolyFrame::missZ): they
+  // are drawn as rectangles at it, so a new ray that crosses it starts
+  // there instead of being ruled out.
   const uint8_t miss = f.farCut ? kHit : kMiss;
   // Pass 2, per block row: the column minimum of its pixel rows (into
   // hitMin, which pass 1 no longer reads), then its blocks.

@@ -27,14 +27,17 @@ class BoxContour;
 /// round every face to window z 1. What lies nearer than that plane is not
 /// drawn; the rays that enter the box there search it themselves
 /// (SurfaceStart::tNearPlane); *nearRaised (if given) says whether the
-/// ratio moved the near plane. farPad (index units, >= 0) moves the far
-/// plane out to the box grown by farPad on every side (still clamped to
-/// the camera's far): a bounding surface's front up to the margin beyond a
-/// ray's exit must be drawn, or the ray that passes in front of it is
-/// ruled out instead of searching the margin before its exit.
+/// ratio moved the near plane. farPad (index units, > 0) moves the far
+/// plane out to the box grown by farPad on every side, past the camera's
+/// own far plane if that cuts the box: a bounding surface's front up to
+/// the margin beyond a ray's end must be drawn, or the ray that passes in
+/// front of it is ruled out instead of searching the margin before its
+/// end. *farZ (if given): the window z of the camera's far plane under
+/// the result (>= 1 where it lies beyond the fitted range).
 constexpr double kMaxDepthRatio = 4096.0;
 glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3],
-                         bool* nearRaised = nullptr, double farPad = 0.0);
+                         bool* nearRaised = nullptr, double farPad = 0.0,
+                         double* farZ = nullptr);
 
 /// Whether the far plane of indexToClip cuts the box [0, n-1]^3 (a corner
 /// in front of the eye lies beyond it): rays then end there, not at the

@@ -41,6 +41,9 @@ struct Renderer::PolyFrame {
   uint16_t* saveLevel = nullptr;
   float* saveEntryZ = nullptr;
   float* saveCut = nullptr;  // SavedFrame::cut
+  // The saved z of a miss: the window z of the camera's far plane where
+  // it cuts the box, else 1 (the fitted range's end).
+  float missZ = 1.0f;
   // isbs: a miss entering through a marked contour cell is saved as a hit
   // at its entry (docs/bsurf.md, "Contours on the box").
   const BoxContour* saveContour = nullptr;
@@ -677,13 +680,14 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
   if (f.poly->saveZ) {
     // The first crossing (visible or not) at its depth; the host's
     // geometry as a hit (nothing behind it was seen; at the box's entry if
-    // it lies before it); a miss saw its whole ray empty, which the far end
-    // of the box's depth range (1) says as well as its exit and costs
-    // nothing. A crossing whose depth is not a number counts as a miss,
-    // as it does in the outputs.
+    // it lies before it); a miss saw its whole ray empty, which missZ (the
+    // far end of the depth range, or the camera's far plane where that
+    // cuts the box) says as well as its exit and costs nothing. A crossing
+    // whose depth is not a number counts as a miss, as it does in the
+    // outputs.
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
     uint8_t kind = px.ray ? kMiss : kNoBox;
-    float z = 1.0f;
+    float z = px.ray ? f.poly->missZ : 1.0f;
     if (acc.crossed && px.ray) {
       const float zc = fittedZ(*f.poly, *px.ray, acc.tCrossed);
       if (zc == zc) {
@@ -727,7 +731,7 @@ inline void writeEmpty(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int
   if (f.poly->saveZ) {
     const size_t i = size_t(y) * size_t(f.width) + size_t(x);
     f.poly->saveKind[i] = kind;
-    f.poly->saveZ[i] = 1.0f;
+    f.poly->saveZ[i] = kind == kMiss ? f.poly->missZ : 1.0f;
     if (f.poly->saveLevel) f.poly->saveLevel[i] = kNoLevel;
   }
 }
@@ -746,7 +750,7 @@ __attribute__((always_inline)) inline void writeEmptyRun(const FrameT<T, Smp>& f
   if (f.poly->saveZ) {
     const size_t i = size_t(y) * size_t(f.width) + size_t(xa), n = size_t(xb - xa);
     std::memset(f.poly->saveKind + i, kind, n);
-    std::fill(f.poly->saveZ + i, f.poly->saveZ + i + n, 1.0f);
+    std::fill(f.poly->saveZ + i, f.poly->saveZ + i + n, kind == kMiss ? f.poly->missZ : 1.0f);
     if (f.poly->saveLevel) std::fill(f.poly->saveLevel + i, f.poly->saveLevel + i + n, kNoLevel);
   }
 }

@@ -709,10 +709,15 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   // is set up and tested there, which costs more than the surface saves.
   const bool isbs = mMethod == ISC_METHOD_ISBS ||
                     (mMethod == ISC_METHOD_ISBS_FULL && (mBsurfCutViews || !(clipping || nearCut)));
+  double farZ;
   const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims(), &nearRaised,
-                                          isbs ? double(mBsurfMargin) : 0.0);
+                                          isbs ? double(mBsurfMargin) : 0.0, &farZ);
   PolyFrame poly;
   poly.fitted = fitted;
+  // A miss saw its ray empty to the camera's far plane, where that cuts the
+  // box (else to the fitted range's end): rounded towards the eye.
+  poly.missZ = float(std::min(1.0, farZ));
+  if (double(poly.missZ) > farZ) poly.missZ = std::nextafter(poly.missZ, 0.0f);
   poly.parcIsos = &in.isos;
   SurfaceStart start;
   if (isbs) {

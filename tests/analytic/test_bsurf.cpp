@@ -347,6 +347,59 @@ TEST(BoundingSurface, WallBehindAClipBoxHoleIsFound) {
   }
 }
 
+// Where the camera's far plane cuts the box, a ray can meet a surface
+// right at its end: in sample mode the crossing's sample is the far
+// plane's point itself. Such hits lay at the end of the fitted depth range,
+// and after a turn of 3 degrees their rectangles lay beyond the new far
+// plane, clipped, so rays meeting the face in front of that plane were
+// ruled out (found by traverse_diff: 4 pixels of 32 x 28, an ortho turn
+// of 2 degrees). The fitted range of a bounding-surface frame now reaches
+// past that plane, to the box grown by the margin, and a miss is saved at
+// the plane.
+TEST(BoundingSurface, SurfaceAtTheFarPlaneIsFoundAfterATurn) {
+  AnalyticVolume v = sampleWorld("face x = 30.5", 48, 48, 48, Mat4::identity(), false,
+                                 [](Vec3 p) { return p.x - 30.5; });
+  v.iso = 0.0;
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const Vec3 c(23.5, 23.5, 23.5);
+  auto view = [&](double deg) {
+    const double a = deg * M_PI / 180.0;
+    const Vec3 d(std::cos(a), std::sin(a), 0.0);
+    // The far plane 107.3 from the eye: x = 30.8 before the turn.
+    return ortho(c - d * 100.0, c, {0, 0, 1}, 26.0, 1.0, 50, 107.3);
+  };
+  int list[2];
+  const int nb = backends(list);
+  for (double turn : {-3.0, 3.0}) {
+    RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 64);
+    ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(ref.get(), ISC_PARAM_INTERSECT, ISC_INTERSECT_SAMPLE), ISC_OK);
+    const isc_camera after = view(turn);
+    ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+    const Frame g = renderFrame(ref.get(), vol.get(), 64, 64);
+    ASSERT_EQ(g.status, ISC_OK);
+    EXPECT_GT(g.stats.rays_hit, 500u) << "the face shows in front of the far plane";
+    for (int b = 0; b < nb; ++b)
+      for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+        SCOPED_TRACE(testing::Message() << "turn " << turn << " backend " << list[b] << " method "
+                                        << method);
+        RendererPtr r = makeRenderer(method, list[b], 64);
+        ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
+        ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_INTERSECT, ISC_INTERSECT_SAMPLE), ISC_OK);
+        const isc_camera before = view(0.0);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+        ASSERT_EQ(renderFrame(r.get(), vol.get(), 64, 64).status, ISC_OK);
+        ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+        const Frame f = renderFrame(r.get(), vol.get(), 64, 64);
+        ASSERT_EQ(f.status, ISC_OK);
+        EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
+        EXPECT_EQ(differingPixels(f, g), 0u);
+        EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
+      }
+  }
+}
+
 /** 40 views looking along +x and upwards (rays rise 0.3 to 0.7 voxel
  *  per voxel of x), tilting and sliding a little each frame, orthographic
  *  at 24 x 24 around c: isbs and isbs-full (both backends) must match
