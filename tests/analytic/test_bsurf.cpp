@@ -261,6 +261,41 @@ void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camer
     }
 }
 
+/** Renders `before`, then `after`, with isbs and isbs-full (both
+ *  backends) at size x size: the turned frame must use the bounding
+ *  surface, rule out more than `ruledOut` pixels and match minmax's frame
+ *  of `after` exactly. `setup` prepares each renderer, minmax's too.
+ *  Returns minmax's hit count. */
+uint64_t expectTurnMatchesMinMax(const isc_volume *vol, double iso, const isc_camera &before,
+                                 const isc_camera &after, uint32_t size, uint64_t ruledOut,
+                                 const std::function<void(isc_renderer *)> &setup) {
+  RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
+  EXPECT_EQ(setSurface(ref.get(), iso), ISC_OK);
+  setup(ref.get());
+  EXPECT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
+  const Frame g = renderFrame(ref.get(), vol, size, size);
+  EXPECT_EQ(g.status, ISC_OK);
+  int list[2];
+  const int nb = backends(list);
+  for (int b = 0; b < nb; ++b)
+    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
+      RendererPtr r = makeRenderer(method, list[b], size);
+      EXPECT_EQ(setSurface(r.get(), iso), ISC_OK);
+      setup(r.get());
+      EXPECT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
+      EXPECT_EQ(renderFrame(r.get(), vol, size, size).status, ISC_OK);
+      EXPECT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
+      const Frame f = renderFrame(r.get(), vol, size, size);
+      EXPECT_EQ(f.status, ISC_OK);
+      EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
+      EXPECT_GT(f.stats.rays_ruled_out, ruledOut) << "the surface should rule out pixels";
+      EXPECT_EQ(differingPixels(f, g), 0u);
+      EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
+    }
+  return g.stats.rays_hit;
+}
+
 // Where the far plane cuts the box, a miss saw nothing beyond it: a ball
 // beyond the far plane seen from -y comes inside it after a 25-degree turn
 // and must be found (docs/bsurf.md, "What a frame saves").
@@ -369,34 +404,14 @@ TEST(BoundingSurface, SurfaceAtTheFarPlaneIsFoundAfterATurn) {
     // The far plane 107.3 from the eye: x = 30.8 before the turn.
     return ortho(c - d * 100.0, c, {0, 0, 1}, 26.0, 1.0, 50, 107.3);
   };
-  int list[2];
-  const int nb = backends(list);
+  auto sampleMode = [](isc_renderer *r) {
+    ASSERT_EQ(isc_renderer_set_int(r, ISC_PARAM_INTERSECT, ISC_INTERSECT_SAMPLE), ISC_OK);
+  };
   for (double turn : {-3.0, 3.0}) {
-    RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 64);
-    ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
-    ASSERT_EQ(isc_renderer_set_int(ref.get(), ISC_PARAM_INTERSECT, ISC_INTERSECT_SAMPLE), ISC_OK);
-    const isc_camera after = view(turn);
-    ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
-    const Frame g = renderFrame(ref.get(), vol.get(), 64, 64);
-    ASSERT_EQ(g.status, ISC_OK);
-    EXPECT_GT(g.stats.rays_hit, 500u) << "the face shows in front of the far plane";
-    for (int b = 0; b < nb; ++b)
-      for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-        SCOPED_TRACE(testing::Message() << "turn " << turn << " backend " << list[b] << " method "
-                                        << method);
-        RendererPtr r = makeRenderer(method, list[b], 64);
-        ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
-        ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_INTERSECT, ISC_INTERSECT_SAMPLE), ISC_OK);
-        const isc_camera before = view(0.0);
-        ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
-        ASSERT_EQ(renderFrame(r.get(), vol.get(), 64, 64).status, ISC_OK);
-        ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
-        const Frame f = renderFrame(r.get(), vol.get(), 64, 64);
-        ASSERT_EQ(f.status, ISC_OK);
-        EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
-        EXPECT_EQ(differingPixels(f, g), 0u);
-        EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
-      }
+    SCOPED_TRACE(testing::Message() << "turn " << turn);
+    EXPECT_GT(expectTurnMatchesMinMax(vol.get(), v.iso, view(0.0), view(turn), 64, 0, sampleMode),
+              500u)
+        << "the face shows in front of the far plane";
   }
 }
 
@@ -726,30 +741,14 @@ TEST(BoundingSurface, SurfaceRisingToTheExitFaceIsFound) {
   const Vec3 c = (lo + hi) * 0.5;
   const isc_camera before = ortho(c + orbitDir(10, -10) * 60.0, c, {0, 0, 1}, 14.0, 1.0, 20, 100);
   const isc_camera after = ortho(c + orbitDir(190, -70) * 60.0, c, {0, 0, 1}, 14.0, 1.0, 20, 100);
-  int list[2];
-  const int nb = backends(list);
-  RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, 32);
-  ASSERT_EQ(setSurface(ref.get(), v.iso), ISC_OK);
-  ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
-  const Frame g = renderFrame(ref.get(), vol.get(), 32, 32);
-  ASSERT_EQ(g.status, ISC_OK);
-  EXPECT_GT(g.stats.rays_hit, 200u) << "the plane shows after the turn";
-  for (int b = 0; b < nb; ++b)
-    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
-      RendererPtr r = makeRenderer(method, list[b], 32);
-      ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
-      ASSERT_EQ(setSurface(r.get(), v.iso), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
-      ASSERT_EQ(renderFrame(r.get(), vol.get(), 32, 32).status, ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
-      const Frame f = renderFrame(r.get(), vol.get(), 32, 32);
-      ASSERT_EQ(f.status, ISC_OK);
-      EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
-      EXPECT_GT(f.stats.rays_ruled_out, 100u) << "the surface should rule out pixels";
-      EXPECT_EQ(differingPixels(f, g), 0u);
-      EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
-    }
+  EXPECT_GT(expectTurnMatchesMinMax(vol.get(), v.iso, before, after, 32, 100,
+                                    [](isc_renderer *r) {
+                                      ASSERT_EQ(isc_renderer_set_float(
+                                                    r, ISC_PARAM_BSURF_MAX_ANGLE, 180.0f),
+                                                ISC_OK);
+                                    }),
+            200u)
+      << "the plane shows after the turn";
 }
 
 // Where rays start inside the volume (a clip plane, or a near plane that
