@@ -49,8 +49,8 @@ int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>
   // around it is another, kNoLevel aside: from its entry on (kFirst) if
   // the first parts' levels differ or only one of the two rays was cut in
   // two (the hole's outline), else (kSecond: rays in two parts whose
-  // second parts' levels differ) from its second part's entry, behind the
-  // hole. Branch-free per row, so it vectorizes.
+  // second parts' levels differ) from the hole's middle: the wall starts
+  // behind the hole. Branch-free per row, so it vectorizes.
   constexpr uint16_t kUnknown = kNoLevel - 1;
   constexpr uint16_t kFirst = 1, kSecond = 2;
   const int w = saved.width, h = saved.height, pw = w + 2;
@@ -83,7 +83,7 @@ int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>
     for (int x = 0; x < w; ++x) {
       if (!wall[x]) continue;
       const size_t i = size_t(y) * size_t(w) + size_t(x);
-      const float z = wall[x] == kFirst ? entryZ[i] : saved.cut[2 * i + 1];
+      const float z = wall[x] == kFirst ? entryZ[i] : saved.holeZ[i];
       if (!(z == z)) continue;  // NaN: no depth to bound
       if (saved.kind[i] == kHit && !(z < saved.z[i])) continue;
       saved.kind[i] = kHit;
@@ -618,9 +618,9 @@ bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
       if (code == kNoLevel) return false;
       int saved = code & 0xFF;
       if (code >> 8) {
-        const float from = prevCut[2 * j], to = prevCut[2 * j + 1];
-        if (!(from <= to)) return false;  // no depths to tell the parts by
-        if (pz + pz > from + to) saved = (code >> 8) - 1;
+        const float hole = prevHoleZ[j];
+        if (!(hole == hole)) return false;  // no depth to tell the parts by
+        if (pz > hole) saved = (code >> 8) - 1;
       }
       if (saved != level) return false;
     }

@@ -60,10 +60,9 @@ struct SavedFrame {
   // known), for the entry-level rule (SurfaceStart::seen) and
   // markLevelWalls.
   std::vector<uint16_t> level;
-  // For a ray in two parts: the window z where its first part ends and
-  // its second begins (2 per pixel), to tell which part's level holds at
-  // a depth.
-  std::vector<float> cut;
+  // For a ray in two parts: the window z of the middle of the hole
+  // between them, to tell which part's level holds at a depth.
+  std::vector<float> holeZ;
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;
@@ -74,7 +73,7 @@ struct SavedFrame {
 
   /// Heap bytes held (capacities, not sizes).
   uint64_t memoryBytes() const noexcept {
-    return (z.capacity() + cut.capacity()) * sizeof(float) + kind.capacity() +
+    return (z.capacity() + holeZ.capacity()) * sizeof(float) + kind.capacity() +
            level.capacity() * sizeof(uint16_t);
   }
 };
@@ -98,8 +97,9 @@ inline uint16_t levelCode(int first, int second) noexcept {
 /// their hits: saves each such pixel (one with a known level and, among
 /// the 8 around it, one with another level or a miss without one) as a
 /// hit at its entry, entryZ[i] (window z), so the mesh bounds the space
-/// there; at its second part's entry (saved.cut) where only the second
-/// parts' levels differ, since the wall starts behind the hole.
+/// there; at the middle of the hole (saved.holeZ) where only the second
+/// parts' levels differ, since the wall starts behind the hole (the hole
+/// itself is clipped alike in every frame).
 /// Returns the number of pixels changed. scratch: working memory, kept
 /// by the caller so that later frames allocate nothing.
 int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>& scratch);
@@ -307,7 +307,7 @@ struct SurfaceStart {
   // side of a surface cut by the clip, so that pixel's ray says nothing for
   // it.
   const uint16_t* prevLevel = nullptr;
-  const float* prevCut = nullptr;  // SavedFrame::cut, with prevLevel
+  const float* prevHoleZ = nullptr;  // SavedFrame::holeZ, with prevLevel
   double margin = 0.0;
   // fitDepthToBox raised the near plane: rays may enter the box before it.
   bool nearRaised = false;

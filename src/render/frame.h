@@ -40,7 +40,7 @@ struct Renderer::PolyFrame {
   // the window z of each entry (markLevelWalls).
   uint16_t* saveLevel = nullptr;
   float* saveEntryZ = nullptr;
-  float* saveCut = nullptr;  // SavedFrame::cut
+  float* saveHoleZ = nullptr;  // SavedFrame::holeZ
   // The saved z of a miss: the window z of the camera's far plane where
   // it cuts the box, else 1 (the fitted range's end).
   float missZ = 1.0f;
@@ -608,7 +608,7 @@ struct PixelOut {
   int entryLevel = -1;       // with saveLevel: the level at the first segment's start
   double tEntry = 0.0;       // and that start
   int entryLevel2 = -1;      // the level at the second segment's start, if any
-  double tCut[2] = {0.0, 0.0};  // with it: where the first segment ends, the second starts
+  double tHole = 0.0;        // with it: the middle of the gap between the segments
 };
 
 /// Whether a frame's pixels need their rays' entry levels: to save them,
@@ -713,9 +713,7 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
           px.entryLevel < 0 ? kNoLevel : levelCode(px.entryLevel, px.entryLevel2);
       f.poly->saveEntryZ[i] =
           px.entryLevel < 0 ? 1.0f : fittedZ(*f.poly, *px.ray, px.tEntry);
-      if (px.entryLevel2 >= 0)
-        for (int k = 0; k < 2; ++k)
-          f.poly->saveCut[2 * i + k] = fittedZ(*f.poly, *px.ray, px.tCut[k]);
+      if (px.entryLevel2 >= 0) f.poly->saveHoleZ[i] = fittedZ(*f.poly, *px.ray, px.tHole);
     }
   }
 }
@@ -795,8 +793,7 @@ void tracePixel(const FrameT<T, Smp>& f, int x, int y, uint8_t* rgba, float* dep
     px.entryLevel = entryLevelAt(f, sg.seg[0], px.tEntry);
     if (sg.n == 2) {
       px.entryLevel2 = entryLevelAt(f, sg.seg[1], sg.seg[1].tEnter);
-      px.tCut[0] = sg.seg[0].tExit;
-      px.tCut[1] = sg.seg[1].tEnter;
+      px.tHole = 0.5 * (sg.seg[0].tExit + sg.seg[1].tEnter);
     }
   }
   // Ruled out: nothing to search, but caps lie at segment starts whatever

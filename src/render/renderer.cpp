@@ -736,7 +736,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       f.z.resize(pixels);
       f.kind.resize(pixels);
       f.level.resize(pixels);
-      f.cut.resize(2 * pixels);
+      f.holeZ.resize(pixels);
     }
     mEntryZ.resize(pixels);
     // markLevelWalls' and markExitContours' working memory.
@@ -763,7 +763,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       // both frames, or a near plane that cut the box).
       if (prev.levels) {
         start.prevLevel = prev.level.data();
-        start.prevCut = prev.cut.data();
+        start.prevHoleZ = prev.holeZ.data();
       }
       // Entries on faces the saved frame saw from the front are seen, if
       // it saw the whole box: only pixels entering through the faces it
@@ -798,7 +798,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     if (clipping || nearCut) {
       poly.saveLevel = next.level.data();
       poly.saveEntryZ = mEntryZ.data();
-      poly.saveCut = next.cut.data();
+      poly.saveHoleZ = next.holeZ.data();
     }
     mSavedKey = key;
   } else {

@@ -760,15 +760,14 @@ TEST(SurfaceStart, SeenComparesThePartOfASavedRayCutInTwo) {
   s.height = h;
   // Orthographic: index x, y in [0, 4] to the viewport, window z = z / 100.
   s.prevIndexToClipF = glm::mat4(0.5f, 0, 0, 0, 0, 0.5f, 0, 0, 0, 0, 0.02f, 0, -1, -1, -1, 1);
-  std::vector<float> z(n, 0.9f), cut(2 * n);
+  std::vector<float> z(n, 0.9f), hole(n, 0.4f);  // the hole from 0.3 to 0.5
   std::vector<uint8_t> kind(n, kHit);
   std::vector<uint16_t> level(n, levelCode(1, 0));
-  for (int i = 0; i < n; ++i) cut[2 * i] = 0.3f, cut[2 * i + 1] = 0.5f;
   s.prevZ = z.data();
   s.prevHitNear = z.data();
   s.prevKind = kind.data();
   s.prevLevel = level.data();
-  s.prevCut = cut.data();
+  s.prevHoleZ = hole.data();
   auto seen = [&](double depth, int l) { return s.seen(glm::dvec3(2.0, 2.0, depth), l); };
   EXPECT_TRUE(seen(20, 1));   // window z 0.2: in front of the hole, the first part
   EXPECT_FALSE(seen(20, 0));
@@ -780,8 +779,8 @@ TEST(SurfaceStart, SeenComparesThePartOfASavedRayCutInTwo) {
   for (uint16_t &c : level) c = levelCode(1, -1);  // rays in one part
   EXPECT_TRUE(seen(60, 1));
   EXPECT_FALSE(seen(60, 0));
-  level[5] = levelCode(1, 0);  // one of the four in two parts, no depths to tell them by
-  cut[10] = cut[11] = NAN;
+  level[5] = levelCode(1, 0);  // one of the four in two parts, no depth to tell them by
+  hole[5] = NAN;
   EXPECT_FALSE(seen(20, 1));
   EXPECT_FALSE(seen(60, 0));
   level[5] = kNoLevel;  // no level known
