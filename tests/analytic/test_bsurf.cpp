@@ -223,51 +223,12 @@ Vec3 turnedY(double deg) {
 }
 
 /** Renders `before`, then `after`, with isbs and isbs-full (both
- *  backends) beside minmax at size x size: minmax must see nothing before
- *  the turn and more than 20 hits after it, and the turned frame must use
- *  the bounding surface and match minmax exactly. `setup` prepares each
- *  renderer (clipping). */
-void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camera &before,
-                              const isc_camera &after, uint32_t size, float max_angle,
-                              const std::function<void(isc_renderer *)> &setup =
-                                  [](isc_renderer *) {}) {
-  int list[2];
-  const int nb = backends(list);
-  for (int b = 0; b < nb; ++b)
-    for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
-      SCOPED_TRACE(testing::Message() << "backend " << list[b] << " method " << method);
-      RendererPtr r = makeRenderer(method, list[b], size);
-      RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
-      ASSERT_EQ(setSurface(r.get(), iso), ISC_OK);
-      ASSERT_EQ(setSurface(ref.get(), iso), ISC_OK);
-      setup(r.get());
-      setup(ref.get());
-      ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, max_angle), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &before), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
-      const Frame f0 = renderFrame(r.get(), vol, size, size);
-      const Frame g0 = renderFrame(ref.get(), vol, size, size);
-      ASSERT_EQ(f0.status, ISC_OK);
-      EXPECT_EQ(g0.stats.rays_hit, 0u) << "the surface starts out of the reference's sight";
-      ASSERT_EQ(isc_renderer_set_camera(r.get(), &after), ISC_OK);
-      ASSERT_EQ(isc_renderer_set_camera(ref.get(), &after), ISC_OK);
-      const Frame f1 = renderFrame(r.get(), vol, size, size);
-      const Frame g1 = renderFrame(ref.get(), vol, size, size);
-      ASSERT_EQ(f1.status, ISC_OK);
-      EXPECT_EQ(f1.stats.full_frame, 0u) << "the turn must use the bounding surface";
-      EXPECT_GT(g1.stats.rays_hit, 20u) << "the reference sees the surface after the turn";
-      EXPECT_EQ(differingPixels(f1, g1), 0u);
-      EXPECT_EQ(f1.stats.rays_hit, g1.stats.rays_hit);
-    }
-}
-
-/** Renders `before`, then `after`, with isbs and isbs-full (both
  *  backends) at size x size: the turned frame must use the bounding
- *  surface, rule out more than `ruledOut` pixels and match minmax's frame
- *  of `after` exactly. `setup` prepares each renderer, minmax's too.
- *  Returns minmax's hit count. */
+ *  surface, rule out more than `ruledOut` pixels (no bound if negative)
+ *  and match minmax's frame of `after` exactly. `setup` prepares each
+ *  renderer, minmax's too. Returns minmax's hit count. */
 uint64_t expectTurnMatchesMinMax(const isc_volume *vol, double iso, const isc_camera &before,
-                                 const isc_camera &after, uint32_t size, uint64_t ruledOut,
+                                 const isc_camera &after, uint32_t size, int64_t ruledOut,
                                  const std::function<void(isc_renderer *)> &setup) {
   RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
   EXPECT_EQ(setSurface(ref.get(), iso), ISC_OK);
@@ -289,11 +250,36 @@ uint64_t expectTurnMatchesMinMax(const isc_volume *vol, double iso, const isc_ca
       const Frame f = renderFrame(r.get(), vol, size, size);
       EXPECT_EQ(f.status, ISC_OK);
       EXPECT_EQ(f.stats.full_frame, 0u) << "the turn must use the bounding surface";
-      EXPECT_GT(f.stats.rays_ruled_out, ruledOut) << "the surface should rule out pixels";
+      if (ruledOut >= 0) {
+        EXPECT_GT(f.stats.rays_ruled_out, uint64_t(ruledOut))
+            << "the surface should rule out pixels";
+      }
       EXPECT_EQ(differingPixels(f, g), 0u);
       EXPECT_EQ(f.stats.rays_hit, g.stats.rays_hit);
     }
   return g.stats.rays_hit;
+}
+
+/** expectTurnMatchesMinMax with the angle limit at max_angle, where
+ *  minmax must see nothing before the turn and more than 20 hits after
+ *  it. `setup` prepares each renderer (clipping). */
+void expectTurnFindsTheUnseen(const isc_volume *vol, double iso, const isc_camera &before,
+                              const isc_camera &after, uint32_t size, float max_angle,
+                              const std::function<void(isc_renderer *)> &setup =
+                                  [](isc_renderer *) {}) {
+  RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, size);
+  ASSERT_EQ(setSurface(ref.get(), iso), ISC_OK);
+  setup(ref.get());
+  ASSERT_EQ(isc_renderer_set_camera(ref.get(), &before), ISC_OK);
+  const Frame g0 = renderFrame(ref.get(), vol, size, size);
+  ASSERT_EQ(g0.status, ISC_OK);
+  EXPECT_EQ(g0.stats.rays_hit, 0u) << "the surface starts out of the reference's sight";
+  const uint64_t hits = expectTurnMatchesMinMax(
+      vol, iso, before, after, size, -1, [&](isc_renderer *r) {
+        setup(r);
+        ASSERT_EQ(isc_renderer_set_float(r, ISC_PARAM_BSURF_MAX_ANGLE, max_angle), ISC_OK);
+      });
+  EXPECT_GT(hits, 20u) << "the reference sees the surface after the turn";
 }
 
 // Where the far plane cuts the box, a miss saw nothing beyond it: a ball
