@@ -618,6 +618,12 @@ struct Lattice {
 ///
 /// step() returns false at a crossing (hit, with `crossing` set) or at the
 /// end of the ray; resume() continues past a crossing on the same lattice.
+///
+/// A search from a bounding surface (ray.nearSurface) checks its first
+/// point against the ray's entry (lattice point 0): at another level, the
+/// start fell inside a solid, past a crossing the saved frame never
+/// sampled, so the search starts again from the entry (docs/bsurf.md, "A
+/// start inside a solid").
 template <class T, class Smp = Sampler<T>, int K = 0>
 struct SkipRay {
   const Smp& S;
@@ -639,6 +645,7 @@ struct SkipRay {
   bool haveValue = false;  // vPrev holds the value at lattice point k
   int band = -1;           // -1 unknown
   bool hit = false;
+  bool checkEntry;  // the first band is still to be checked against the entry's
   Crossing crossing{};
   int32_t kHit = 0;
 
@@ -647,11 +654,42 @@ struct SkipRay {
       : S(s), L(l), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d),
         kOrigin(lanes.o + lat.t0 * lanes.d), kStep(lat.step * lanes.d),
         kInv(lanes.inv * lat.invStep), kSlack(lat.invStep / 64.0f), kMaxF(float(lat.kMax)),
-        level(searchStartLevel(l, ray)), k(lat.kFirst) {}
+        level(searchStartLevel(l, ray)), k(lat.kFirst),
+        checkEntry(ray.nearSurface && lat.kFirst > 0) {}
 
   float valueAt(float t, TraceCounters& c) const noexcept {
     ++c.samples;
     return S.at(lanes.o + t * lanes.d);
+  }
+
+  /// Sets the search's first band b; true if it differs from the level at
+  /// the entry, and the search then starts again there (restartIfInside).
+  bool startBand(int b, TraceCounters& c) noexcept {
+    band = b;
+    return checkEntry && restartIfInside(c);
+  }
+
+  /// Whether the band differs from the entry's level, and if so restarts
+  /// the search there at the top level. The entry's level comes from the
+  /// finest node holding it where that node excludes the isovalues (no
+  /// sample), else from a sample. Not inlined: once per ray, and inlined
+  /// into the batch loop it cost skin 2% more instructions.
+  __attribute__((noinline)) bool restartIfInside(TraceCounters& c) noexcept {
+    checkEntry = false;
+    v4i n;
+    const MinMaxRange<T> range = nodeAt(L.level[0], kOrigin, n);
+    const bool sampled = !excludes<T, K>(range, p);
+    float v0 = 0.0f;
+    if (sampled) v0 = valueAt(lat.tAt(0), c);
+    const int entry = sampled ? p.levelOf<K>(v0) : rangeLevel(range, p);
+    if (entry == band) return false;
+    band = entry;
+    k = 0;
+    vPrev = v0;
+    haveValue = sampled;
+    level = L.top;
+    for (int32_t& bl : blocked) bl = 0;
+    return true;
   }
 
   /// Advances by one operation; false at a crossing or once the ray is
@@ -665,7 +703,7 @@ struct SkipRay {
       v4i n;
       const MinMaxRange<T> range = nodeAt(lv, pm, n);
       if (excludes<T, K>(range, p)) {
-        if (band < 0) band = rangeLevel(range, p);
+        if (band < 0 && startBand(rangeLevel(range, p), c)) return true;
         // Jump to the last lattice point inside the widened box (1/64 voxel
         // of slack for rounding), and at least one test step.
         const float kx = std::min(km + exitDistance(lv, lanes.up, kInv, pm, n) - kSlack, kMaxF);
@@ -684,8 +722,8 @@ struct SkipRay {
     // band: its value is needed only if the crossing is in the first step.
     if (band < 0) {
       vPrev = valueAt(lat.tAt(k), c);
-      band = p.levelOf<K>(vPrev);
       haveValue = true;
+      if (startBand(p.levelOf<K>(vPrev), c)) return true;
     }
     const int32_t kEnd = std::min(k + L.level[0].q, lat.kLast);
     for (int32_t kk = k + 1; kk <= kEnd; ++kk) {
@@ -730,16 +768,28 @@ struct StepRay {
   float vPrev = 0.0f;
   int band = -1;
   bool hit = false;
+  bool checkEntry;  // as SkipRay's: a start from a bounding surface
   Crossing crossing{};
 
   StepRay(const Smp& s, const TraceParams& tp, const Ray& ray) noexcept
-      : S(s), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d), k(lat.kFirst) {}
+      : S(s), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d), k(lat.kFirst),
+        checkEntry(ray.nearSurface && lat.kFirst > 0) {}
 
   bool step(TraceCounters& c) noexcept {
     if (band < 0) {
       ++c.samples;
       vPrev = S.at(lanes.o + lat.tAt(k) * lanes.d);
       band = p.levelOf<K>(vPrev);
+      if (checkEntry) {  // a start inside a solid searches from the entry
+        checkEntry = false;
+        ++c.samples;
+        const float v0 = S.at(lanes.o + lat.tAt(0) * lanes.d);
+        if (p.levelOf<K>(v0) != band) {
+          k = 0;
+          vPrev = v0;
+          band = p.levelOf<K>(v0);
+        }
+      }
     }
     for (; k < lat.kLast; ++k) {
       ++c.samples;
@@ -1055,6 +1105,7 @@ struct ExactRay {
   int band;
   double a;           // where the search goes on
   double tMin;        // cells are examined from here on
+  double tFrom;       // no walk starts before: the search's start
   int level;
   double blocked[kMaxMinMaxLevels + 1] = {};
   bool hit = false;
@@ -1070,8 +1121,15 @@ struct ExactRay {
         // from the entry, min-max skipping: left to the first node tested
         // (entryBand), whose range decides it if the node is skipped.
         band(std::is_integral_v<T> && levels && ray.tStart == ray.tEnter ? -1 : entryBand()),
-        a(ray.tStart), tMin(-HUGE_VAL), level(levels ? searchStartLevel(*levels, ray) : 0),
-        walk(s.g, s.cellMax, ray, tp) {}
+        a(ray.tStart), tMin(-HUGE_VAL), tFrom(ray.tStart),
+        level(levels ? searchStartLevel(*levels, ray) : 0), walk(s.g, s.cellMax, ray, tp) {
+    // A start from a bounding surface at another level than the entry fell
+    // inside a solid, past a crossing: search from the entry (SkipRay).
+    if (ray.nearSurface && ray.tStart > ray.tEnter && levelAt(ray.tStart) != band) {
+      a = tFrom = ray.tEnter;
+      level = levels ? levels->top : 0;
+    }
+  }
 
   /// Finds the next crossing (true, crossing.t and levels) or ends.
   bool next(TraceCounters& c) noexcept {
@@ -1119,7 +1177,7 @@ struct ExactRay {
       // restarted there begins in the cell it stopped in (or, rounding, one
       // before, which it examined already), so only the start-up is spared.
       if (band < 0) band = entryBand();
-      if (!(a == walk.stoppedAt)) walk.start(std::max(r.tStart, a - 1e-4));
+      if (!(a == walk.stoppedAt)) walk.start(std::max(tFrom, a - 1e-4));
       if (walk.run(band, std::min(a + levels->level[0].s, r.tStop), tMin, c, tHit, to, tDone))
         return found(tHit, to);
       a = forward(a, std::max(tDone, a + levels->level[0].s));
@@ -1140,6 +1198,20 @@ struct ExactRay {
  private:
   int entryBand() const noexcept {
     return p.levelOfExact(fieldAt(S.g, S.cellMax, r, r.tEnter));
+  }
+
+  /// The ray's level at t: the range's of the finest node there if it
+  /// excludes the isovalues (the nodes' apron covers o + t d in float, as
+  /// in next()), else the field's.
+  int levelAt(double t) const noexcept {
+    if (levels) {
+      const v4f pt = {float(r.o[0] + t * r.d[0]), float(r.o[1] + t * r.d[1]),
+                      float(r.o[2] + t * r.d[2]), 0.0f};
+      v4i n;
+      const MinMaxRange<T> node = nodeAt(levels->level[0], pt, n);
+      if (excludes<T, Multi ? 0 : 1>(node, p)) return rangeLevel(node, p);
+    }
+    return p.levelOfExact(fieldAt(S.g, S.cellMax, r, t));
   }
 
   /// to, or the next double past from where from + step rounds to from
