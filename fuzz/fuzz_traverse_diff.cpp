@@ -35,8 +35,11 @@
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
  *     same hit mask, except on rays the reference measures as grazing the
  *     surface within kGrazeEps, rays that enter the box inside the solid
- *     (the same rules as tests/analytic/analytic_util.h), and rays lying in
- *     the plane of a box face (they meet the box or not by rounding). With
+ *     (the same rules as tests/analytic/analytic_util.h), rays whose box
+ *     entry or exit lies on the surface to rounding (the field within 1e-12
+ *     of the isovalue there, or within kEndEps voxel of it along the ray),
+ *     and rays lying in the plane of a box face (they meet the box or not
+ *     by rounding). With
  *     several surfaces the depth is that of the first crossing of any
  *     surface of non-zero opacity (the header's depth output), so the
  *     reference traces each such surface and takes the nearest; rays that
@@ -77,6 +80,9 @@ constexpr double kExactDepthTol = 1e-3;  // voxels along the ray
 // 5-minute run found one at 3e-3 where the cubic dips across and the
 // reference sees no sign change).
 constexpr double kGrazeEps = 1e-2;
+/// Voxels: a ray's box entry or exit this close to a surface (to first
+/// order) is a touch that rounding decides (exactAgainstReference).
+constexpr double kEndEps = 1e-9;
 // An output eye depth against the host's depth where the ray ends: the
 // same point reached by two ways, rounded to float (a few ulps).
 constexpr double kHostDepthRel = 1e-6;
@@ -372,16 +378,29 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
                               (std::fabs(ray.o[a]) < tol ||
                                std::fabs(ray.o[a] - double(d.dims[a] - 1)) < tol));
       }
+      // Whether the surface lies within kEndEps voxel of the ray's end at
+      // t, to first order along the ray: |f - iso| against the field's slope
+      // there. The library's entry and exit are the reference's up to
+      // rounding, and a field as steep as 1e36 a voxel turns that into
+      // values far past the isovalue (reliability finding 55).
+      auto surfaceAtEnd = [&](double g, double t) {
+        const isct::Vec3 grad = tracer.gradient(ray.o + ray.d * t);
+        const double slope = grad.x * ray.d.x + grad.y * ray.d.y + grad.z * ray.d.z;
+        return std::fabs(g) <= kEndEps * std::fabs(slope);
+      };
       for (const double iso : isoStored) {
         const isct::RefHit hit = tracer.trace(rc, ray, iso);
         // The field at the box's entry or exit equal to the isovalue to
-        // rounding (2e-13 over it at an exit, found by this target): the
-        // ray touches the surface on the boundary, and rounding decides.
+        // rounding (2e-13 over it at an exit, found by this target), or the
+        // surface within rounding of the entry or exit point: the ray
+        // touches the surface on the boundary, and rounding decides.
         const double touch = 1e-12 * std::max(1.0, std::fabs(iso));
         excused = excused || (hit.box_hit && hit.starts_inside) ||
                   hit.clearance < kGrazeEps ||
                   (hit.box_hit && (std::fabs(hit.g_entry) <= touch ||
-                                   std::fabs(hit.g_exit) <= touch));
+                                   std::fabs(hit.g_exit) <= touch ||
+                                   surfaceAtEnd(hit.g_entry, ray.t_enter) ||
+                                   surfaceAtEnd(hit.g_exit, ray.t_exit)));
         if (hit.hit && (!ref.hit || hit.t < ref.t)) ref = hit;
       }
       if (excused) continue;
