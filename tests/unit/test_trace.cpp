@@ -145,7 +145,8 @@ TEST(Traverse, StartInsideASolidSearchesFromTheEntry) {
       if (lat.kFirst == 0) continue;
       auto levelAt = [&](int32_t k) {
         const float t = lat.tAt(k);
-        return p.levelOf(S(lat.o[0] + t * lat.d[0], lat.o[1] + t * lat.d[1], lat.o[2] + t * lat.d[2]));
+        return p.levelOf(
+            S(lat.o[0] + t * lat.d[0], lat.o[1] + t * lat.d[1], lat.o[2] + t * lat.d[2]));
       };
       auto exactLevelAt = [&](double t) {
         return p.levelOfExact(fieldAt(S.g, S.cellMax, s, t));
