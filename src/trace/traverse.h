@@ -645,7 +645,9 @@ struct SkipRay {
   bool haveValue = false;  // vPrev holds the value at lattice point k
   int band = -1;           // -1 unknown
   bool hit = false;
-  bool checkEntry;  // the first band is still to be checked against the entry's
+  // A start from a bounding surface: the first band (set once; band never
+  // returns to -1) is checked against the entry's.
+  const bool fromSurface;
   Crossing crossing{};
   int32_t kHit = 0;
 
@@ -655,7 +657,7 @@ struct SkipRay {
         kOrigin(lanes.o + lat.t0 * lanes.d), kStep(lat.step * lanes.d),
         kInv(lanes.inv * lat.invStep), kSlack(lat.invStep / 64.0f), kMaxF(float(lat.kMax)),
         level(searchStartLevel(l, ray)), k(lat.kFirst),
-        checkEntry(ray.nearSurface && lat.kFirst > 0) {}
+        fromSurface(ray.nearSurface && lat.kFirst > 0) {}
 
   float valueAt(float t, TraceCounters& c) const noexcept {
     ++c.samples;
@@ -666,7 +668,7 @@ struct SkipRay {
   /// the entry, and the search then starts again there (restartIfInside).
   bool startBand(int b, TraceCounters& c) noexcept {
     band = b;
-    return checkEntry && restartIfInside(c);
+    return fromSurface && restartIfInside(c);
   }
 
   /// Whether the band differs from the entry's level, and if so restarts
@@ -675,7 +677,6 @@ struct SkipRay {
   /// sample), else from a sample. Not inlined: once per ray, and inlined
   /// into the batch loop it cost skin 2% more instructions.
   __attribute__((noinline)) bool restartIfInside(TraceCounters& c) noexcept {
-    checkEntry = false;
     v4i n;
     const MinMaxRange<T> range = nodeAt(L.level[0], kOrigin, n);
     const bool sampled = !excludes<T, K>(range, p);
@@ -768,26 +769,26 @@ struct StepRay {
   float vPrev = 0.0f;
   int band = -1;
   bool hit = false;
-  bool checkEntry;  // as SkipRay's: a start from a bounding surface
+  const bool fromSurface;  // as SkipRay's
   Crossing crossing{};
 
   StepRay(const Smp& s, const TraceParams& tp, const Ray& ray) noexcept
       : S(s), p(tp), lat(ray, tp.step), lanes(lat.o, lat.d), k(lat.kFirst),
-        checkEntry(ray.nearSurface && lat.kFirst > 0) {}
+        fromSurface(ray.nearSurface && lat.kFirst > 0) {}
 
   bool step(TraceCounters& c) noexcept {
     if (band < 0) {
       ++c.samples;
       vPrev = S.at(lanes.o + lat.tAt(k) * lanes.d);
       band = p.levelOf<K>(vPrev);
-      if (checkEntry) {  // a start inside a solid searches from the entry
-        checkEntry = false;
+      if (fromSurface) {  // a start inside a solid searches from the entry
         ++c.samples;
         const float v0 = S.at(lanes.o + lat.tAt(0) * lanes.d);
-        if (p.levelOf<K>(v0) != band) {
+        const int entry = p.levelOf<K>(v0);
+        if (entry != band) {
           k = 0;
           vPrev = v0;
-          band = p.levelOf<K>(v0);
+          band = entry;
         }
       }
     }
