@@ -28,8 +28,8 @@
  *     kBsurfLatePixels of a frame's pixels may differ, not counting those
  *     whose surface the previous frame lost too (a loss counted where it
  *     first occurs) or lies between rays of the previous frame that all
- *     passed it (a feature thinner than a pixel, which a voxel-wide pixel
- *     does not rule out; lateExcused).
+ *     passed it, unclipped up to it (a feature thinner than a pixel, which
+ *     a voxel-wide pixel does not rule out; lateExcused).
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -434,22 +434,72 @@ double hostEyeDepth(const isc_camera &cam, const HostDepth &host, size_t i) {
   return isPerspective(cam) ? b / (ndc + a) : (b - ndc) / a;
 }
 
-/** Whether the segment a..b (index space) meets the box [0, n-1]^3. */
-bool segmentMeetsBox(const isct::Vec3 &a, const isct::Vec3 &b, const uint64_t dims[3]) {
-  double t0 = 0.0, t1 = 1.0;
+/** The part of the segment a..b inside the axis-aligned box [lo, hi], as
+ *  parameters [t0, t1] of a..b; false if none. */
+bool clipToBox(const isct::Vec3 &a, const isct::Vec3 &b, const double lo[3], const double hi[3],
+               double *t0, double *t1) {
+  *t0 = 0.0;
+  *t1 = 1.0;
   const double pa[3] = {a.x, a.y, a.z}, pb[3] = {b.x, b.y, b.z};
   for (int k = 0; k < 3; ++k) {
-    const double hi = double(dims[k] - 1), d = pb[k] - pa[k];
+    const double d = pb[k] - pa[k];
     if (d == 0.0) {
-      if (pa[k] < 0.0 || pa[k] > hi) return false;
+      if (pa[k] < lo[k] || pa[k] > hi[k]) return false;
       continue;
     }
-    double u = (0.0 - pa[k]) / d, v = (hi - pa[k]) / d;
+    double u = (lo[k] - pa[k]) / d, v = (hi[k] - pa[k]) / d;
     if (u > v) std::swap(u, v);
-    t0 = std::max(t0, u);
-    t1 = std::min(t1, v);
+    *t0 = std::max(*t0, u);
+    *t1 = std::min(*t1, v);
   }
-  return t0 <= t1;
+  return *t0 <= *t1;
+}
+
+/** Whether the segment a..b (index space) meets the box [0, n-1]^3. */
+bool segmentMeetsBox(const isct::Vec3 &a, const isct::Vec3 &b, const uint64_t dims[3]) {
+  const double lo[3] = {0.0, 0.0, 0.0};
+  const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1)};
+  double t0, t1;
+  return clipToBox(a, b, lo, hi, &t0, &t1);
+}
+
+/** Whether the clip planes and clip box of x keep every point of the
+ *  segment a..b (index space) that lies inside the volume's box. The
+ *  planes and a box kept inside keep convex regions, so its two ends
+ *  decide; a box kept outside must not meet it. Points on a clip's
+ *  boundary count as cut. */
+bool keptWholeInBox(const isct::Vec3 &a, const isct::Vec3 &b, const uint64_t dims[3],
+                    const isct::Mat4 &toWorld, const Extras &x) {
+  const double lo[3] = {0.0, 0.0, 0.0};
+  const double hi[3] = {double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1)};
+  double t0, t1;
+  if (!clipToBox(a, b, lo, hi, &t0, &t1)) return true;  // nothing inside
+  const auto at = [&](double t) {
+    return isct::transformPoint(
+        toWorld, isct::Vec3(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.z + t * (b.z - a.z)));
+  };
+  const isct::Vec3 p = at(t0), q = at(t1);
+  for (size_t k = 0; k + 3 < x.planes.size(); k += 4) {
+    const double *e = &x.planes[k];
+    if (!(e[0] * p.x + e[1] * p.y + e[2] * p.z + e[3] > 0.0) ||
+        !(e[0] * q.x + e[1] * q.y + e[2] * q.z + e[3] > 0.0))
+      return false;
+  }
+  if (x.box.mode == ISC_CLIP_BOX_OFF) return true;
+  isct::Mat4 toBox;
+  if (!isct::invert(isct::Mat4::fromArray(x.box.box_to_world), &toBox)) return false;
+  const isct::Vec3 bp = isct::transformPoint(toBox, p), bq = isct::transformPoint(toBox, q);
+  if (x.box.mode == ISC_CLIP_BOX_OUTSIDE) {
+    double u0, u1;
+    return !clipToBox(bp, bq, x.box.lo, x.box.hi, &u0, &u1);
+  }
+  const auto inside = [&](const isct::Vec3 &v) {
+    const double c[3] = {v.x, v.y, v.z};
+    for (int k = 0; k < 3; ++k)
+      if (!(c[k] > x.box.lo[k] && c[k] < x.box.hi[k])) return false;
+    return true;
+  };
+  return inside(bp) && inside(bq);
 }
 
 /** The previous frame of a turntable, as the bounding surface saved it. */
@@ -502,35 +552,44 @@ size_t aroundPixel(int x0, int y0, int k, uint32_t w, uint32_t h) {
  *    into the previous frame was late there too, a loss that frame
  *    counted (or, unresolved, did not bound), saved as empty and carried
  *    over (reliability finding 45);
- *  - between passing rays (not with clipping, whose planes may keep the
- *    saved rays from sampling beside it): the four centres' rays met the
- *    box, showed nothing and ended behind it. Such a feature is thinner
- *    than that frame's pixels, which stepped over it, so the bounding
- *    surface may skip it (docs/bsurf.md): its loss is no gap in the
- *    rules. A pixel of at most a voxel does not rule it out: the
- *    trilinear field's solid can be thinner than a voxel along a ridge
- *    (finding 43). */
+ *  - between passing rays: the four centres' rays met the box, showed
+ *    nothing and ended behind it, and (with clipping) the clip kept each
+ *    of them whole inside the box up to its depth, so they sampled beside
+ *    it (a clip may keep a saved ray from sampling there: finding 56).
+ *    Such a feature is thinner than that frame's pixels, which stepped
+ *    over it, so the bounding surface may skip it (docs/bsurf.md): its
+ *    loss is no gap in the rules. A pixel of at most a voxel does not
+ *    rule it out: the trilinear field's solid can be thinner than a voxel
+ *    along a ridge (finding 43). */
 bool lateExcused(const isc_volume_desc &vd, const isc_camera &cam, const PrevFrame &prev,
-                 bool clipping, size_t i, float depth, uint32_t w, uint32_t h) {
+                 const Extras &x, size_t i, float depth, uint32_t w, uint32_t h) {
   int x0, y0;
   double prevDepth;
   if (!projectIntoPrev(cam, prev.cam, i, depth, w, h, &x0, &y0, &prevDepth)) return false;
   for (int k = 0; k < 4; ++k)
     if (prev.late[aroundPixel(x0, y0, k, w, h)]) return true;
-  if (clipping) return false;
+  const isct::Mat4 toWorld = indexToWorld(vd), prevView = isct::Mat4::fromArray(prev.cam.view);
   isct::Mat4 prevInv;
-  if (!isct::invert(isct::Mat4::fromArray(prev.cam.projection) *
-                        isct::Mat4::fromArray(prev.cam.view) * indexToWorld(vd),
-                    &prevInv))
+  if (!isct::invert(isct::Mat4::fromArray(prev.cam.projection) * prevView * toWorld, &prevInv))
     return false;
   for (int k = 0; k < 4; ++k) {
     const size_t j = aroundPixel(x0, y0, k, w, h);
     if (prev.im.rgba[4 * j + 3] != 0 || !(prev.im.depth[j] > prevDepth)) return false;
     const double cx = 2.0 * (double(j % w) + 0.5) / w - 1.0;
     const double cy = 1.0 - 2.0 * (double(j / w) + 0.5) / h;
-    if (!segmentMeetsBox(isct::transformPoint(prevInv, isct::Vec3(cx, cy, -1.0)),
-                         isct::transformPoint(prevInv, isct::Vec3(cx, cy, 1.0)), vd.dims))
-      return false;
+    const isct::Vec3 a = isct::transformPoint(prevInv, isct::Vec3(cx, cy, -1.0));
+    const isct::Vec3 b = isct::transformPoint(prevInv, isct::Vec3(cx, cy, 1.0));
+    if (!segmentMeetsBox(a, b, vd.dims)) return false;
+    if (x.clipping()) {
+      // The saved ray up to the surface's depth there (eye depth is affine
+      // along it), in index space.
+      const isct::Mat4 toEye = prevView * toWorld;
+      const double da = -isct::transformPoint(toEye, a).z, db = -isct::transformPoint(toEye, b).z;
+      if (!(std::fabs(db - da) > 0.0)) return false;
+      const double u = (prevDepth - da) / (db - da);
+      const isct::Vec3 p(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.z + u * (b.z - a.z));
+      if (!keptWholeInBox(a, p, vd.dims, toWorld, x)) return false;
+    }
   }
   return true;
 }
@@ -894,7 +953,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       if (method != ISC_METHOD_PARC) {
         int violation;
         const int lateCount = bsurfLatePixels(a, b, &violation, &first, &late, [&](size_t i) {
-          return frame > 0 && lateExcused(fv.desc, c, prev, x.clipping(), i, b.depth[i], w, h);
+          return frame > 0 && lateExcused(fv.desc, c, prev, x, i, b.depth[i], w, h);
         });
         if (violation >= 0) {
           char what[96];
