@@ -38,8 +38,10 @@
  *     (the same rules as tests/analytic/analytic_util.h), rays whose box
  *     entry or exit lies on the surface to rounding (the field within 1e-12
  *     of the isovalue there, or within kEndEps voxel of it along the ray),
- *     and rays lying in the plane of a box face (they meet the box or not
- *     by rounding). With
+ *     rays lying in the plane of a box face (they meet the box or not by
+ *     rounding), and rays whose library crossing comes first at a point
+ *     where the field is within rounding of the isovalue for voxels a
+ *     million times larger (rootByCornerRounding). With
  *     several surfaces the depth is that of the first crossing of any
  *     surface of non-zero opacity (the header's depth output), so the
  *     reference traces each such surface and takes the nearest; rays that
@@ -220,6 +222,42 @@ isct::Mat4 indexToWorld(const isc_volume_desc &d) {
     m(a, 3) = d.origin[a];
   }
   return m;
+}
+
+/** The t along ray (index space) at which its eye depth under cam is
+ *  `depth` (eye depth is affine along a ray); NaN if it does not change. */
+double tAtEyeDepth(const isc_camera &cam, const isct::Mat4 &toWorld, const isct::RefRay &ray,
+                   double depth) {
+  const isct::Mat4 toEye = isct::Mat4::fromArray(cam.view) * toWorld;
+  const double d0 = -isct::transformPoint(toEye, ray.o).z;
+  const double d1 = -isct::transformPoint(toEye, ray.o + ray.d).z - d0;
+  return d1 != 0.0 ? (depth - d0) / d1 : NAN;
+}
+
+/** Whether the field at index point q lies within rounding of iso for
+ *  the voxels around it (the 4 x 4 x 4 around q's cell, so both cells of
+ *  a face): |f - iso| <= 1e-12 of their largest magnitude M, where M is at
+ *  least 1e6 times iso's (and 1e6): only there can rounding of a cell's
+ *  cubic make a root of a point the field misses the isovalue by. */
+bool rootByCornerRounding(const isct::ReferenceTracer &tracer, const isct::Vec3 &q, double iso) {
+  const isct::RefVolume &v = tracer.volume();
+  const double p[3] = {q.x, q.y, q.z};
+  int c[3];
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(p[a])) return false;
+    c[a] = int(std::floor(std::min(std::max(p[a], 0.0), double(v.dims[a] - 1))));
+  }
+  double m = 0.0;
+  for (int k = c[2] - 1; k <= c[2] + 2; ++k)
+    for (int j = c[1] - 1; j <= c[1] + 2; ++j)
+      for (int i = c[0] - 1; i <= c[0] + 2; ++i) {
+        const int ii = std::min(std::max(i, 0), v.dims[0] - 1);
+        const int jj = std::min(std::max(j, 0), v.dims[1] - 1);
+        const int kk = std::min(std::max(k, 0), v.dims[2] - 1);
+        m = std::max(m, std::fabs(v.at(ii, jj, kk)));
+      }
+  return m >= 1e6 * std::max(1.0, std::fabs(iso)) &&
+         std::fabs(tracer.field(q) - iso) <= 1e-12 * m;
 }
 
 /** The largest distance, in voxels, between the rays of neighbouring
@@ -406,6 +444,22 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
       if (excused) continue;
       const float dl = lib.depth[size_t(row) * w + x];
       const bool hit = std::isfinite(dl);
+      // A library crossing before the reference's, or where it has none,
+      // at a point where the field is within rounding of an isovalue for
+      // voxels a million times larger: the library's cubic on such corners
+      // rounds by about 1e-15 of them and may find a root the field does
+      // not have (reliability finding 57). Not compared.
+      if (hit) {
+        const double tl = tAtEyeDepth(cam, rv.index_to_world, ray, dl);
+        bool early = !ref.hit || tl < ref.t - kExactDepthTol;
+        if (early && std::isfinite(tl)) {
+          const isct::Vec3 q = ray.o + ray.d * tl;
+          bool rounding = false;
+          for (const double iso : isoStored)
+            rounding = rounding || rootByCornerRounding(tracer, q, iso);
+          if (rounding) continue;
+        }
+      }
       char detail[256];
       std::snprintf(detail, sizeof detail,
                     "pixel (%u,%u): library depth %.9g, reference hit %d depth "
