@@ -95,9 +95,10 @@ int markLevelWalls(SavedFrame& saved, const float* entryZ, std::vector<uint16_t>
 }
 
 glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaised,
-                         double farPad, double* farZ) {
+                         double farPad, double* farZ, bool* resolved) {
   if (nearRaised) *nearRaised = false;
   if (farZ) *farZ = 1.0;
+  if (resolved) *resolved = false;
   bool raised = false;
   double lo = HUGE_VAL, hi = -HUGE_VAL;
   for (int c = 0; c < 8; ++c) {
@@ -141,6 +142,7 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& m, const int dims[3], bool* nearRaise
   for (int col = 0; col < 4; ++col) r[col][2] = a * m[col][2] + b * m[col][3];
   if (nearRaised) *nearRaised = raised;
   if (farZ) *farZ = 0.5 * (a + b) + 0.5;  // camera NDC z = 1
+  if (resolved) *resolved = true;
   return r;
 }
 

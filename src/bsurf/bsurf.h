@@ -33,11 +33,15 @@ class BoxContour;
 /// the margin beyond a ray's end must be drawn, or the ray that passes in
 /// front of it is ruled out instead of searching the margin before its
 /// end. *farZ (if given): the window z of the camera's far plane under
-/// the result (>= 1 where it lies beyond the fitted range).
+/// the result (>= 1 where it lies beyond the fitted range). *resolved (if
+/// given) is false where the box's corners share one NDC depth to rounding
+/// (a depth range of 1e118 against a box of a few units): the camera's
+/// matrix is returned, and no drawn face then tells where along a ray it
+/// lies.
 constexpr double kMaxDepthRatio = 4096.0;
 glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3],
                          bool* nearRaised = nullptr, double farPad = 0.0,
-                         double* farZ = nullptr);
+                         double* farZ = nullptr, bool* resolved = nullptr);
 
 /// Whether the far plane of indexToClip cuts the box [0, n-1]^3 (a corner
 /// in front of the eye lies beyond it): rays then end there, not at the
