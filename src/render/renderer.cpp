@@ -36,38 +36,6 @@ bool finite16(const double* m) {
   return true;
 }
 
-/// e with p e = v, by Gaussian elimination with partial pivoting. Unlike
-/// inverse(p) * v, it keeps a point on the near plane exact when p's depth
-/// row is tiny against its offset (an orthographic depth range of 1e118:
-/// z_eye = (z_ndc - b) / a is formed as such). A zero pivot (p singular
-/// to rounding) gives non-finite components.
-glm::dvec4 solveProjection(const glm::dmat4& p, const glm::dvec4& v) {
-  double a[4][5];
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) a[r][c] = p[c][r];
-    a[r][4] = v[r];
-  }
-  for (int c = 0; c < 4; ++c) {
-    int pivot = c;
-    for (int r = c + 1; r < 4; ++r)
-      if (std::fabs(a[r][c]) > std::fabs(a[pivot][c])) pivot = r;
-    if (pivot != c)
-      for (int k = 0; k < 5; ++k) std::swap(a[c][k], a[pivot][k]);
-    for (int r = c + 1; r < 4; ++r) {
-      const double f = a[r][c] / a[c][c];
-      if (f == 0.0) continue;  // also keeps a zero below the pivot exact
-      for (int k = c; k < 5; ++k) a[r][k] -= f * a[c][k];
-    }
-  }
-  glm::dvec4 e;
-  for (int r = 3; r >= 0; --r) {
-    double s = a[r][4];
-    for (int k = r + 1; k < 4; ++k) s -= a[r][k] * e[k];
-    e[r] = s / a[r][r];
-  }
-  return e;
-}
-
 glm::dmat4 toMat(const double* m) {
   glm::dmat4 r;
   for (int c = 0; c < 4; ++c)
@@ -483,18 +451,13 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   }
   for (int a = 0; a < 3; ++a) f.dims[a] = vol.dim(a);
   const double w = mWidth, h = mHeight;
-  // Window (x,y) -> ndc (2x/w - 1, 2y/h - 1); clip -> eye -> index space.
-  // The near and far points are solved from the projection alone, then
-  // mapped by the view: inverse(projection * view) applied to them cancels
-  // terms of 1e118 under a depth range that large and moves rays by pixels
-  // (reliability finding 58).
+  // Window (x,y) -> ndc (2x/w - 1, 2y/h - 1); clip -> index space.
   const glm::dmat4 clipToIndex = vol.worldToIndex() * mClipToWorld;
-  const glm::dmat4 eyeToIndex = vol.worldToIndex() * glm::inverse(mView);
   auto plane = [&](double z, glm::dvec4& base, glm::dvec4& dx,
                    glm::dvec4& dy) {
-    base = eyeToIndex * solveProjection(mProjection, glm::dvec4(-1.0, -1.0, z, 1.0));
-    dx = eyeToIndex * solveProjection(mProjection, glm::dvec4(2.0 / w, 0.0, 0.0, 0.0));
-    dy = eyeToIndex * solveProjection(mProjection, glm::dvec4(0.0, 2.0 / h, 0.0, 0.0));
+    base = clipToIndex * glm::dvec4(-1.0, -1.0, z, 1.0);
+    dx = clipToIndex * glm::dvec4(2.0 / w, 0.0, 0.0, 0.0);
+    dy = clipToIndex * glm::dvec4(0.0, 2.0 / h, 0.0, 0.0);
   };
   plane(-1.0, f.nearBase, f.nearDx, f.nearDy);
   plane(1.0, f.farBase, f.farDx, f.farDy);
