@@ -224,14 +224,14 @@ isct::Mat4 indexToWorld(const isc_volume_desc &d) {
   return m;
 }
 
-/** The t along ray (index space) at which its eye depth under cam is
- *  `depth` (eye depth is affine along a ray); NaN if it does not change. */
-double tAtEyeDepth(const isc_camera &cam, const isct::Mat4 &toWorld, const isct::RefRay &ray,
-                   double depth) {
-  const isct::Mat4 toEye = isct::Mat4::fromArray(cam.view) * toWorld;
-  const double d0 = -isct::transformPoint(toEye, ray.o).z;
-  const double d1 = -isct::transformPoint(toEye, ray.o + ray.d).z - d0;
-  return d1 != 0.0 ? (depth - d0) / d1 : NAN;
+/** The u at which a + u (b - a) (index space) has eye depth `depth` under
+ *  toEye (index to eye; eye depth is affine along a line); NaN if the
+ *  depth does not change along it. */
+double atEyeDepth(const isct::Mat4 &toEye, const isct::Vec3 &a, const isct::Vec3 &b,
+                  double depth) {
+  const double da = -isct::transformPoint(toEye, a).z;
+  const double slope = -isct::transformPoint(toEye, b).z - da;
+  return slope != 0.0 ? (depth - da) / slope : NAN;
 }
 
 /** Whether the field at index point q lies within rounding of iso for
@@ -450,7 +450,8 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
       // rounds by about 1e-15 of them and may find a root the field does
       // not have (reliability finding 57). Not compared.
       if (hit) {
-        const double tl = tAtEyeDepth(cam, rv.index_to_world, ray, dl);
+        const double tl = atEyeDepth(isct::Mat4::fromArray(cam.view) * rv.index_to_world,
+                                     ray.o, ray.o + ray.d, dl);
         bool early = !ref.hit || tl < ref.t - kExactDepthTol;
         if (early && std::isfinite(tl)) {
           const isct::Vec3 q = ray.o + ray.d * tl;
@@ -637,10 +638,8 @@ bool lateExcused(const isc_volume_desc &vd, const isc_camera &cam, const PrevFra
     if (x.clipping()) {
       // The saved ray up to the surface's depth there (eye depth is affine
       // along it), in index space.
-      const isct::Mat4 toEye = prevView * toWorld;
-      const double da = -isct::transformPoint(toEye, a).z, db = -isct::transformPoint(toEye, b).z;
-      if (!(std::fabs(db - da) > 0.0)) return false;
-      const double u = (prevDepth - da) / (db - da);
+      const double u = atEyeDepth(prevView * toWorld, a, b, prevDepth);
+      if (!std::isfinite(u)) return false;
       const isct::Vec3 p(a.x + u * (b.x - a.x), a.y + u * (b.y - a.y), a.z + u * (b.z - a.z));
       if (!keptWholeInBox(a, p, vd.dims, toWorld, x)) return false;
     }
