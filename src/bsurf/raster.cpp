@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace isc {
 
@@ -77,8 +78,19 @@ constexpr int kSpanMinWidth = 4;
 /// How far (pixels) a row's span reaches past its edges' bounds.
 constexpr double kSpanPad = 0.25;
 
-int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
-                        int n) noexcept {
+namespace {
+
+/// The vertex after i of a polygon of n.
+template <class N>
+int nextVertex(int i, N n) noexcept {
+  return i + 1 == int(n) ? 0 : i + 1;
+}
+
+/// rasterWindowPolygon for n vertices, an int or, for the bounding
+/// surface's quads, std::integral_constant<int, 4>: its loops then unroll,
+/// with the same arithmetic in the same order (the same pixels and z).
+template <class N>
+int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
   // Most polygons of a bounding surface are slivers between neighbours of
   // nearly equal depth: reject those covering no pixel centre at once.
   double minX = win[0].x, maxX = win[0].x, minY = win[0].y, maxY = win[0].y;
@@ -98,7 +110,7 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
   double area = 0.0;
   for (int i = 0; i < n; ++i) {
     const glm::dvec3& a = win[i];
-    const glm::dvec3& b = win[(i + 1) % n];
+    const glm::dvec3& b = win[nextVertex(i, n)];
     area += a.x * b.y - b.x * a.y;
   }
   if (!(area != 0.0) || !std::isfinite(area)) return 0;
@@ -124,7 +136,7 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
   double ex[8], ey[8], ec[8];  // edge i: ex * x + ey * y + ec >= 0 inside
   for (int i = 0; i < n; ++i) {
     const glm::dvec3& p = win[i];
-    const glm::dvec3& q = win[(i + 1) % n];
+    const glm::dvec3& q = win[nextVertex(i, n)];
     ex[i] = -(q.y - p.y) * sign;
     ey[i] = (q.x - p.x) * sign;
     // Widened by the slack: a pixel centre on a vertex or edge shared by
@@ -184,6 +196,14 @@ int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
     }
   }
   return written;
+}
+
+}  // namespace
+
+int rasterWindowPolygon(const DepthTarget& t, const glm::dvec3* win,
+                        int n) noexcept {
+  if (n == 4) return rasterConvex(t, win, std::integral_constant<int, 4>());
+  return rasterConvex(t, win, n);
 }
 
 }  // namespace isc
