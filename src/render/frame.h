@@ -697,14 +697,19 @@ void writePixel(const FrameT<T, Smp>& f, uint8_t* rgba, float* depth, int x, int
     } else if (px.ray && px.tHost < px.ray->tExit) {
       kind = kHit;
       z = fittedZ(*f.poly, *px.ray, std::max(px.tHost, px.ray->tEnter));
-    } else if (px.ray && f.poly->saveContour &&
-               !(f.poly->start && f.poly->start->entryOnSeenFace(i)) &&
-               contourMarkedAt(*f.poly->saveContour, *px.ray, px.ray->tEnter)) {
+    }
+    if (px.ray && f.poly->saveContour &&
+        !(f.poly->start && f.poly->start->entryOnSeenFace(i)) &&
+        contourMarkedAt(*f.poly->saveContour, *px.ray, px.ray->tEnter)) {
       // Its neighbours may have entered on the surface's other side: the
-      // space beside it, in front of their hits, was not seen. (An entry
-      // the coverage buffer puts on a seen face is off the marked cells.)
+      // space beside it, in front of their hits and of its own, was not
+      // seen, hit or miss (a ray beside a wall of the surface that runs
+      // along the rays, on either side of it, crosses nothing up to its
+      // far end; reliability finding 59). (An entry the coverage buffer
+      // puts on a seen face is off the marked cells.)
+      const float ze = fittedZ(*f.poly, *px.ray, px.ray->tEnter);
+      if (kind != kHit || ze < z) z = ze;
       kind = kHit;
-      z = fittedZ(*f.poly, *px.ray, px.ray->tEnter);
     }
     f.poly->saveKind[i] = kind;
     f.poly->saveZ[i] = z;

@@ -333,6 +333,38 @@ TEST(BoundingSurface, WallBetweenEntryLevelsIsFoundWhenTurnedAcross) {
   expectTurnFindsTheUnseen(vol.get(), 0.5, before, after, 64, 180.0f);
 }
 
+// The unclipped counterpart, where every saved ray hits (found by
+// traverse_diff, reliability finding 59): saved rays entering a face on
+// either side of a surface's contour there run along that surface's wall
+// and cross nothing up to their hits behind it, so the wall lies between
+// them in front of those hits and no saved ray crossed it. Seen along
+// d = (-1, 2, 0) / sqrt 5, the wall u = n.p = 46.5 (n = (2, 1, 0) /
+// sqrt 5, through (47, 10) on the face x = 47) bounds the solid on the
+// eye's side of s = d.p = 10.5 and the solid beyond it is on the wall's
+// other side, so every saved ray hits at s = 10.5. Turned by 78 degrees,
+// rays enter the face y = 0 in front of those hits (inside the solid, as
+// the saved rays there did), cross the wall and leave through the face x =
+// 47, which the saved rays entered, still in front of the hits: without a
+// bounding surface along them, they were ruled out.
+TEST(BoundingSurface, WallAlongTheSavedRaysFromAFaceIsFound) {
+  const Vec3 c(23.5, 23.5, 23.5);
+  const double r5 = 1.0 / std::sqrt(5.0);
+  const AnalyticVolume v = sampleWorld(
+      "wall from a face", 48, 48, 48, Mat4::identity(), false, [&](Vec3 p) {
+        const double s = (2.0 * p.y - p.x) * r5, u = (2.0 * p.x + p.y) * r5;
+        return (u < 46.5) == (s < 10.5) ? 1.0 : 0.0;
+      });
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_COPY);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const isc_camera before = ortho(c - turnedY(-26.57) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 1, 250);
+  const isc_camera after = ortho(c - turnedY(51.34) * 123.5, c, {0, 0, 1}, 30.0, 1.0, 1, 250);
+  const uint64_t hits = expectTurnMatchesMinMax(
+      vol.get(), 0.5, before, after, 64, 100, [](isc_renderer *r) {
+        ASSERT_EQ(isc_renderer_set_float(r, ISC_PARAM_BSURF_MAX_ANGLE, 90.0f), ISC_OK);
+      });
+  EXPECT_GT(hits, 1000u);
+}
+
 // The same behind a hole a clip box kept outside cuts (caps off): the
 // first view's rays pass the slab y in [5, 20] (or its part x in [10,
 // 38]) and take their levels afresh behind it, so those entering the
