@@ -36,6 +36,39 @@ bool finite16(const double* m) {
   return true;
 }
 
+/// How far (voxels) a frame's ray may pass from a box point that the
+/// forward matrix projects onto its pixel (raysFollowProjection).
+constexpr double kRayMismatch = 1e-3;
+
+/// Whether the rays a frame builds from clipToIndex (the inverse) pass
+/// within kRayMismatch of the box's corners and centre that indexToClip
+/// (the forward matrix, which PARC's faces, the bounding surface's mesh
+/// and the pixel spans are drawn with) puts on their window position; the
+/// points at or behind the eye are not tested. Fails where inverting the
+/// camera's product loses the rays: a product singular to rounding
+/// (reliability finding 60) or a depth range that dwarfs the scene
+/// (finding 58).
+bool raysFollowProjection(const glm::dmat4& indexToClip, const glm::dmat4& clipToIndex,
+                          const int dims[3]) {
+  for (int c = 0; c < 9; ++c) {
+    glm::dvec4 p(0.5 * (dims[0] - 1), 0.5 * (dims[1] - 1), 0.5 * (dims[2] - 1), 1.0);
+    for (int a = 0; a < 3 && c < 8; ++a) p[a] = (c >> a & 1) ? double(dims[a] - 1) : 0.0;
+    const glm::dvec4 q = indexToClip * p;
+    if (!(q.w > 0.0)) continue;
+    const double x = q.x / q.w, y = q.y / q.w;
+    const glm::dvec4 hn = clipToIndex * glm::dvec4(x, y, -1.0, 1.0);
+    const glm::dvec4 hf = clipToIndex * glm::dvec4(x, y, 1.0, 1.0);
+    const glm::dvec3 pn = glm::dvec3(hn) * (1.0 / hn.w);
+    const glm::dvec3 d = glm::dvec3(hf) * (1.0 / hf.w) - pn;
+    const double dd = glm::dot(d, d);
+    if (!(dd > 0.0) || !std::isfinite(dd)) return false;
+    const glm::dvec3 v = glm::dvec3(p) - pn;
+    const glm::dvec3 e = v - (glm::dot(v, d) / dd) * d;
+    if (!(glm::dot(e, e) <= kRayMismatch * kRayMismatch)) return false;  // also NaN
+  }
+  return true;
+}
+
 glm::dmat4 toMat(const double* m) {
   glm::dmat4 r;
   for (int c = 0; c < 4; ++c)
@@ -714,6 +747,14 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   const glm::dmat4 fitted = fitDepthToBox(indexToClip, vol.dims(), &nearRaised,
                                           isbs ? double(mBsurfMargin) : 0.0, &farZ,
                                           &depthResolved);
+  // Faces (PARC's, the bounding surface's mesh) bound the rays only where
+  // window z tells the box's depths apart and the rays, built from the
+  // inverse, follow the forward matrix the faces are drawn with; elsewhere
+  // frames search every ray, as min-max frames (reliability findings 58
+  // and 60).
+  const bool bounded =
+      depthResolved &&
+      raysFollowProjection(indexToClip, vol.worldToIndex() * mClipToWorld, vol.dims());
   PolyFrame poly;
   poly.fitted = fitted;
   // A miss saw its ray empty to the camera's far plane, where that cuts the
@@ -722,9 +763,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   if (double(poly.missZ) > farZ) poly.missZ = std::nextafter(poly.missZ, 0.0f);
   poly.parcIsos = &in.isos;
   SurfaceStart start;
-  // Where window z cannot tell the box's depths apart, no face bounds a
-  // ray: such frames search every ray, as min-max frames (PARC below too).
-  if (isbs && depthResolved) {
+  if (isbs && bounded) {
     FrameKey key;
     key.volume = vol.id();
     key.state = mStateVersion;
@@ -809,10 +848,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     mSaved[0].valid = mSaved[1].valid = false;
   }
   // A flat volume (an axis of one voxel) has no macrocell faces to bound
-  // rays seen edge-on, and faces at one window z bound none: PARC then
-  // samples whole rays, as brute force (reliability finding 58).
+  // rays seen edge-on: PARC then samples whole rays, as brute force, as it
+  // does where the faces bound no ray (above).
   const bool flat = vol.dim(0) < 2 || vol.dim(1) < 2 || vol.dim(2) < 2;
-  if (mMethod == ISC_METHOD_PARC && !flat && depthResolved) {
+  if (mMethod == ISC_METHOD_PARC && !flat && bounded) {
     drawParc(vol, in.isos, fitted, s);
     start.partCount = mPoly.parts();
     for (int p = 0; p < start.partCount; ++p) {
