@@ -50,6 +50,17 @@ struct FuzzVolume {
   double lo = 0, hi = 0;  ///< stored-value range of the smooth field
 };
 
+/** Whether the linear part of a column-major index_to_world is clearly
+ *  invertible: |det| above 1e-9 of the product of its column lengths
+ *  (the library refuses 1e-12 and below). */
+inline bool invertible3(const double *m) {
+  const double *a = m, *b = m + 4, *c = m + 8;
+  const double det = a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1]) +
+                     c[0] * (a[1] * b[2] - a[2] * b[1]);
+  auto len = [](const double *v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+  return std::fabs(det) > 1e-9 * len(a) * len(b) * len(c);
+}
+
 /** Writes value v (already in the type's range) as voxel at p. */
 inline void storeVoxel(uint8_t *p, int type, double v) {
   switch (type) {
@@ -249,6 +260,13 @@ inline void makeVolume(Data &in, bool hostile, FuzzVolume *out) {
             (c == r ? in.unit(0.25, 3) : in.unit(-1, 1));
     for (int r = 0; r < 3; ++r) d.index_to_world[12 + r] = in.unit(-20, 20);
     if (in.flag()) d.index_to_world[0] = -d.index_to_world[0];  // mirrored
+    // Off-diagonal terms of up to 1 against a diagonal of 0.25 can make
+    // the matrix singular (seed 149 drew columns (-0.43, -0.87, -0.87),
+    // (1, 3, 1), (1, 1, 3)): a valid volume keeps only its diagonal then.
+    if (!invertible3(d.index_to_world))
+      for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r)
+          if (c != r) d.index_to_world[c * 4 + r] = 0.0;
     if (bad && in.flag()) d.index_to_world[in.range(0, 15)] = in.number(-4, 4);
   } else {
     for (int a = 0; a < 3; ++a) d.spacing[a] = in.unit(0.1, 4);
