@@ -39,9 +39,11 @@
  *     entry or exit lies on the surface to rounding (the field within 1e-12
  *     of the isovalue there, or within kEndEps voxel of it along the ray),
  *     rays lying in the plane of a box face (they meet the box or not by
- *     rounding), and rays whose library crossing comes first at a point
+ *     rounding), rays whose library crossing comes first at a point
  *     where the field is within rounding of the isovalue for voxels a
- *     million times larger (rootByCornerRounding). With
+ *     million times larger (rootByCornerRounding), and rays whose
+ *     reference crossing the library passes is such a point with the
+ *     reference's next crossing within 1e-6 voxel. With
  *     several surfaces the depth is that of the first crossing of any
  *     surface of non-zero opacity (the header's depth output), so the
  *     reference traces each such surface and takes the nearest; rays that
@@ -426,6 +428,7 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
         const double slope = grad.x * ray.d.x + grad.y * ray.d.y + grad.z * ray.d.z;
         return std::fabs(g) <= kEndEps * std::fabs(slope);
       };
+      double refIso = 0.0;
       for (const double iso : isoStored) {
         const isct::RefHit hit = tracer.trace(rc, ray, iso);
         // The field at the box's entry or exit equal to the isovalue to
@@ -439,7 +442,10 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
                                    std::fabs(hit.g_exit) <= touch ||
                                    surfaceAtEnd(hit.g_entry, ray.t_enter) ||
                                    surfaceAtEnd(hit.g_exit, ray.t_exit)));
-        if (hit.hit && (!ref.hit || hit.t < ref.t)) ref = hit;
+        if (hit.hit && (!ref.hit || hit.t < ref.t)) {
+          ref = hit;
+          refIso = iso;
+        }
       }
       if (excused) continue;
       const float dl = lib.depth[size_t(row) * w + x];
@@ -449,9 +455,10 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
       // voxels a million times larger: the library's cubic on such corners
       // rounds by about 1e-15 of them and may find a root the field does
       // not have (reliability finding 57). Not compared.
+      const double tl = hit ? atEyeDepth(isct::Mat4::fromArray(cam.view) * rv.index_to_world,
+                                         ray.o, ray.o + ray.d, dl)
+                            : HUGE_VAL;
       if (hit) {
-        const double tl = atEyeDepth(isct::Mat4::fromArray(cam.view) * rv.index_to_world,
-                                     ray.o, ray.o + ray.d, dl);
         bool early = !ref.hit || tl < ref.t - kExactDepthTol;
         if (early && std::isfinite(tl)) {
           const isct::Vec3 q = ray.o + ray.d * tl;
@@ -461,6 +468,16 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
           if (rounding) continue;
         }
       }
+      // The mirror case: a reference crossing the library passes (a later
+      // crossing, or none) at a point where the field is within rounding of
+      // the isovalue for such voxels, with the reference's next crossing
+      // within 1e-6 voxel: a sliver of its own rounding (finding 62: the
+      // reference's cell beyond a face, with corners of -5.5e36, evaluates
+      // the face's field, -3.8e11 against an isovalue of -194, by about
+      // 1e21 and flips its state there and back 1e-9 voxel on).
+      if (ref.hit && !(tl <= ref.t + kExactDepthTol) && ref.t_next - ref.t <= 1e-6 &&
+          rootByCornerRounding(tracer, ray.o + ray.d * ref.t, refIso))
+        continue;
       char detail[256];
       std::snprintf(detail, sizeof detail,
                     "pixel (%u,%u): library depth %.9g, reference hit %d depth "
