@@ -14,16 +14,10 @@
 
 namespace isc {
 
-namespace {
-
-/// Corner c (bit a: the high end along axis a) of the box of dims, index
-/// space.
 glm::dvec4 boxCorner(const int dims[3], int c) {
   return glm::dvec4((c & 1) ? dims[0] - 1 : 0, (c & 2) ? dims[1] - 1 : 0,
                     (c & 4) ? dims[2] - 1 : 0, 1.0);
 }
-
-}  // namespace
 
 bool farPlaneCutsBox(const glm::dmat4& m, const int dims[3]) {
   for (int c = 0; c < 8; ++c) {

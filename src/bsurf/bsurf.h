@@ -43,6 +43,10 @@ glm::dmat4 fitDepthToBox(const glm::dmat4& indexToClip, const int dims[3],
                          bool* nearRaised = nullptr, double farPad = 0.0,
                          double* farZ = nullptr, bool* resolved = nullptr);
 
+/// Corner c (bit a: the high end along axis a) of the box [0, n-1]^3 of
+/// dims, index space, homogeneous.
+glm::dvec4 boxCorner(const int dims[3], int c);
+
 /// Whether the far plane of indexToClip cuts the box [0, n-1]^3 (a corner
 /// in front of the eye lies beyond it): rays then end there, not at the
 /// box's far side, and a miss saw nothing beyond the far plane.

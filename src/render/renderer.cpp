@@ -51,8 +51,8 @@ constexpr double kRayMismatch = 1e-3;
 bool raysFollowProjection(const glm::dmat4& indexToClip, const glm::dmat4& clipToIndex,
                           const int dims[3]) {
   for (int c = 0; c < 9; ++c) {
-    glm::dvec4 p(0.5 * (dims[0] - 1), 0.5 * (dims[1] - 1), 0.5 * (dims[2] - 1), 1.0);
-    for (int a = 0; a < 3 && c < 8; ++a) p[a] = (c >> a & 1) ? double(dims[a] - 1) : 0.0;
+    const glm::dvec4 p = c < 8 ? boxCorner(dims, c)
+                               : 0.5 * (boxCorner(dims, 0) + boxCorner(dims, 7));
     const glm::dvec4 q = indexToClip * p;
     if (!(q.w > 0.0)) continue;
     const double x = q.x / q.w, y = q.y / q.w;
