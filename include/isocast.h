@@ -677,8 +677,8 @@ ISC_API isc_status isc_renderer_set_clip_box(isc_renderer *renderer,
  * \return ISC_ERROR_INVALID_ARGUMENT for a NULL renderer, an unknown or
  *   float parameter, or a value out of bounds (the renderer keeps its old
  *   value); ISC_ERROR_UNSUPPORTED for a method this version reserves;
- *   ISC_ERROR_OUT_OF_MEMORY if worker threads cannot be started.
- *   Since v0.1.
+ *   ISC_ERROR_OUT_OF_MEMORY if worker threads cannot be started (the
+ *   renderer keeps the threads it had). Since v0.1.
  */
 ISC_API isc_status isc_renderer_set_int(isc_renderer *renderer,
                                         isc_param param, int32_t value);

@@ -123,6 +123,17 @@ gtest_discover_tests(isocast_capi_oom_tests
   PROPERTIES LABELS capi
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
 
+# Worker threads that cannot start: this executable interposes
+# pthread_create, which the sanitizers interpose themselves.
+if(NOT ISC_SANITIZE)
+  add_executable(isocast_capi_thread_start_tests capi/test_thread_start.cpp)
+  target_link_libraries(isocast_capi_thread_start_tests PRIVATE isocast_test_common
+    GTest::gtest_main ${CMAKE_DL_LIBS})
+  gtest_discover_tests(isocast_capi_thread_start_tests
+    PROPERTIES LABELS capi
+    DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})
+endif()
+
 # Zero heap allocations per frame after the first: counting operator new and
 # malloc. LD_BIND_NOW keeps lazy symbol binding out of the count.
 add_executable(isocast_capi_no_alloc_tests capi/test_no_alloc.cpp)

@@ -377,12 +377,14 @@ void Renderer::applyThreads() {
   int n = mThreads;
   if (n == 0) n = ThreadPool::availableCores();
   std::vector<ThreadStats> stats(static_cast<size_t>(n));
-  mPool.resize(n);
-  mThreadStats.swap(stats);
   // The polygon pass keeps a buffer per raster thread: size them here, in
-  // the setter, rather than in the next render.
+  // the setter, rather than in the next render. First, since more buffers
+  // than threads are harmless (a pass uses as many as both have) and the
+  // pool keeps its size if it cannot grow: a failure changes nothing.
   if (mPoly.width() > 0)
     mPoly.resize(mPoly.width(), mPoly.height(), n, mPoly.hasFar());
+  mPool.resize(n);
+  mThreadStats.swap(stats);
 }
 
 void Renderer::activeBox(const Volume& vol, const double*& lo,

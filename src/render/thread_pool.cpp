@@ -2,6 +2,9 @@
 #include "render/thread_pool.h"
 
 #include <algorithm>
+#include <system_error>
+
+#include "common/error.h"
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -24,7 +27,7 @@ void cpuRelax() noexcept {
 
 }  // namespace
 
-ThreadPool::~ThreadPool() { stopAll(); }
+ThreadPool::~ThreadPool() { stopFrom(1); }
 
 int ThreadPool::availableCores() noexcept {
 #if defined(__linux__) && defined(CPU_COUNT)
@@ -40,7 +43,7 @@ int ThreadPool::availableCores() noexcept {
 
 template <class Done>
 bool ThreadPool::spinFor(Done done) const noexcept {
-  if (!mSpin) return done();
+  if (!mSpin.load(std::memory_order_relaxed)) return done();
   const auto end = std::chrono::steady_clock::now() + kSpin;
   for (;;) {
     for (int i = 0; i < 64; ++i) {
@@ -51,37 +54,47 @@ bool ThreadPool::spinFor(Done done) const noexcept {
   }
 }
 
-void ThreadPool::stopAll() {
+void ThreadPool::stopFrom(int keep) noexcept {
+  const size_t first = size_t(std::max(keep, 1) - 1);
+  if (first >= mWorkers.size()) return;
   {
     std::lock_guard<std::mutex> lock(mMutex);
-    mStop.store(true, std::memory_order_release);
+    mKeep.store(keep, std::memory_order_release);
   }
   mWake.notify_all();
-  for (auto& t : mWorkers) t.join();
-  mWorkers.clear();
-  mStop.store(false, std::memory_order_relaxed);
+  for (size_t w = first; w < mWorkers.size(); ++w) mWorkers[w].join();
+  mWorkers.erase(mWorkers.begin() + long(first), mWorkers.end());
+  mKeep.store(INT_MAX, std::memory_order_relaxed);
 }
 
 void ThreadPool::resize(int threads) {
   if (threads < 1) threads = 1;
-  if (threads == size()) return;
-  stopAll();
-  mSpin = threads <= availableCores();
-  mWorkers.reserve(size_t(threads - 1));
-  // New workers must wait for the next run(), not replay the last one.
-  const unsigned long generation = mGeneration.load(std::memory_order_relaxed);
-  try {
-    for (int i = 1; i < threads; ++i)
-      mWorkers.emplace_back([this, i, generation] { workerLoop(i, generation); });
-  } catch (...) {
-    stopAll();
-    throw;
+  const int old = size();
+  if (threads == old) return;
+  if (threads < old) {
+    stopFrom(threads);
+  } else {
+    mWorkers.reserve(size_t(threads - 1));  // may throw before anything changed
+    // New workers must wait for the next run(), not replay the last one.
+    const unsigned long generation = mGeneration.load(std::memory_order_relaxed);
+    try {
+      for (int i = old; i < threads; ++i)
+        mWorkers.emplace_back([this, i, generation] { workerLoop(i, generation); });
+    } catch (const std::system_error& e) {
+      stopFrom(old);
+      fail(ISC_ERROR_OUT_OF_MEMORY, "cannot start the worker threads (%d wanted): %s",
+           threads - 1, e.what());
+    } catch (...) {
+      stopFrom(old);
+      throw;
+    }
   }
+  mSpin.store(threads <= availableCores(), std::memory_order_relaxed);
 }
 
 void ThreadPool::workerLoop(int index, unsigned long seen) {
   auto woken = [&] {
-    return mStop.load(std::memory_order_acquire) ||
+    return index >= mKeep.load(std::memory_order_acquire) ||
            mGeneration.load(std::memory_order_acquire) != seen;
   };
   for (;;) {
@@ -91,7 +104,7 @@ void ThreadPool::workerLoop(int index, unsigned long seen) {
       std::unique_lock<std::mutex> lock(mMutex);
       mWake.wait(lock, woken);
     }
-    if (mStop.load(std::memory_order_acquire)) return;
+    if (index >= mKeep.load(std::memory_order_acquire)) return;
     seen = mGeneration.load(std::memory_order_acquire);
     mTask(mContext, index);
     if (mPending.fetch_sub(1, std::memory_order_acq_rel) == 1) {

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <climits>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -33,7 +34,9 @@ class ThreadPool {
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
 
-  /// Total threads including the caller's (>= 1). Joins or starts workers.
+  /// Total threads including the caller's (>= 1). Joins or starts workers;
+  /// if one cannot be started the pool keeps its old size and this throws
+  /// isc::Error (ISC_ERROR_OUT_OF_MEMORY) or std::bad_alloc.
   void resize(int threads);
   /// The cores the calling thread may run on (its CPU affinity mask on
   /// Linux, normally the process's; else std::thread::hardware_concurrency()),
@@ -78,7 +81,8 @@ class ThreadPool {
 
  private:
   void workerLoop(int index, unsigned long seen);
-  void stopAll();
+  /// Joins the workers of index `keep` and above (thread 0 is the caller).
+  void stopFrom(int keep) noexcept;
   /// Spins until done() or kSpin has passed (at once if !mSpin); done().
   template <class Done>
   bool spinFor(Done done) const noexcept;
@@ -92,8 +96,9 @@ class ThreadPool {
   void* mContext = nullptr;
   std::atomic<unsigned long> mGeneration{0};
   std::atomic<int> mPending{0};
-  std::atomic<bool> mStop{false};
-  bool mSpin = false;
+  // Workers of this index and above return (stopFrom); INT_MAX otherwise.
+  std::atomic<int> mKeep{INT_MAX};
+  std::atomic<bool> mSpin{false};  // set by resize() while workers run
 };
 
 }  // namespace isc

@@ -286,9 +286,12 @@ TEST_P(Oom, SetThreadsKeepsTheOldCount) {
   RendererPtr ren(isc_renderer_create(32, 24));
   ASSERT_TRUE(ren);
   ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
-  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+  // From 2 threads to 3: a failure must leave the pool's threads, not only
+  // the value get_int reports (the pool used to stop its workers first).
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 2), ISC_OK);
   Frame before = renderFrame(ren.get(), vol.get(), 32, 24);
   ASSERT_EQ(before.status, ISC_OK);
+  ASSERT_EQ(before.stats.threads, 2u);
   SweepResult r = sweep("isc_renderer_set_int(THREADS, 3)", kind, expected,
                         [&](long n) {
                           Armed a(n, kind);
@@ -297,15 +300,17 @@ TEST_P(Oom, SetThreadsKeepsTheOldCount) {
                         [&](long n, isc_status st) {
                           int32_t t = -1;
                           ASSERT_EQ(isc_renderer_get_int(ren.get(), ISC_PARAM_THREADS, &t), ISC_OK);
+                          Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
+                          ASSERT_EQ(f.status, ISC_OK) << f.message;
                           if (st != ISC_OK) {
-                            EXPECT_EQ(t, 1) << "a failed set_int must keep the old value (#" << n << ")";
-                            Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
-                            ASSERT_EQ(f.status, ISC_OK) << f.message;
+                            EXPECT_EQ(t, 2) << "a failed set_int must keep the old value (#" << n << ")";
+                            EXPECT_EQ(f.stats.threads, 2u) << "and the old threads (#" << n << ")";
                             EXPECT_EQ(f.rgba, before.rgba);
                           } else {
                             EXPECT_EQ(t, 3);
+                            EXPECT_EQ(f.stats.threads, 3u);
                           }
-                          ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+                          ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 2), ISC_OK);
                         });
   // Starting threads may allocate with malloc only; then nothing is reported.
   std::printf("[oom] set_int(THREADS): %d failures reported\n", r.reported);
