@@ -2,6 +2,7 @@
 /// \brief The extern "C" entry points: validate handles, call the core,
 /// map every exception to an isc_status. The header holds the contract.
 #include <cstddef>
+#include <cstdio>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -62,8 +63,9 @@ isc_status guard(std::string* sink, F&& body) noexcept {
 }
 
 isc_status nullArg(std::string* sink, const char* what) noexcept {
-  std::string m = std::string(what) + " is NULL";
-  setMessage(sink, m.c_str());
+  char m[128];  // no heap: the call must not fail for want of memory
+  std::snprintf(m, sizeof m, "%s is NULL", what);
+  setMessage(sink, m);
   return ISC_ERROR_INVALID_ARGUMENT;
 }
 
@@ -306,8 +308,10 @@ isc_status isc_renderer_render(isc_renderer* r, const isc_volume* v,
   if (fb->struct_size == kV02Size) {
     std::memcpy(&full, fb, kV02Size);
     full.struct_size = sizeof full;
+  } else if (fb->struct_size == sizeof full) {
+    full = *fb;
   } else {
-    full = *fb;  // any other size than sizeof is refused by render()
+    full.struct_size = fb->struct_size;  // refused by render(), nothing past it read
   }
   return guard(&r->error, [&] { r->core->render(*v->core, full, stats); });
 }

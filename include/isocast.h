@@ -244,7 +244,11 @@ typedef struct isc_volume_desc {
    *  (default) means packed: sizeof(type), dims[0]*strides[0],
    *  dims[1]*strides[1]. Otherwise all three must be > 0 (mixing 0 and
    *  non-zero is INVALID_ARGUMENT); any axis order, row and slice padding and
-   *  unaligned strides are allowed as long as no two voxels overlap. */
+   *  unaligned strides are allowed as long as the axes nest: taken by
+   *  increasing stride, each stride is at least the bytes the faster axes
+   *  span (their (dims - 1) * stride summed, plus the voxel's size), so no
+   *  two voxels overlap. Axes that interleave without overlapping (strides
+   *  2 and 3 over 3 x 2 uint8 voxels) are INVALID_ARGUMENT too. */
   int64_t strides[3];
   /** Voxel spacing in world units (default 1,1,1); each finite and > 0. */
   double spacing[3];
@@ -362,7 +366,8 @@ typedef struct isc_camera {
  * \return ISC_ERROR_INVALID_ARGUMENT for NULL pointers, non-finite values,
  *   eye == center, up parallel to the view direction, bad fovy, aspect,
  *   near or far, or values so large or small that the matrices would not
- *   be finite; *camera is then left unchanged. Thread-safe. Since v0.1.
+ *   be finite or the projection would scale x or y by 0; *camera is then
+ *   left unchanged. Thread-safe. Since v0.1.
  */
 ISC_API isc_status isc_camera_look_at(isc_camera *camera, const double eye[3],
                                       const double center[3],

@@ -48,6 +48,11 @@ void store(isc_camera& cam, const glm::dmat4& view, const glm::dmat4& proj) {
         fail(ISC_ERROR_INVALID_ARGUMENT,
              "the camera's matrices overflow (eye, center, near/far or size "
              "too large or too small)");
+  // Or underflow: a half width of 1e310 (half height times aspect) scales x
+  // by 0, and every point then lies on one line of the image.
+  if (proj[0][0] == 0.0 || proj[1][1] == 0.0)
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "the camera's projection scales x or y by 0 (aspect or size too large)");
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r) {
       cam.view[c * 4 + r] = view[c][r];

@@ -214,19 +214,16 @@ void Renderer::setClipPlanes(const double* planes, uint32_t count) {
 }
 
 void Renderer::setClipBox(const isc_clip_box* box) {
+  // The size first: nothing past it is read from a shorter struct.
+  if (box && box->struct_size != sizeof(isc_clip_box))
+    fail(ISC_ERROR_INVALID_ARGUMENT,
+         "box.struct_size = %u, expected %zu (call isc_clip_box_init)",
+         box->struct_size, sizeof(isc_clip_box));
   if (!box || box->mode == ISC_CLIP_BOX_OFF) {
-    if (box && box->struct_size != sizeof(isc_clip_box))
-      fail(ISC_ERROR_INVALID_ARGUMENT,
-           "box.struct_size = %u, expected %zu (call isc_clip_box_init)",
-           box->struct_size, sizeof(isc_clip_box));
     mClipBoxMode = ISC_CLIP_BOX_OFF;
     ++mStateVersion;
     return;
   }
-  if (box->struct_size != sizeof(isc_clip_box))
-    fail(ISC_ERROR_INVALID_ARGUMENT,
-         "box.struct_size = %u, expected %zu (call isc_clip_box_init)",
-         box->struct_size, sizeof(isc_clip_box));
   if (box->mode != ISC_CLIP_BOX_INSIDE && box->mode != ISC_CLIP_BOX_OUTSIDE)
     fail(ISC_ERROR_INVALID_ARGUMENT, "box.mode = %d is not an isc_clip_box_mode",
          int(box->mode));

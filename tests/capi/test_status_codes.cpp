@@ -11,6 +11,9 @@
  * need a replaced operator new). Also: isc_status_string, versions,
  * isc_param_bounds for every parameter, and the layout of the public structs.
  */
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -398,6 +401,19 @@ TEST(VolumeCreate, BadStrides) {
     for (int k = 0; k < 3; ++k) d.strides[k] = c.s[k];
     EXPECT_CREATE_OK(&d);
   }
+  // Axes must nest (the header's rule): 3 x 2 voxels at strides 2 and 3
+  // interleave at bytes 0, 2, 4 and 3, 5, 7 without overlapping, and are
+  // refused all the same.
+  isc_volume_desc d = validDesc(vox);
+  d.data = big.data();
+  d.data_bytes = big.size();
+  d.dims[0] = 3;
+  d.dims[1] = 2;
+  d.dims[2] = 1;
+  d.strides[0] = 2;
+  d.strides[1] = 3;
+  d.strides[2] = 64;
+  EXPECT_CREATE_FAILS(&d, ISC_ERROR_INVALID_ARGUMENT, "stride", "overlap");
 }
 
 TEST(VolumeCreate, BadSpacing) {
@@ -631,6 +647,12 @@ TEST(Camera, LookAtAndOrthoRejectBadInput) {
     a.hh = hh;
     expectCameraFails(a, true, "bad half_height");
   }
+  // A half width (half_height * aspect) past double's range would scale x
+  // by 0: every point on one column of the image.
+  a = CamArgs();
+  a.hh = 1e300;
+  a.aspect = 1e10;
+  expectCameraFails(a, true, "half width overflows");
   // Orthographic: z_near may be <= 0.
   a = CamArgs();
   a.zn = -5;
@@ -1077,6 +1099,35 @@ TEST_F(RendererStatus, RenderRejectsBadArgumentsAndWritesNothing) {
     EXPECT_TRUE(s.untouched());
   }
   expectUnchanged("the failed renders");
+}
+
+// A struct shorter than this version's is refused from its struct_size
+// alone: nothing past the size the caller gave is read. Each sits at the
+// end of a page followed by one that may not be read.
+TEST_F(RendererStatus, ShortStructsAreNotReadPastTheirSize) {
+  const size_t page = size_t(sysconf(_SC_PAGESIZE));
+  void *map = mmap(nullptr, 2 * page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  ASSERT_NE(map, MAP_FAILED);
+  ASSERT_EQ(mprotect(static_cast<uint8_t *>(map) + page, page, PROT_NONE), 0);
+  uint8_t *end = static_cast<uint8_t *>(map) + page;
+  for (uint32_t size : {4u, 16u}) {
+    SCOPED_TRACE(size);
+    isc_frame_buffers fb;
+    isc_frame_buffers_init(&fb);
+    fb.struct_size = size;
+    std::memcpy(end - size, &fb, size);
+    EXPECT_EQ(isc_renderer_render(r_.get(), vol_.get(),
+                                  reinterpret_cast<const isc_frame_buffers *>(end - size), nullptr),
+              ISC_ERROR_INVALID_ARGUMENT);
+    isc_clip_box box;
+    isc_clip_box_init(&box);
+    box.struct_size = size;
+    std::memcpy(end - size, &box, size);
+    EXPECT_EQ(isc_renderer_set_clip_box(r_.get(), reinterpret_cast<const isc_clip_box *>(end - size)),
+              ISC_ERROR_INVALID_ARGUMENT);
+  }
+  munmap(map, 2 * page);
+  expectUnchanged("the short structs");
 }
 
 TEST_F(RendererStatus, RenderWithoutIsosurfaceIsInvalidOperation) {
