@@ -562,8 +562,11 @@ ISC_API isc_renderer *isc_renderer_create(uint32_t width, uint32_t height);
 ISC_API void isc_renderer_destroy(isc_renderer *renderer);
 
 /**
- * \brief Resizes the viewport (each side in [1, ISC_MAX_VIEWPORT]);
- *        per-frame buffers are reallocated here, not in render.
+ * \brief Resizes the viewport (each side in [1, ISC_MAX_VIEWPORT]). The
+ *        per-row spans are reallocated here; the buffers a method keeps per
+ *        pixel (the saved frame, the polygon pass's depth, the host depth
+ *        pick uses) by the next render that needs them. A new size drops
+ *        the host depth isc_renderer_pick() would use.
  * \return ISC_ERROR_INVALID_ARGUMENT, ISC_ERROR_OUT_OF_MEMORY. Since v0.1.
  */
 ISC_API isc_status isc_renderer_set_viewport(isc_renderer *renderer,
@@ -865,7 +868,8 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   ISC_ERROR_LIMIT (the min-max map this frame needs would pass the
  *   volume's ISC_LIMIT_MAX_MEMORY; since v0.2),
  *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map, the bricked copy or
- *   PARC's macrocells on first use),
+ *   PARC's macrocells on first use, or the per-pixel buffers of the first
+ *   frame of a viewport with a method or host depth),
  *   ISC_ERROR_UNSUPPORTED (ISC_POLY_GL and OSMesa cannot make a context).
  * Nothing the caller owns is written on failure, and a renderer's saved
  * frame (ISC_METHOD_ISBS*) is kept.

@@ -116,6 +116,7 @@ void Renderer::setViewport(uint32_t width, uint32_t height) {
   mSpans.swap(spans);
   mActiveSpans.swap(activeSpans);
   mInnerSpans.swap(inner);
+  if (width != mWidth || height != mHeight) mHostValid = false;  // another layout
   mWidth = width;
   mHeight = height;
 }
@@ -132,7 +133,7 @@ uint64_t Renderer::memoryBytes() const noexcept {
   n += mPoly.memoryBytes() + bytes(mEntryCover) + bytes(mEntryZ) +
        bytes(mLevelScratch) + bytes(mWallScratch);
   n += mParc.memoryBytes() + bytes(mParcQuads) + mContour.memoryBytes();
-  n += bytes(mHostCopy);
+  n += bytes(mHostCopy) + bytes(mHostNext);
   return n;
 }
 
@@ -444,6 +445,7 @@ void Renderer::drawParc(const Volume& vol, const IsoRanges& isos,
     mParcIsos.count = -1;  // faces are stale
   }
   if (!(isos == mParcIsos)) {
+    mParcIsos.count = -1;  // faces() overwrites mParcQuads before it may throw
     mParcQuadCount = mParc.faces(isos, mParcQuads);
     mParcIsos = isos;
   }
@@ -718,12 +720,15 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
        (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL) && vol.brickedFits());
   if (brick) vol.bricked();
   // The host's depth, kept for isc_renderer_pick (allocated by the first
-  // frame of a viewport that has one).
+  // frame of a viewport that has one). Copied before the frame, which may
+  // write it if the caller's output is the same buffer, and kept once the
+  // frame is done: a failed frame leaves pick the last good one's.
   const size_t pixels = size_t(mWidth) * mHeight;
   if (fb.host_depth) {
-    mHostCopy.resize(pixels);
+    mHostNext.resize(pixels);
+    mHostCopy.resize(pixels);  // kept as it was if the size is the same
     for (uint32_t y = 0; y < mHeight; ++y)
-      std::memcpy(mHostCopy.data() + size_t(y) * mWidth,
+      std::memcpy(mHostNext.data() + size_t(y) * mWidth,
                   reinterpret_cast<const uint8_t*>(fb.host_depth) + y * fb.host_depth_pitch,
                   size_t(mWidth) * 4);
   }
@@ -888,6 +893,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   }
 #undef ISC_RENDER_TYPED
   const double msCast = msSince(tCast);
+  if (fb.host_depth) mHostCopy.swap(mHostNext);
   mHostValid = fb.host_depth != nullptr;
   mHostEye = fb.host_depth_mode == ISC_DEPTH_EYE;
   mHostBottomUp = (fb.flags & ISC_FRAME_BOTTOM_UP) != 0;

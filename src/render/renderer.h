@@ -177,7 +177,8 @@ class Renderer {
   };
   ActiveBox mActive;
   // The last frame's host depth, for pick (a copy, rows as given).
-  std::vector<float> mHostCopy;
+  std::vector<float> mHostCopy;  // the last good frame's host depth (pick)
+  std::vector<float> mHostNext;  // this frame's, until it is done
   bool mHostValid = false, mHostEye = false, mHostBottomUp = false;
 };
 

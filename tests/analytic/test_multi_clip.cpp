@@ -713,6 +713,11 @@ TEST(Pick, SurfaceIndexCapAndHostDepth) {
   ASSERT_EQ(renderFrame(r.get(), vol.get(), kW, kH).status, ISC_OK);
   ASSERT_EQ(isc_renderer_pick(r.get(), vol.get(), kW / 2, kH / 2, &p), ISC_OK);
   EXPECT_EQ(p.hit, 1);
+  // A new viewport drops it, even one of as many pixels in another layout.
+  ASSERT_EQ(renderFrameWithHost(r.get(), vol.get(), kW, kH, host, ISC_DEPTH_EYE).status, ISC_OK);
+  ASSERT_EQ(isc_renderer_set_viewport(r.get(), kW / 2, kH * 2), ISC_OK);
+  ASSERT_EQ(isc_renderer_pick(r.get(), vol.get(), kW / 4, kH, &p), ISC_OK);
+  EXPECT_EQ(p.hit, 1);
 }
 
 TEST(Pick, BadArgumentsWriteNothing) {

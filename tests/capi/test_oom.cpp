@@ -386,6 +386,125 @@ TEST_P(Oom, FirstRenderBrickedMinmaxTwoThreads) {
   renderSweep(GetParam(), 2, ISC_METHOD_MINMAX, ISC_BRICK_ON);
 }
 
+// Output buffers made before a call is armed, so only the library's own
+// allocations can fail.
+struct Buffers {
+  std::vector<uint8_t> rgba;
+  std::vector<float> depth;
+  isc_frame_buffers fb;
+  Buffers(uint32_t w, uint32_t h, const float *host = nullptr)
+      : rgba(size_t(w) * h * 4), depth(size_t(w) * h) {
+    isc_frame_buffers_init(&fb);
+    fb.rgba = rgba.data();
+    fb.rgba_pitch = w * 4;
+    fb.depth = depth.data();
+    fb.depth_pitch = w * 4;
+    fb.host_depth = host;
+    fb.host_depth_pitch = host ? w * 4 : 0;
+  }
+};
+
+// PARC keeps its macrocells' faces per isovalue: a render for another
+// isovalue that fails while it rebuilds them must not leave a half-written
+// set for the first isovalue's next frame (found by review: 44 of its
+// pixels were lost).
+TEST_P(Oom, FailedParcRenderKeepsTheOtherIsovaluesFaces) {
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const uint32_t w = 48, h = 40;
+  // A sphere of radius 8 first (iso 20), then one of 28 (iso 0), whose
+  // macrocell faces outgrow the buffer the first one's fitted in.
+  static const AnalyticVolume big = sphereField(64, 64, 64, {1, 1, 1}, {31.5, 31.5, 31.5}, 28.0);
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = ISC_VOXEL_FLOAT32;
+  d.data = big.data.data();
+  for (int k = 0; k < 3; ++k) d.dims[k] = uint64_t(big.dims[k]);
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol);
+  RendererPtr ren(isc_renderer_create(w, h));
+  ASSERT_TRUE(ren);
+  Vec3 lo, hi;
+  big.worldBounds(&lo, &hi);
+  const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0, 3.0);
+  ASSERT_EQ(isc_renderer_set_camera(ren.get(), &cam), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, ISC_METHOD_PARC), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_PARC_CELL, 2), ISC_OK);
+  ASSERT_EQ(setSurface(ren.get(), 20.0), ISC_OK);
+  const Frame a = renderFrame(ren.get(), vol.get(), w, h);
+  ASSERT_EQ(a.status, ISC_OK) << a.message;
+  ASSERT_GT(a.stats.rays_hit, 10u);
+  SweepResult r = sweep("PARC render of another isovalue", kind, expected,
+                        [&](long n) {
+                          EXPECT_EQ(setSurface(ren.get(), 0.0), ISC_OK);
+                          Buffers b(w, h);
+                          Armed armed(n, kind);
+                          return isc_renderer_render(ren.get(), vol.get(), &b.fb, nullptr);
+                        },
+                        [&](long n, isc_status) {
+                          ASSERT_EQ(setSurface(ren.get(), 20.0), ISC_OK);
+                          const Frame f = renderFrame(ren.get(), vol.get(), w, h);
+                          ASSERT_EQ(f.status, ISC_OK) << f.message;
+                          EXPECT_EQ(f.rgba, a.rgba) << "after allocation #" << n << " failed";
+                        });
+  EXPECT_GT(r.reported, 0) << "the faces of the new isovalue must allocate";
+}
+
+TEST_P(Oom, FailedRenderKeepsTheHostDepthPickUses) {
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const uint32_t w = 32, h = 24;
+  const isc_volume_desc desc0 = sphereDesc(0);
+  VolumePtr vol(isc_volume_create(&desc0));
+  ASSERT_TRUE(vol);
+  auto pickHits = [&](isc_renderer *r) {
+    isc_pick_result p;
+    isc_pick_result_init(&p);
+    EXPECT_EQ(isc_renderer_pick(r, vol.get(), w / 2, h / 2, &p), ISC_OK);
+    return p.hit != 0;
+  };
+  const std::vector<float> hides(size_t(w) * h, 0.0f), none(size_t(w) * h, NAN);  // window z
+  RendererPtr ren;
+  SweepResult r = sweep("a first ISBS render with a host depth", kind, expected,
+                        [&](long n) {
+                          ren.reset(isc_renderer_create(w, h));
+                          EXPECT_TRUE(ren);
+                          setupRenderer(ren.get());
+                          const Frame f = renderFrameWithHost(ren.get(), vol.get(), w, h, hides,
+                                                              ISC_DEPTH_WINDOW_Z);
+                          EXPECT_EQ(f.status, ISC_OK) << f.message;
+                          EXPECT_FALSE(pickHits(ren.get())) << "the host's geometry hides the volume";
+                          EXPECT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS),
+                                    ISC_OK);
+                          Buffers b(w, h, none.data());
+                          Armed armed(n, kind);
+                          return isc_renderer_render(ren.get(), vol.get(), &b.fb, nullptr);
+                        },
+                        [&](long n, isc_status st) {
+                          EXPECT_EQ(pickHits(ren.get()), st == ISC_OK) << "after allocation #" << n;
+                        });
+  EXPECT_GT(r.reported, 0);
+}
+
+// A NULL handle is refused without memory: its message needs none.
+TEST(OomNull, NullHandlesAreRefusedWithoutMemory) {
+  isc_frame_buffers fb;
+  isc_frame_buffers_init(&fb);
+  {
+    Armed armed(1, 1);
+    EXPECT_EQ(isc_renderer_set_int(nullptr, ISC_PARAM_THREADS, 1), ISC_ERROR_INVALID_ARGUMENT);
+  }
+  {
+    Armed armed(1, 1);
+    EXPECT_EQ(isc_renderer_render(nullptr, nullptr, &fb, nullptr), ISC_ERROR_INVALID_ARGUMENT);
+  }
+  double lo = 0, hi = 0;
+  {
+    Armed armed(1, 1);
+    EXPECT_EQ(isc_volume_value_range(nullptr, &lo, &hi), ISC_ERROR_INVALID_ARGUMENT);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Kinds, Oom, ::testing::Values(1, 2),
                          [](const ::testing::TestParamInfo<int> &i) {
                            return std::string(i.param == 1 ? "BadAllocGivesOutOfMemory"
