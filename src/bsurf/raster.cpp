@@ -105,8 +105,7 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
   if (!pixelBox(t, minX - slack, maxX + slack, minY - slack, maxY + slack, x0, x1, y0, y1))
     return 0;
   // One convex polygon, not a fan of triangles: one setup, one scan. Its
-  // orientation from the shoelace sum; the depth plane from the larger of
-  // two triangles (a planar polygon has window z affine in x and y).
+  // orientation from the shoelace sum.
   double area = 0.0;
   for (int i = 0; i < n; ++i) {
     const glm::dvec3& a = win[i];
@@ -118,21 +117,41 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
   auto cross = [&](const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
     return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
   };
-  int pb = 1, pc = 2;
-  double best = std::fabs(cross(win[0], win[1], win[2]));
-  for (int i = 2; i + 1 < n; ++i) {
-    const double ar = std::fabs(cross(win[0], win[i], win[i + 1]));
+  // The depth plane from the vertex nearest the pixels the polygon covers
+  // and the largest triangle of the fan from it (a planar polygon has
+  // window z affine in x and y). A vertex clipped at the near plane where w
+  // is nearly 0 lies 1e15 pixels away: z formed from there is a sum of
+  // terms of 1e15 (a PARC face's z came out 0 instead of 0.37 at a pixel:
+  // reliability finding 64).
+  const double cx = 0.5 * (x0 + x1) + 0.5, cy = 0.5 * (y0 + y1) + 0.5;
+  int anchor = 0;
+  double nearest = std::fabs(win[0].x - cx) + std::fabs(win[0].y - cy);
+  for (int i = 1; i < n; ++i) {
+    const double d = std::fabs(win[i].x - cx) + std::fabs(win[i].y - cy);
+    if (d < nearest) {
+      nearest = d;
+      anchor = i;
+    }
+  }
+  const glm::dvec3& o = win[anchor];
+  int pb = nextVertex(anchor, n);
+  int pc = nextVertex(pb, n);
+  double best = std::fabs(cross(o, win[pb], win[pc]));
+  for (int k = 2, i = pc; k + 1 < n; ++k) {
+    const int j = nextVertex(i, n);
+    const double ar = std::fabs(cross(o, win[i], win[j]));
     if (ar > best) {
       best = ar;
       pb = i;
-      pc = i + 1;
+      pc = j;
     }
+    i = j;
   }
   if (!(best > 0.0)) return 0;
-  const glm::dvec3 &a = win[0], &b = win[pb], &c = win[pc];
-  const double det = cross(a, b, c);
-  const double dzdx = ((b.z - a.z) * (c.y - a.y) - (c.z - a.z) * (b.y - a.y)) / det;
-  const double dzdy = ((c.z - a.z) * (b.x - a.x) - (b.z - a.z) * (c.x - a.x)) / det;
+  const glm::dvec3 &b = win[pb], &c = win[pc];
+  const double det = cross(o, b, c);
+  const double dzdx = ((b.z - o.z) * (c.y - o.y) - (c.z - o.z) * (b.y - o.y)) / det;
+  const double dzdy = ((c.z - o.z) * (b.x - o.x) - (b.z - o.z) * (c.x - o.x)) / det;
   double ex[8], ey[8], ec[8];  // edge i: ex * x + ey * y + ec >= 0 inside
   for (int i = 0; i < n; ++i) {
     const glm::dvec3& p = win[i];
@@ -188,7 +207,7 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
       bool in = true;
       for (int i = 0; i < n; ++i) in &= ex[i] * px + ey[i] * py + ec[i] >= 0.0;
       if (!in) continue;
-      const double z = a.z + dzdx * (px - a.x) + dzdy * (py - a.y);
+      const double z = o.z + dzdx * (px - o.x) + dzdy * (py - o.y);
       const float zf = float(std::min(1.0, std::max(0.0, z)));
       if (t.nearZ && zf < t.nearZ[row + x]) t.nearZ[row + x] = zf;
       if (t.farZ && zf > t.farZ[row + x]) t.farZ[row + x] = zf;

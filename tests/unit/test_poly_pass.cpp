@@ -246,6 +246,53 @@ TEST(Raster, ClipsAtNearAndFar) {
   }
 }
 
+// A vertex clipped at the near plane where w is nearly 0 lies 1e15 pixels
+// away in window space; the depth plane must still give the pixels near
+// the other vertices their z (it came out 0 instead of 0.37 when evaluated
+// from the far vertex: reliability finding 64, a PARC face).
+TEST(Raster, DepthOfAPolygonWithAVertexFarAway) {
+  const int w = 64, h = 64;
+  std::vector<float> nearZ(size_t(w) * h, 1.0f), farZ(size_t(w) * h, 0.0f);
+  DepthTarget t;
+  t.nearZ = nearZ.data();
+  t.farZ = farZ.data();
+  t.width = w;
+  t.height = h;
+  t.yEnd = h;
+  // The triangle of the fuzzer's case, in window coordinates.
+  const glm::dvec3 a(-5.6747e15, -3.42805e15, 1.00229), b(39.6602, 50.8311, 0.0),
+      c(38.3179, 48.5283, 1.0);
+  for (int order = 0; order < 3; ++order) {  // the far vertex first, second, third
+    SCOPED_TRACE(order);
+    std::fill(nearZ.begin(), nearZ.end(), 1.0f);
+    std::fill(farZ.begin(), farZ.end(), 0.0f);
+    const glm::dvec3 win[3] = {order == 0 ? a : order == 1 ? c : b,
+                               order == 0 ? b : order == 1 ? a : c,
+                               order == 0 ? c : order == 1 ? b : a};
+    ASSERT_GT(rasterWindowPolygon(t, win, 3), 0);
+    int checked = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        if (!(farZ[size_t(y) * w + x] > 0.0f) && !(nearZ[size_t(y) * w + x] < 1.0f)) continue;
+        // The plane through the three points, from b and c and the far
+        // vertex's direction (it is a point at infinity to double here).
+        const double px = x + 0.5, py = y + 0.5;
+        const glm::dvec2 u = glm::normalize(glm::dvec2(a.x - b.x, a.y - b.y));
+        const glm::dvec2 nrm(u.y, -u.x);
+        const double s = glm::dot(glm::dvec2(px - b.x, py - b.y), nrm) /
+                         glm::dot(glm::dvec2(c.x - b.x, c.y - b.y), nrm);
+        const double along = glm::dot(glm::dvec2(px - b.x, py - b.y), u) -
+                             s * glm::dot(glm::dvec2(c.x - b.x, c.y - b.y), u);
+        const double z = b.z + s * (c.z - b.z) +
+                         along / glm::length(glm::dvec2(a.x - b.x, a.y - b.y)) * (a.z - b.z);
+        if (z < 0.0 || z > 1.0) continue;  // clamped by the rasterizer
+        EXPECT_NEAR(nearZ[size_t(y) * w + x], z, 1e-6) << x << ", " << y;
+        ++checked;
+      }
+    EXPECT_GT(checked, 5);
+  }
+}
+
 // fitDepthToBox maps the box's depths onto [0, 1]; with a far pad the far
 // plane moves out to the box grown by the pad, so that a mesh front up to
 // the margin beyond a ray's exit is drawn (docs/bsurf.md, "The far side
