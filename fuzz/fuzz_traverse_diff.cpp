@@ -454,17 +454,23 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
       // at a point where the field is within rounding of an isovalue for
       // voxels a million times larger: the library's cubic on such corners
       // rounds by about 1e-15 of them and may find a root the field does
-      // not have (reliability finding 57). Not compared.
-      const double tl = hit ? atEyeDepth(isct::Mat4::fromArray(cam.view) * rv.index_to_world,
-                                         ray.o, ray.o + ray.d, dl)
-                            : HUGE_VAL;
+      // not have (reliability finding 57). Not compared. The crossing is
+      // known only from the float depth, so the point is tried at that
+      // depth and a float step either side of it: a field rising by 1e37 a
+      // voxel is -1e31 at 1e-6 voxel from the face where it is within
+      // rounding (finding 63).
+      const isct::Mat4 toEye = isct::Mat4::fromArray(cam.view) * rv.index_to_world;
+      const double tl = hit ? atEyeDepth(toEye, ray.o, ray.o + ray.d, dl) : HUGE_VAL;
       if (hit) {
         bool early = !ref.hit || tl < ref.t - kExactDepthTol;
         if (early && std::isfinite(tl)) {
-          const isct::Vec3 q = ray.o + ray.d * tl;
           bool rounding = false;
-          for (const double iso : isoStored)
-            rounding = rounding || rootByCornerRounding(tracer, q, iso);
+          for (const float dq : {dl, std::nextafter(dl, -HUGE_VALF), std::nextafter(dl, HUGE_VALF)}) {
+            const double tq = atEyeDepth(toEye, ray.o, ray.o + ray.d, dq);
+            if (!std::isfinite(tq)) continue;
+            for (const double iso : isoStored)
+              rounding = rounding || rootByCornerRounding(tracer, ray.o + ray.d * tq, iso);
+          }
           if (rounding) continue;
         }
       }
