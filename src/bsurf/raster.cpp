@@ -90,7 +90,12 @@ int nextVertex(int i, N n) noexcept {
 /// surface's quads, std::integral_constant<int, 4>: its loops then unroll,
 /// with the same arithmetic in the same order (the same pixels and z).
 template <class N>
-int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
+int rasterFromNearest(const DepthTarget& t, const glm::dvec3* win, N n, double cx,
+                      double cy) noexcept;
+
+template <class N>
+int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n,
+                 bool fromNearest = false) noexcept {
   // Most polygons of a bounding surface are slivers between neighbours of
   // nearly equal depth: reject those covering no pixel centre at once.
   double minX = win[0].x, maxX = win[0].x, minY = win[0].y, maxY = win[0].y;
@@ -104,8 +109,18 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
   const double slack = 2.0 * kEdgeSlack;
   if (!pixelBox(t, minX - slack, maxX + slack, minY - slack, maxY + slack, x0, x1, y0, y1))
     return 0;
+  // The depth plane below is formed and evaluated from the first vertex,
+  // which must lie by the pixels (the polygon's box, clamped to the
+  // target), as it nearly always does. One clipped at the near plane where
+  // w is nearly 0 lies 1e15 pixels away, and z from there is a sum of
+  // terms of 1e15 (a PARC face's z came out 0 instead of 0.37: reliability
+  // finding 64): the polygon then starts at the vertex nearest the pixels.
+  if (!fromNearest && !(win[0].x >= x0 - 1.0 && win[0].x <= x1 + 2.0 &&
+                        win[0].y >= y0 - 1.0 && win[0].y <= y1 + 2.0))
+    return rasterFromNearest(t, win, n, 0.5 * (x0 + x1) + 0.5, 0.5 * (y0 + y1) + 0.5);
   // One convex polygon, not a fan of triangles: one setup, one scan. Its
-  // orientation from the shoelace sum.
+  // orientation from the shoelace sum; the depth plane from the larger of
+  // two triangles (a planar polygon has window z affine in x and y).
   double area = 0.0;
   for (int i = 0; i < n; ++i) {
     const glm::dvec3& a = win[i];
@@ -117,41 +132,21 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
   auto cross = [&](const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
     return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
   };
-  // The depth plane from the vertex nearest the pixels the polygon covers
-  // and the largest triangle of the fan from it (a planar polygon has
-  // window z affine in x and y). A vertex clipped at the near plane where w
-  // is nearly 0 lies 1e15 pixels away: z formed from there is a sum of
-  // terms of 1e15 (a PARC face's z came out 0 instead of 0.37 at a pixel:
-  // reliability finding 64).
-  const double cx = 0.5 * (x0 + x1) + 0.5, cy = 0.5 * (y0 + y1) + 0.5;
-  int anchor = 0;
-  double nearest = std::fabs(win[0].x - cx) + std::fabs(win[0].y - cy);
-  for (int i = 1; i < n; ++i) {
-    const double d = std::fabs(win[i].x - cx) + std::fabs(win[i].y - cy);
-    if (d < nearest) {
-      nearest = d;
-      anchor = i;
-    }
-  }
-  const glm::dvec3& o = win[anchor];
-  int pb = nextVertex(anchor, n);
-  int pc = nextVertex(pb, n);
-  double best = std::fabs(cross(o, win[pb], win[pc]));
-  for (int k = 2, i = pc; k + 1 < n; ++k) {
-    const int j = nextVertex(i, n);
-    const double ar = std::fabs(cross(o, win[i], win[j]));
+  int pb = 1, pc = 2;
+  double best = std::fabs(cross(win[0], win[1], win[2]));
+  for (int i = 2; i + 1 < n; ++i) {
+    const double ar = std::fabs(cross(win[0], win[i], win[i + 1]));
     if (ar > best) {
       best = ar;
       pb = i;
-      pc = j;
+      pc = i + 1;
     }
-    i = j;
   }
   if (!(best > 0.0)) return 0;
-  const glm::dvec3 &b = win[pb], &c = win[pc];
-  const double det = cross(o, b, c);
-  const double dzdx = ((b.z - o.z) * (c.y - o.y) - (c.z - o.z) * (b.y - o.y)) / det;
-  const double dzdy = ((c.z - o.z) * (b.x - o.x) - (b.z - o.z) * (c.x - o.x)) / det;
+  const glm::dvec3 &a = win[0], &b = win[pb], &c = win[pc];
+  const double det = cross(a, b, c);
+  const double dzdx = ((b.z - a.z) * (c.y - a.y) - (c.z - a.z) * (b.y - a.y)) / det;
+  const double dzdy = ((c.z - a.z) * (b.x - a.x) - (b.z - a.z) * (c.x - a.x)) / det;
   double ex[8], ey[8], ec[8];  // edge i: ex * x + ey * y + ec >= 0 inside
   for (int i = 0; i < n; ++i) {
     const glm::dvec3& p = win[i];
@@ -207,7 +202,7 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
       bool in = true;
       for (int i = 0; i < n; ++i) in &= ex[i] * px + ey[i] * py + ec[i] >= 0.0;
       if (!in) continue;
-      const double z = o.z + dzdx * (px - o.x) + dzdy * (py - o.y);
+      const double z = a.z + dzdx * (px - a.x) + dzdy * (py - a.y);
       const float zf = float(std::min(1.0, std::max(0.0, z)));
       if (t.nearZ && zf < t.nearZ[row + x]) t.nearZ[row + x] = zf;
       if (t.farZ && zf > t.farZ[row + x]) t.farZ[row + x] = zf;
@@ -215,6 +210,24 @@ int rasterConvex(const DepthTarget& t, const glm::dvec3* win, N n) noexcept {
     }
   }
   return written;
+}
+
+/// rasterConvex of the same polygon starting at its vertex nearest (cx, cy).
+template <class N>
+__attribute__((noinline)) int rasterFromNearest(const DepthTarget& t, const glm::dvec3* win,
+                                                N n, double cx, double cy) noexcept {
+  int first = 0;
+  double nearest = HUGE_VAL;
+  for (int i = 0; i < n; ++i) {
+    const double d = std::fabs(win[i].x - cx) + std::fabs(win[i].y - cy);
+    if (d < nearest) {
+      nearest = d;
+      first = i;
+    }
+  }
+  glm::dvec3 rotated[8];
+  for (int i = 0, j = first; i < n; ++i, j = nextVertex(j, n)) rotated[i] = win[j];
+  return rasterConvex(t, rotated, n, true);
 }
 
 }  // namespace
