@@ -128,11 +128,7 @@ std::vector<float> nearestZ(const PolyPass& pass, size_t pixels) {
 TEST(Raster, SharedEdgesLeaveNoCrack) {
   const int w = 32, h = 32;
   std::vector<float> zbuf(size_t(w) * h, 1.0f);
-  DepthTarget t;
-  t.nearZ = zbuf.data();
-  t.width = w;
-  t.height = h;
-  t.yEnd = h;
+  const DepthTarget t = nearTarget(zbuf.data(), w, h);
   // A rotated square made of 8 fan quads around its centre, in window
   // coordinates through an identity-like clip mapping.
   const glm::dvec2 c(16.2, 15.7);
@@ -163,11 +159,7 @@ TEST(Raster, SharedEdgesLeaveNoCrack) {
 TEST(Raster, RowSpansCoverExactlyTheInsidePixelCentres) {
   const int w = 61, h = 47;
   std::vector<float> zbuf(size_t(w) * h);
-  DepthTarget t;
-  t.nearZ = zbuf.data();
-  t.width = w;
-  t.height = h;
-  t.yEnd = h;
+  const DepthTarget t = nearTarget(zbuf.data(), w, h);
   uint32_t seed = 12345;
   auto uniform = [&](double lo, double hi) {
     seed = seed * 1664525u + 1013904223u;
@@ -227,12 +219,8 @@ TEST(Raster, RowSpansCoverExactlyTheInsidePixelCentres) {
 TEST(Raster, ClipsAtNearAndFar) {
   const int w = 16, h = 16;
   std::vector<float> nearZ(size_t(w) * h, 1.0f), farZ(size_t(w) * h, 0.0f);
-  DepthTarget t;
-  t.nearZ = nearZ.data();
+  DepthTarget t = nearTarget(nearZ.data(), w, h);
   t.farZ = farZ.data();
-  t.width = w;
-  t.height = h;
-  t.yEnd = h;
   // A quad whose z runs from -2w to +2w across x (clip space, w = 1).
   const glm::dvec4 clip[4] = {{-1, -1, -2, 1}, {1, -1, 2, 1}, {1, 1, 2, 1}, {-1, 1, -2, 1}};
   EXPECT_GT(rasterPolygon(t, clip, 4), 0);
@@ -253,12 +241,8 @@ TEST(Raster, ClipsAtNearAndFar) {
 TEST(Raster, DepthOfAPolygonWithAVertexFarAway) {
   const int w = 64, h = 64;
   std::vector<float> nearZ(size_t(w) * h, 1.0f), farZ(size_t(w) * h, 0.0f);
-  DepthTarget t;
-  t.nearZ = nearZ.data();
+  DepthTarget t = nearTarget(nearZ.data(), w, h);
   t.farZ = farZ.data();
-  t.width = w;
-  t.height = h;
-  t.yEnd = h;
   // The triangle of the fuzzer's case, in window coordinates.
   const glm::dvec3 a(-5.6747e15, -3.42805e15, 1.00229), b(39.6602, 50.8311, 0.0),
       c(38.3179, 48.5283, 1.0);
