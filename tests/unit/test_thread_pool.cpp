@@ -64,6 +64,25 @@ TEST(ThreadPool, ResizedPoolDoesNotReplayThePreviousRun) {
   EXPECT_EQ(second.calls.load(), 3);
 }
 
+// resize() starts only the workers past the old count and joins only
+// those past the new one (so that a failure can leave the old ones): after
+// any sequence of sizes each run reaches threads 0..n-1 exactly once.
+TEST(ThreadPool, GrowingAndShrinkingKeepsTheOtherWorkers) {
+  ThreadPool pool;
+  for (int n : {4, 2, 5, 3, 1, 4, 4, 6, 2}) {
+    SCOPED_TRACE(n);
+    pool.resize(n);
+    ASSERT_EQ(pool.size(), n);
+    for (int rep = 0; rep < 3; ++rep) {
+      Ctx c;
+      pool.run(&task, &c);
+      EXPECT_EQ(c.calls.load(), n);
+      EXPECT_EQ(int(c.indices.size()), n);
+      EXPECT_EQ(c.indices.empty() ? -1 : *c.indices.rbegin(), n - 1);
+    }
+  }
+}
+
 // Back-to-back runs meet spinning workers and a spinning caller; runs
 // further apart than kSpin meet blocked ones; a pool larger than the
 // machine never spins. Each run must reach every thread exactly once
