@@ -19,7 +19,6 @@
 
 struct isc_volume {
   std::unique_ptr<isc::Volume> core;
-  mutable std::string error;
 };
 
 struct isc_renderer {
@@ -31,6 +30,11 @@ namespace {
 
 thread_local isc_status tLastStatus = ISC_OK;
 thread_local std::string tLastMessage;
+// A volume may fail calls on several threads at once (value_range and the
+// limits run concurrently): each thread keeps the message of its own last
+// failing volume call, and the id of that volume.
+thread_local std::string tVolumeMessage;
+thread_local uint64_t tVolumeMessageId = 0;
 
 void setMessage(std::string* sink, const char* message) noexcept {
   if (!sink) return;
@@ -67,6 +71,13 @@ isc_status nullArg(std::string* sink, const char* what) noexcept {
   std::snprintf(m, sizeof m, "%s is NULL", what);
   setMessage(sink, m);
   return ISC_ERROR_INVALID_ARGUMENT;
+}
+
+/// After a volume call that wrote tVolumeMessage: on failure the message
+/// is v's on this thread.
+isc_status volumeFailed(const isc_volume* v, isc_status st) noexcept {
+  if (st != ISC_OK) tVolumeMessageId = v->core->id();
+  return st;
 }
 
 }  // namespace
@@ -128,7 +139,7 @@ uint64_t isc_volume_memory_bytes(const isc_volume* v) {
 
 isc_status isc_volume_value_range(const isc_volume* v, double* lo, double* hi) {
   if (!v) return nullArg(nullptr, "volume");
-  if (!lo || !hi) return nullArg(&v->error, "min_value or max_value");
+  if (!lo || !hi) return volumeFailed(v, nullArg(&tVolumeMessage, "min_value or max_value"));
   const isc::Volume& c = *v->core;
   *lo = c.minStored() * c.slope() + c.intercept();
   *hi = c.maxStored() * c.slope() + c.intercept();
@@ -137,17 +148,21 @@ isc_status isc_volume_value_range(const isc_volume* v, double* lo, double* hi) {
 
 isc_status isc_volume_set_limit(isc_volume* v, isc_limit limit, uint64_t value) {
   if (!v) return nullArg(nullptr, "volume");
-  return guard(&v->error, [&] { v->core->setLimit(int(isc::enumBits(limit)), value); });
+  return volumeFailed(v, guard(&tVolumeMessage, [&] {
+                        v->core->setLimit(int(isc::enumBits(limit)), value);
+                      }));
 }
 
 isc_status isc_volume_get_limit(const isc_volume* v, isc_limit limit, uint64_t* value) {
   if (!v) return nullArg(nullptr, "volume");
-  if (!value) return nullArg(&v->error, "value");
-  return guard(&v->error, [&] { *value = v->core->limit(int(isc::enumBits(limit))); });
+  if (!value) return volumeFailed(v, nullArg(&tVolumeMessage, "value"));
+  return volumeFailed(v, guard(&tVolumeMessage, [&] {
+                        *value = v->core->limit(int(isc::enumBits(limit)));
+                      }));
 }
 
 const char* isc_volume_error_message(const isc_volume* v) {
-  return v ? v->error.c_str() : "";
+  return v && tVolumeMessageId == v->core->id() ? tVolumeMessage.c_str() : "";
 }
 
 isc_status isc_camera_look_at(isc_camera* cam, const double eye[3],

@@ -66,8 +66,9 @@
  *  - isc_volume_destroy() and isc_renderer_destroy() must not run while
  *    another call uses the same handle (for a volume: while any renderer
  *    renders it).
- *  - A handle's error message belongs to that handle: read it on the
- *    thread driving the handle. isc_last_status() and
+ *  - A renderer's error message belongs to that renderer: read it on the
+ *    thread driving it. A volume's is kept per thread (the calling
+ *    thread's last failing call on it). isc_last_status() and
  *    isc_last_error_message() are per thread.
  *  - Each renderer owns its worker threads; they are created when the
  *    thread count is set (or at the first render) and never per frame.
@@ -340,9 +341,12 @@ ISC_API isc_status isc_volume_get_limit(const isc_volume *volume,
                                         isc_limit limit, uint64_t *value);
 
 /**
- * \brief The message of the volume's last error ("" if none). Owned by the
- *        volume; valid until its next failing call. NULL volume gives "".
- *        Since v0.1.
+ * \brief The message of the calling thread's last failing call on this
+ *        volume ("" if its last failing volume call was on another volume,
+ *        or none). A volume may be used on several threads at once, so
+ *        each thread keeps its own: owned by the library, valid until that
+ *        thread's next failing volume call. NULL volume gives "".
+ *        Since v0.1 (per thread since v0.4).
  */
 ISC_API const char *isc_volume_error_message(const isc_volume *volume);
 

@@ -165,6 +165,37 @@ TEST(ThreadRules, CreationErrorsArePerThread) {
   EXPECT_EQ(otherMessage, "");
 }
 
+TEST(ThreadRules, FailingCallsOnOneVolumeFromSeveralThreads) {
+  // value_range and the limits may run on one volume from any number of
+  // threads; failing ones each leave their own message on their thread
+  // (the message used to be one string in the volume, written unlocked:
+  // the heap broke in 3 of 3 runs of a review's program).
+  const AnalyticVolume v = sphereField(8, 8, 8, Vec3(1, 1, 1), Vec3(3.5, 3.5, 3.5), 2.0);
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol);
+  VolumePtr other = makeVolume(v);
+  ASSERT_TRUE(other);
+  std::atomic<int> wrong{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      uint64_t value = 0;
+      double lo = 0.0;
+      for (int i = 0; i < 2000; ++i) {
+        const bool limit = (i + t) % 2 == 0;
+        const isc_status st = limit ? isc_volume_get_limit(vol.get(), isc_limit(77), &value)
+                                    : isc_volume_value_range(vol.get(), &lo, nullptr);
+        const std::string m = isc_volume_error_message(vol.get());
+        const bool ok = st == ISC_ERROR_INVALID_ARGUMENT &&
+                        m.find(limit ? "limit" : "NULL") != std::string::npos &&
+                        std::string(isc_volume_error_message(other.get())).empty();
+        if (!ok) ++wrong;
+      }
+    });
+  for (std::thread &th : threads) th.join();
+  EXPECT_EQ(wrong.load(), 0);
+}
+
 TEST(ThreadRules, RenderersOnDifferentThreadsDestroyedWhileOthersRender) {
   // Creating and destroying renderers (joining their workers) on some
   // threads while others render the same volume.
