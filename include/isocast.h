@@ -251,12 +251,15 @@ typedef struct isc_volume_desc {
    *  two voxels overlap. Axes that interleave without overlapping (strides
    *  2 and 3 over 3 x 2 uint8 voxels) are INVALID_ARGUMENT too. */
   int64_t strides[3];
-  /** Voxel spacing in world units (default 1,1,1); each finite and > 0. */
+  /** Voxel spacing in world units (default 1,1,1); each finite and > 0,
+   *  and together invertible in double precision (spacings of 1e-110 on
+   *  every axis, a determinant of 1e-330, are INVALID_ARGUMENT). */
   double spacing[3];
   /** World position of voxel (0,0,0) (default 0,0,0). */
   double origin[3];
   /** Column-major 4x4 index-to-world matrix, used when ISC_VOLUME_MATRIX is
-   *  set. Must be affine (last row 0 0 0 1), finite and invertible. */
+   *  set. Must be affine (last row 0 0 0 1), finite and invertible (its
+   *  columns independent to 1e-12 of their lengths, its inverse finite). */
   double index_to_world[16];
   /** Stored value s means s * rescale_slope + rescale_intercept (e.g. HU).
    *  Isovalues are given in rescaled units. Defaults 1 and 0; the slope must

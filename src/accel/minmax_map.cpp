@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 #include <type_traits>
 
 #include "common/error.h"
+#include "common/parallel_for.h"
 #include "volume/volume.h"
 
 namespace isc {
@@ -55,25 +55,6 @@ namespace {
 struct Window {
   int first, last;  // inclusive input indices
 };
-
-/// Runs body(begin, end) over [0, count) split across up to `threads`.
-template <class F>
-void parallelFor(int count, int threads, F body) {
-  threads = std::max(1, std::min(threads, count));
-  if (threads == 1) {
-    body(0, count);
-    return;
-  }
-  std::vector<std::thread> pool;
-  pool.reserve(size_t(threads - 1));
-  const int chunk = (count + threads - 1) / threads;
-  for (int t = 1; t < threads; ++t) {
-    const int b = t * chunk, e = std::min(count, b + chunk);
-    if (b < e) pool.emplace_back([=] { body(b, e); });
-  }
-  body(0, std::min(count, chunk));
-  for (auto& th : pool) th.join();
-}
 
 template <class T>
 MinMaxRange<T> emptyRange() {

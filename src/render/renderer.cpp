@@ -371,6 +371,17 @@ float Renderer::getFloat(int param) const {
   }
 }
 
+float Renderer::traversalStep() const noexcept {
+  // Exact mode walks cells whatever ISC_PARAM_STEP says (the header: unused
+  // there), so its map and its node tests are those of step 1; the step
+  // set used to widen the map's aprons and lengthen the node tests' segments.
+  return mIntersect == ISC_INTERSECT_EXACT ? 1.0f : mStep;
+}
+
+MinMaxKey Renderer::mapKey(const Volume& vol) const {
+  return MinMaxKey::forTraversal(mNode, mBeta, traversalStep(), vol.dims());
+}
+
 void Renderer::applyThreads() {
   int n = mThreads;
   if (n == 0) n = ThreadPool::availableCores();
@@ -634,13 +645,16 @@ Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
   // range comes within that (about 4.5 ulps for three lerps) of an
   // isovalue; for float voxels also within 4 ulps of the isovalue itself.
   const float eps = std::numeric_limits<float>::epsilon();
-  const float mag = std::max({1.0f, std::fabs(vol.minStored()), std::fabs(vol.maxStored())});
-  float tol = std::isfinite(mag) ? 8.0f * eps * mag : 0.0f;
+  // The magnitude of the finite voxels: a lerp with an infinite corner is
+  // not near any isovalue (an infinite voxel used to turn the tolerance
+  // off, and min-max then skipped finding 46's crossings again).
+  const float mag = std::max(1.0f, vol.finiteMagnitude());
+  float tol = 8.0f * eps * mag;
   if (vol.type() == ISC_VOXEL_FLOAT32)
     for (int j = 0; j < kept; ++j)
       tol = std::max(tol, 4.0f * eps * std::max(1.0f, std::fabs(stored[j])));
   in.params.setIsovalues(stored, kept, tol, exact);
-  in.params.step = mStep;
+  in.params.step = traversalStep();
   in.params.secantSteps = mSecantSteps;
   in.params.mode = mIntersect;
   in.isos.count = kept;
@@ -709,7 +723,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
 
   const MinMaxMap* map = nullptr;
   if (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL)
-    map = &vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
+    map = &vol.minMaxMap(mapKey(vol), mPool.size());
   // Bricked voxels (built once per volume, before anything is drawn):
   // always with ISC_BRICK_ON; with AUTO for the methods they speed up
   // (minmax and isbs-full, 15-25% on CT: docs/bricking.md) when the copy
@@ -718,7 +732,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       mBrick == ISC_BRICK_ON ||
       (mBrick == ISC_BRICK_AUTO &&
        (mMethod == ISC_METHOD_MINMAX || mMethod == ISC_METHOD_ISBS_FULL) && vol.brickedFits());
-  if (brick) vol.bricked();
+  if (brick) vol.bricked(mPool.size());
   // The host's depth, kept for isc_renderer_pick (allocated by the first
   // frame of a viewport that has one). Copied before the frame, which may
   // write it if the caller's output is the same buffer, and kept once the
@@ -939,8 +953,7 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
          y, mWidth, mHeight);
   const FrameInputs in = frameInputs(vol);
   // One ray as minmax traces it (every method but the isbs ones agrees).
-  const MinMaxMap& map =
-      vol.minMaxMap(MinMaxKey::forTraversal(mNode, mBeta, mStep, vol.dims()));
+  const MinMaxMap& map = vol.minMaxMap(mapKey(vol), mPool.size());
   isc_frame_buffers fb;
   std::memset(&fb, 0, sizeof fb);
   fb.struct_size = sizeof fb;

@@ -91,6 +91,10 @@ class Renderer {
   };
   FrameInputs frameInputs(const Volume& volume) const;
   void applyThreads();
+  /// The sampling step of this renderer's traversal (1 in exact mode).
+  float traversalStep() const noexcept;
+  /// The min-max map this renderer's traversal needs on vol.
+  MinMaxKey mapKey(const Volume& vol) const;
   /// Traces the frame into fb, or only pixel (pickX, pickY) into *pick.
   template <class T, class Smp>
   void renderTyped(const Volume& volume, const MinMaxMap* map,

@@ -6,9 +6,9 @@
 #include <cstring>
 #include <limits>
 #include <new>
-#include <thread>
 
 #include "common/error.h"
+#include "common/parallel_for.h"
 #include "volume/volume.h"
 
 namespace isc {
@@ -128,25 +128,7 @@ void BrickedVolume::fill(const Volume& v, int threads) {
       }
     }
   };
-  threads = std::max(1, std::min(threads, rows));
-  if (threads == 1) {
-    body(0, rows);
-    return;
-  }
-  std::vector<std::thread> pool;
-  pool.reserve(size_t(threads - 1));
-  const int chunk = (rows + threads - 1) / threads;
-  try {
-    for (int t = 1; t < threads; ++t) {
-      const int r0 = t * chunk, r1 = std::min(rows, r0 + chunk);
-      if (r0 < r1) pool.emplace_back(body, r0, r1);
-    }
-  } catch (...) {
-    for (auto& th : pool) th.join();
-    throw;
-  }
-  body(0, std::min(rows, chunk));
-  for (auto& th : pool) th.join();
+  parallelFor(rows, threads, body);
 }
 
 }  // namespace isc

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "accel/minmax_map.h"
@@ -96,12 +97,28 @@ glm::dmat4 matrixFromDesc(const isc_volume_desc& d) {
       m[3][a] = d.origin[a];
     }
   }
-  // Invertible, relative to the matrix's scale (so 1e-6 mm spacing passes).
-  const glm::dmat3 l(m);
+  // Invertible, relative to the matrix's scale (so 1e-6 mm spacing passes):
+  // each column scaled by its largest entry first, so that neither the
+  // lengths nor the determinant over- or underflow (spacings of 1e-200 and
+  // 1e100 on the other axes used to be called singular).
+  glm::dmat3 l(m);
+  for (int c = 0; c < 3; ++c) {
+    const double big = std::max({std::fabs(l[c][0]), std::fabs(l[c][1]), std::fabs(l[c][2])});
+    if (!(big > 0.0)) fail(ISC_ERROR_INVALID_ARGUMENT, "index_to_world is singular");
+    l[c] /= big;
+  }
   const double scale = glm::length(l[0]) * glm::length(l[1]) * glm::length(l[2]);
-  const double det = glm::determinant(l);
-  if (!(scale > 0.0) || !std::isfinite(det) || std::fabs(det) <= 1e-12 * scale)
+  if (!(std::fabs(glm::determinant(l)) > 1e-12 * scale))
     fail(ISC_ERROR_INVALID_ARGUMENT, "index_to_world is singular");
+  // And its inverse representable: spacings of 1e-110 on every axis have a
+  // determinant of 1e-330, past double's range.
+  const glm::dmat4 inv = glm::inverse(m);
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(inv[c][r]))
+        fail(ISC_ERROR_INVALID_ARGUMENT,
+             "index_to_world's inverse is not finite in double precision (spacings or "
+             "matrix entries too small or too large together)");
   return m;
 }
 
@@ -225,6 +242,26 @@ void scanRange(const VoxelGrid<T>& g, float& lo, float& hi) {
   lo = mn;
   hi = mx;
 }
+
+/// The largest finite |voxel|: a second scan, only where the range holds
+/// an infinite voxel.
+template <class T>
+float scanFiniteMagnitude(const VoxelGrid<T>& g, float lo, float hi) {
+  const float big = std::numeric_limits<float>::max();
+  if (std::fabs(lo) <= big && std::fabs(hi) <= big) return std::max(std::fabs(lo), std::fabs(hi));
+  float m = 0.0f;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j) {
+      const unsigned char* row = g.base + j * g.sy + k * g.sz;
+      for (int i = 0; i < g.nx; ++i) {
+        T v;
+        std::memcpy(&v, row + i * g.sx, sizeof(T));
+        const float a = std::fabs(float(v));
+        if (a <= big) m = std::max(m, a);
+      }
+    }
+  return m;
+}
 }  // namespace
 
 void Volume::computeRange() {
@@ -232,39 +269,77 @@ void Volume::computeRange() {
     case ISC_VOXEL_UINT8: scanRange(grid<uint8_t>(), mMin, mMax); break;
     case ISC_VOXEL_INT16: scanRange(grid<int16_t>(), mMin, mMax); break;
     case ISC_VOXEL_UINT16: scanRange(grid<uint16_t>(), mMin, mMax); break;
-    case ISC_VOXEL_FLOAT32: scanRange(grid<float>(), mMin, mMax); break;
+    case ISC_VOXEL_FLOAT32:
+      scanRange(grid<float>(), mMin, mMax);
+      mFiniteMag = scanFiniteMagnitude(grid<float>(), mMin, mMax);
+      return;
   }
+  mFiniteMag = std::max(std::fabs(mMin), std::fabs(mMax));
 }
 
-const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key) const {
+/// `need` bytes of the volume's ISC_LIMIT_MAX_MEMORY held for one build
+/// until it ends: with what the volume holds and what other builds hold,
+/// at most the limit (else ISC_ERROR_LIMIT, naming `what`). A build that
+/// completes adds its structure's bytes to the volume's before this is
+/// released, so the two are never both counted short.
+class Volume::Reservation {
+ public:
+  Reservation(const Volume& v, uint64_t need, const char* what) : mV(v), mNeed(need) {
+    std::lock_guard<std::mutex> lock(v.mBudgetMutex);
+    const uint64_t held = v.memoryBytes(), cap = v.mMaxMemory.load();
+    const uint64_t others = v.mReservedBytes;
+    if (need > cap || held > cap - need || others > cap - need - held)
+      fail(ISC_ERROR_LIMIT,
+           "%s needs up to %llu bytes; with the %llu the volume holds and %llu "
+           "that builds running now need, that passes its limit of %llu bytes "
+           "(ISC_LIMIT_MAX_MEMORY)",
+           what, (unsigned long long)need, (unsigned long long)held,
+           (unsigned long long)others, (unsigned long long)cap);
+    v.mReservedBytes += need;
+  }
+  ~Reservation() {
+    std::lock_guard<std::mutex> lock(mV.mBudgetMutex);
+    mV.mReservedBytes -= mNeed;
+  }
+  Reservation(const Reservation&) = delete;
+  Reservation& operator=(const Reservation&) = delete;
+
+ private:
+  const Volume& mV;
+  uint64_t mNeed;
+};
+
+namespace {
+int buildThreads(int threads) {
+  return threads > 0 ? threads : ThreadPool::availableCores();
+}
+}  // namespace
+
+const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key, int threads) const {
   std::lock_guard<std::mutex> lock(mMapMutex);
   for (const auto& m : mMaps)
     if (m->key() == key) return *m;
   // ISC_LIMIT_MAX_MEMORY: refuse before allocating anything.
-  const uint64_t need = MinMaxMap::buildBytes(*this, key);
-  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
-  if (need > cap || held > cap - need)
-    fail(ISC_ERROR_LIMIT,
-         "the min-max map (node %d) needs up to %llu bytes; with the %llu the "
-         "volume holds that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
-         key.node, (unsigned long long)need, (unsigned long long)held,
-         (unsigned long long)cap);
-  const int threads = ThreadPool::availableCores();
+  char what[64];
+  std::snprintf(what, sizeof what, "the min-max map (node %d)", key.node);
+  const Reservation budget(*this, MinMaxMap::buildBytes(*this, key), what);
   mMaps.reserve(mMaps.size() + 1);  // so push_back below cannot throw
-  std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, threads);
+  std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, buildThreads(threads));
   mMapBytes += map->memoryBytes();
   mMaps.push_back(std::move(map));
   return *mMaps.back();
 }
 
 namespace {
-// The bytes of the bricked copy's voxels: every voxel, padded up to whole
-// bricks.
+// An upper bound on the bricked copy's bytes: every voxel padded up to
+// whole bricks, the 64-byte alignment, the two offset tables per axis and
+// the object itself (BrickedVolume::memoryBytes counts the same).
 uint64_t brickedBytes(const int dims[3], isc_voxel_type type, const BrickSpec& spec) {
   uint64_t need = voxelSize(type);
   for (int a = 0; a < 3; ++a)
     need *= (uint64_t(dims[a]) + uint64_t(spec.size) - 1) / uint64_t(spec.size) * uint64_t(spec.size);
-  return need;
+  for (int a = 0; a < 3; ++a) need += 2 * sizeof(int64_t) * uint64_t(dims[a]);
+  return need + 64 + sizeof(BrickedVolume);
 }
 }  // namespace
 
@@ -274,32 +349,26 @@ bool Volume::brickedFits() const {
   for (const auto& b : mBricked)
     if (b->spec() == spec) return true;
   const uint64_t need = brickedBytes(mDims, mType, spec);
-  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
+  std::lock_guard<std::mutex> budget(mBudgetMutex);
+  const uint64_t held = memoryBytes() + mReservedBytes, cap = mMaxMemory.load();
   return need <= cap && held <= cap - need;
 }
 
-const BrickedVolume& Volume::bricked(const BrickSpec& spec) const {
+const BrickedVolume& Volume::bricked(const BrickSpec& spec, int threads) const {
   std::lock_guard<std::mutex> lock(mBrickMutex);
   for (const auto& b : mBricked)
     if (b->spec() == spec) return *b;
   // ISC_LIMIT_MAX_MEMORY, as for the map.
-  const uint64_t need = brickedBytes(mDims, mType, spec);
-  const uint64_t held = memoryBytes(), cap = mMaxMemory.load();
-  if (need > cap || held > cap - need)
-    fail(ISC_ERROR_LIMIT,
-         "the bricked copy needs %llu bytes; with the %llu the volume holds "
-         "that passes its limit of %llu bytes (ISC_LIMIT_MAX_MEMORY)",
-         (unsigned long long)need, (unsigned long long)held, (unsigned long long)cap);
-  const int threads = ThreadPool::availableCores();
+  const Reservation budget(*this, brickedBytes(mDims, mType, spec), "the bricked copy");
   mBricked.reserve(mBricked.size() + 1);  // so push_back below cannot throw
-  std::unique_ptr<BrickedVolume> b = BrickedVolume::build(*this, spec, threads);
+  std::unique_ptr<BrickedVolume> b = BrickedVolume::build(*this, spec, buildThreads(threads));
   mBrickBytes += b->memoryBytes();
   mBricked.push_back(std::move(b));
   return *mBricked.back();
 }
 
-const BrickedVolume& Volume::bricked() const {
-  return bricked(defaultBrickSpec());
+const BrickedVolume& Volume::bricked(int threads) const {
+  return bricked(defaultBrickSpec(), threads);
 }
 
 void Volume::setLimit(int limit, uint64_t value) {

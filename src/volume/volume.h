@@ -87,17 +87,21 @@ class Volume {
   /// Smallest and largest stored value (NaN voxels ignored).
   float minStored() const noexcept { return mMin; }
   float maxStored() const noexcept { return mMax; }
+  /// The largest finite |stored value| (infinite voxels left out).
+  float finiteMagnitude() const noexcept { return mFiniteMag; }
 
-  /// The map for this key, built on first request (thread-safe; throws
-  /// isc::Error or std::bad_alloc when it cannot be built).
-  const MinMaxMap& minMaxMap(const MinMaxKey& key) const;
+  /// The map for this key, built on first request on up to `threads`
+  /// threads (0: every core; thread-safe; throws isc::Error or
+  /// std::bad_alloc when it cannot be built).
+  const MinMaxMap& minMaxMap(const MinMaxKey& key, int threads = 0) const;
 
   /// The bricked copy of the voxels in layout `spec` (volume/bricked.h),
-  /// built on first request (thread-safe; throws std::bad_alloc or
-  /// isc::Error when it cannot be built, keeping nothing).
-  const BrickedVolume& bricked(const BrickSpec& spec) const;
+  /// built on first request on up to `threads` threads (0: every core;
+  /// thread-safe; throws std::bad_alloc or isc::Error when it cannot be
+  /// built, keeping nothing).
+  const BrickedVolume& bricked(const BrickSpec& spec, int threads = 0) const;
   /// The copy in defaultBrickSpec().
-  const BrickedVolume& bricked() const;
+  const BrickedVolume& bricked(int threads = 0) const;
   /// True if the copy in defaultBrickSpec() exists or would fit the
   /// volume's ISC_LIMIT_MAX_MEMORY now (what ISC_BRICK_AUTO asks).
   bool brickedFits() const;
@@ -124,7 +128,7 @@ class Volume {
   glm::dmat4 mWorldToIndex{1.0};
   glm::dmat3 mGradToWorld{1.0};
   double mSlope = 1.0, mIntercept = 0.0;
-  float mMin = 0.0f, mMax = 0.0f;
+  float mMin = 0.0f, mMax = 0.0f, mFiniteMag = 0.0f;
   uint64_t mId = 0;
 
   mutable std::mutex mMapMutex;
@@ -135,6 +139,12 @@ class Volume {
   mutable std::vector<std::unique_ptr<BrickedVolume>> mBricked;
   mutable std::atomic<uint64_t> mBrickBytes{0};
   std::atomic<uint64_t> mMaxMemory{ISC_DEFAULT_MAX_MEMORY};
+
+  // ISC_LIMIT_MAX_MEMORY across builds that run at once (a map and a
+  // bricked copy lock different mutexes): each reserves its peak first.
+  class Reservation;
+  mutable std::mutex mBudgetMutex;
+  mutable uint64_t mReservedBytes = 0;  // guarded by mBudgetMutex
 };
 
 size_t voxelSize(isc_voxel_type type) noexcept;

@@ -709,7 +709,13 @@ TEST(BoundingSurface, FullFrameAfterChanges) {
   EXPECT_EQ(full(vol.get()), 1u) << "isovalue change";
   EXPECT_EQ(full(vol.get()), 0u);
   EXPECT_EQ(full(other.get()), 1u) << "volume change";
+  // Exact mode (the default) ignores the step, so its frames stay.
   ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, 0.5f), ISC_OK);
+  EXPECT_EQ(full(other.get()), 0u) << "step change in exact mode";
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_INTERSECT, ISC_INTERSECT_LINEAR), ISC_OK);
+  EXPECT_EQ(full(other.get()), 1u) << "intersection change";
+  EXPECT_EQ(full(other.get()), 0u);
+  ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, 1.0f), ISC_OK);
   EXPECT_EQ(full(other.get()), 1u) << "step change";
   ASSERT_EQ(isc_renderer_set_viewport(r.get(), 48, 48), ISC_OK);
   EXPECT_EQ(full(other.get(), 48), 1u) << "viewport change";

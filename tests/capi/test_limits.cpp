@@ -146,3 +146,62 @@ TEST(Limits, PrebuildAtCreateUsesTheDefaultLimit) {
 }
 
 }  // namespace
+
+namespace {
+
+// A renderer of the sphere volume v, its camera framing it.
+RendererPtr sphereRenderer(const AnalyticVolume &v) {
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0);
+  RendererPtr r(isc_renderer_create(32, 32));
+  EXPECT_TRUE(r);
+  EXPECT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+  EXPECT_EQ(setSurface(r.get(), 0.0), ISC_OK);
+  return r;
+}
+
+}  // namespace
+
+TEST(Limits, ABuildTheLimitAdmitsNeverEndsAboveIt) {
+  // The bricked copy's estimate holds its tables and alignment too: for
+  // every limit from the voxels' padded bytes up, a render either builds
+  // the copy within the limit or is refused with ISC_ERROR_LIMIT (it
+  // counted the voxels alone and ended up to 12.5 kB above the limit).
+  const AnalyticVolume v = sphereField(40, 36, 30, Vec3(1, 1, 1), Vec3(19.5, 17.2, 14.6), 12.0);
+  for (uint64_t extra : {0ull, 600ull, 2000ull, 3000ull, 5000ull, 20000ull}) {
+    SCOPED_TRACE(extra);
+    VolumePtr vol = makeVolume(v);
+    ASSERT_TRUE(vol);
+    const uint64_t padded = uint64_t(40) * 40 * 32 * sizeof(float);  // bricks of 8
+    const uint64_t limit = isc_volume_memory_bytes(vol.get()) + padded + extra;
+    ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, limit), ISC_OK);
+    RendererPtr r = sphereRenderer(v);
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_BRUTE), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, ISC_BRICK_ON), ISC_OK);
+    const Frame f = renderFrame(r.get(), vol.get(), 32, 32);
+    EXPECT_TRUE(f.status == ISC_OK || f.status == ISC_ERROR_LIMIT) << f.message;
+    EXPECT_LE(isc_volume_memory_bytes(vol.get()), limit) << "status " << f.status;
+  }
+}
+
+TEST(Limits, ExactModeBuildsOneMapWhateverTheStep) {
+  // ISC_PARAM_STEP is unused in exact mode: a step of 16 renders what a
+  // step of 1 does with the same map (it built a second one with wider
+  // aprons, which a limit could refuse).
+  const AnalyticVolume v = sphereField(40, 36, 30, Vec3(1, 1, 1), Vec3(19.5, 17.2, 14.6), 12.0);
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
+  ASSERT_TRUE(vol);
+  const uint64_t held = isc_volume_memory_bytes(vol.get());
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, held), ISC_OK);
+  RendererPtr r = sphereRenderer(v);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_INTERSECT, ISC_INTERSECT_EXACT), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, ISC_BRICK_OFF), ISC_OK);
+  const Frame one = renderFrame(r.get(), vol.get(), 32, 32);
+  ASSERT_EQ(one.status, ISC_OK) << one.message;
+  ASSERT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_STEP, 16.0f), ISC_OK);
+  const Frame sixteen = renderFrame(r.get(), vol.get(), 32, 32);
+  ASSERT_EQ(sixteen.status, ISC_OK) << sixteen.message;
+  EXPECT_EQ(sixteen.rgba, one.rgba);
+  EXPECT_EQ(isc_volume_memory_bytes(vol.get()), held);
+}

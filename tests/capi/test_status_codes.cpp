@@ -425,6 +425,19 @@ TEST(VolumeCreate, BadSpacing) {
       d.spacing[axis] = s;
       EXPECT_CREATE_FAILS(&d, ISC_ERROR_INVALID_ARGUMENT, "spacing");
     }
+  // Spacings far apart in scale are invertible; the test of that must not
+  // overflow (1e-200 with 1e100 on the other axes has determinant 1, and
+  // was called singular). One whose inverse passes double's range is
+  // refused for that.
+  const double far[][3] = {{1e-200, 1e100, 1e100}, {1e300, 1e-300, 1.0}, {1e-100, 1e-100, 1e-100}};
+  for (const auto &sp : far) {
+    isc_volume_desc ok = validDesc(vox);
+    for (int a = 0; a < 3; ++a) ok.spacing[a] = sp[a];
+    EXPECT_CREATE_OK(&ok);
+  }
+  isc_volume_desc tiny = validDesc(vox);
+  for (double &sp : tiny.spacing) sp = 1e-110;
+  EXPECT_CREATE_FAILS(&tiny, ISC_ERROR_INVALID_ARGUMENT, "inverse", "double");
   // With ISC_VOLUME_MATRIX, spacing and origin are ignored.
   isc_volume_desc d = validDesc(vox);
   d.flags = ISC_VOLUME_MATRIX;

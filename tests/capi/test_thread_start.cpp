@@ -23,6 +23,7 @@
 
 namespace {
 std::atomic<int> gCountdown{0};
+std::atomic<int> gStarted{0};  // threads started
 }
 
 extern "C" int pthread_create(pthread_t *thread, const pthread_attr_t *attr,
@@ -30,6 +31,7 @@ extern "C" int pthread_create(pthread_t *thread, const pthread_attr_t *attr,
   using Fn = int (*)(pthread_t *, const pthread_attr_t *, void *(*)(void *), void *);
   static const Fn real = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "pthread_create"));
   if (gCountdown.load() > 0 && gCountdown.fetch_sub(1) == 1) return EAGAIN;
+  ++gStarted;
   return real(thread, attr, start, arg);
 }
 
@@ -86,6 +88,49 @@ TEST(ThreadStart, SetThreadsKeepsTheThreadsItHad) {
   const Frame f = renderFrame(r.get(), vol.get(), 32, 24);
   EXPECT_EQ(f.stats.threads, 3u);
   EXPECT_EQ(f.rgba, before.rgba);
+}
+
+// A volume's min-max map and bricked copy are built on the rendering
+// renderer's thread count; a helper thread that cannot start leaves its
+// part to the calling thread, so the build still succeeds (it used to
+// return ISC_ERROR_UNKNOWN, or abort with a joinable thread unwound).
+TEST(ThreadStart, VolumeBuildsUseTheRenderersThreadsAndNeedNone) {
+  const AnalyticVolume v = sphereField(40, 36, 32, {1, 1, 1}, {19.5, 17.5, 15.5}, 12.0);
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0, 3.0);
+  auto frame = [&](int threads, int failAt, int *started) {
+    VolumePtr vol = makeVolume(v);  // a new volume: its map and copy are built
+    EXPECT_TRUE(vol);
+    RendererPtr r(isc_renderer_create(32, 24));
+    EXPECT_TRUE(r);
+    EXPECT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+    EXPECT_EQ(setSurface(r.get(), 0.0), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_THREADS, threads), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, ISC_BRICK_ON), ISC_OK);
+    const int before = gStarted.load();
+    Frame f;
+    {
+      Armed armed(failAt);
+      f = renderFrame(r.get(), vol.get(), 32, 24);
+    }
+    *started = gStarted.load() - before;
+    return f;
+  };
+  int started = -1;
+  const Frame one = frame(1, 0, &started);
+  ASSERT_EQ(one.status, ISC_OK) << one.message;
+  EXPECT_EQ(started, 0) << "ISC_PARAM_THREADS 1: the calling thread only";
+  const Frame two = frame(2, 0, &started);
+  ASSERT_EQ(two.status, ISC_OK) << two.message;
+  EXPECT_GT(started, 0) << "two threads build in parallel";
+  EXPECT_EQ(two.rgba, one.rgba);
+  for (int n = 1; n <= 2; ++n) {  // the map's first helper, then a later one
+    SCOPED_TRACE(n);
+    const Frame f = frame(2, n, &started);
+    EXPECT_EQ(f.status, ISC_OK) << f.message;
+    EXPECT_EQ(f.rgba, one.rgba);
+  }
 }
 
 TEST(ThreadStart, CreateFailsWithOutOfMemory) {

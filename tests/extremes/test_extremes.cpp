@@ -530,6 +530,37 @@ std::vector<isc_camera> orbitCams(const AnalyticVolume &v) {
           orbitCamera(lo, hi, 200, -40, 0, 1.0)};
 }
 
+TEST(Extremes, AnInfiniteVoxelKeepsTheSkippingTolerance) {
+  // Finding 46's case (a lerp rounding past its corners, under an isovalue
+  // between them) with one +inf voxel far from the rays: the tolerance of
+  // the node tests comes from the finite voxels, so minmax and PARC still
+  // equal brute force (an infinite data magnitude used to turn it off:
+  // 144 hits for brute force, 0 for the others).
+  const int n = 8;
+  std::vector<float> vox(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) vox[(size_t(k) * n + j) * n + i] = k == n - 1 ? 1.00001f : 1e6f;
+  vox[0] = HUGE_VALF;
+  VolumePtr vol = typedVolume(ISC_VOXEL_FLOAT32, vox.data(), n, n, n);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  isc_camera cam;
+  const double eye[3] = {3.5, 3.5, 20}, c[3] = {3.5, 3.5, 0}, up[3] = {0, 1, 0};
+  ASSERT_EQ(isc_camera_ortho(&cam, eye, c, up, 5.0, 1.0, 1.0, 100.0), ISC_OK);
+  RendererPtr r = makeRenderer(16, 16, cam, 1.0000005);
+  ASSERT_TRUE(r);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, ISC_BRICK_OFF), ISC_OK);
+  for (int mode : {ISC_INTERSECT_SAMPLE, ISC_INTERSECT_LINEAR, ISC_INTERSECT_SECANT}) {
+    SCOPED_TRACE(intersectName(mode));
+    const Frame b = renderMode(r.get(), vol.get(), 16, 16, ISC_METHOD_BRUTE, mode);
+    EXPECT_GT(hitCount(b), 100);
+    for (int method : {ISC_METHOD_MINMAX, ISC_METHOD_PARC, ISC_METHOD_ISBS_FULL}) {
+      const Frame f = renderMode(r.get(), vol.get(), 16, 16, method, mode);
+      EXPECT_TRUE(sameBits(f, b)) << methodName(method);
+    }
+  }
+}
+
 TEST(Extremes, TinyAndHugeSpacing) {
   for (double s : {1e-6, 1e6}) {
     const Vec3 sp(s, 1.3 * s, 0.8 * s);
