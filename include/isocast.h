@@ -298,14 +298,17 @@ ISC_API void isc_volume_destroy(isc_volume *volume);
 
 /**
  * \brief Bytes the library holds for this volume: copied voxels (when
- *        ISC_VOLUME_COPY), min-max maps built so far, and the handle itself;
+ *        ISC_VOLUME_COPY), min-max maps and bricked copies built so far,
+ *        and the handle itself;
  *        the caller's zero-copy buffer is not counted. 0 for NULL.
  *        Thread-safe. Since v0.1.
  */
 ISC_API uint64_t isc_volume_memory_bytes(const isc_volume *volume);
 
 /**
- * \brief The smallest and largest voxel value, in rescaled units.
+ * \brief The smallest and largest voxel value, in rescaled units. NaN
+ *        voxels are left out (a volume of NaN only gives 0 rescaled, twice);
+ *        infinite ones count.
  * \return ISC_ERROR_INVALID_ARGUMENT if any pointer is NULL. Since v0.1.
  */
 ISC_API isc_status isc_volume_value_range(const isc_volume *volume,
@@ -872,8 +875,10 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   fb or stats struct_size, pitch too small, misaligned depth buffer,
  *   unknown depth mode or flags),
  *   ISC_ERROR_INVALID_OPERATION (no isosurface set),
- *   ISC_ERROR_LIMIT (the min-max map this frame needs would pass the
- *   volume's ISC_LIMIT_MAX_MEMORY; since v0.2),
+ *   ISC_ERROR_LIMIT (the min-max map, or the bricked copy ISC_BRICK_ON
+ *   asks for, that this frame needs would pass the volume's
+ *   ISC_LIMIT_MAX_MEMORY, with what builds running at once on other
+ *   threads need; since v0.2),
  *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map, the bricked copy or
  *   PARC's macrocells on first use, or the per-pixel buffers of the first
  *   frame of a viewport with a method or host depth),
