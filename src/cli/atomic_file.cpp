@@ -29,6 +29,19 @@ void split_path(const std::string &path, std::string &dir, std::string &base) {
 
 }  // namespace
 
+std::string output_identity(const std::string &path) {
+  struct stat st;
+  if (stat(path.c_str(), &st) == 0)
+    return "inode " + std::to_string(st.st_dev) + ":" + std::to_string(st.st_ino);
+  std::string dir, base;
+  split_path(path, dir, base);
+  char *real = realpath(dir.c_str(), nullptr);
+  if (!real) return "path " + path;
+  std::string out = std::string("path ") + real + "/" + base;
+  std::free(real);
+  return out;
+}
+
 AtomicFile::AtomicFile(const std::string &path) : path_(path) {
   if (path.empty()) throw Error("empty output file name");
   struct stat st;
@@ -53,8 +66,10 @@ AtomicFile::AtomicFile(const std::string &path) : path_(path) {
   if (base.empty()) throw Error("cannot write '" + path + "': not a file name");
   static unsigned counter = 0;
   for (int attempt = 0; attempt < 100; ++attempt) {
-    std::string tmp = dir + "/." + base + ".tmp." + std::to_string(getpid()) + "." +
-                      std::to_string(counter++);
+    // At most 200 bytes of the name, so that the temporary's stays within
+    // NAME_MAX (255) for any name the target may have.
+    std::string tmp = dir + "/." + base.substr(0, 200) + ".tmp." + std::to_string(getpid()) +
+                      "." + std::to_string(counter++);
     int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0) {
       if (errno == EEXIST) continue;

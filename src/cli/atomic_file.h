@@ -51,6 +51,12 @@ class AtomicFile {
   bool finished_ = false;
 };
 
+// What file path names, to tell outputs apart whatever their spelling:
+// the device and inode of an existing file (through symlinks), else the
+// real path of its directory and its name (the path itself if that
+// directory does not exist either).
+std::string output_identity(const std::string &path);
+
 }  // namespace iscli
 
 #endif

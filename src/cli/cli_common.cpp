@@ -203,7 +203,9 @@ float parse_float_param(const std::string &text, const std::string &flag, isc_pa
   double lo = 0, hi = 0;
   param_bounds(param, flag, lo, hi);
   float v = parse_float(text, flag);
-  if (!(double(v) >= lo && double(v) <= hi))
+  // Compared in float, as the library compares them (1e30 rounds past the
+  // double bound 1e30 and is accepted).
+  if (!(v >= float(lo) && v <= float(hi)))
     throw Error(flag + ": " + text + " is out of range [" + json_like(lo) + ", " + json_like(hi) +
                 "]");
   return v;

@@ -6,6 +6,7 @@
 #include <isocast.h>
 
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
 #include <exception>
 #include <new>
@@ -26,7 +27,7 @@ const char *const kUsage =
     "commands:\n"
     "  render VOLUME.raw[.gz] --dims X Y Z --type T --iso V [options]\n"
     "                  render one image (PNG), depth (PFM) and statistics (JSON)\n"
-    "  bench [VOLUME ...] [options]\n"
+    "  bench [VOLUME] [options]\n"
     "                  turntable timings per method and intersection mode\n"
     "  study [options] the speed/accuracy trade over a grid of settings, scaling\n"
     "                  and memory, with CSV and charts (docs/results.md)\n"
@@ -48,9 +49,7 @@ int fail(const std::string &message) {
   return 2;
 }
 
-}  // namespace
-
-int main(int argc, char **argv) {
+int dispatch(int argc, char **argv) {
   try {
     if (argc < 2) return fail("no command given (see isocast --help)");
     std::string cmd = argv[1];
@@ -107,4 +106,19 @@ int main(int argc, char **argv) {
   } catch (const std::exception &e) {
     return fail(std::string("unexpected failure: ") + e.what());
   }
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+  const int rc = dispatch(argc, argv);
+  // What went to stdout (a pick's JSON, the summary, help) is the
+  // command's output too: losing it (a full disk, a closed pipe) fails it.
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    const int saved = errno;
+    std::fprintf(stderr, "isocast: error: cannot write the standard output: %s\n",
+                 std::strerror(saved));
+    return 2;
+  }
+  return rc;
 }

@@ -342,10 +342,12 @@ RenderOptions parse_render_args(Args &args) {
       throw Error("--stats: with --turntable it is one JSON Lines file (one line per frame), "
                   "not a pattern: '" + o.stats + "' has a %");
   }
-  // Distinct outputs, or one rename would clobber another.
+  // Distinct outputs, or one rename would clobber another: told apart by
+  // the file they name (./a.png, dir/../a.png and a symlink to a.png are
+  // a.png), not by their spelling.
   std::set<std::string> names;
   auto claim = [&](const std::string &name) {
-    if (!names.insert(name).second)
+    if (!names.insert(output_identity(name)).second)
       throw Error("the same file '" + name + "' is given for two outputs");
   };
   if (!o.stats.empty()) claim(o.stats);
@@ -357,7 +359,8 @@ RenderOptions parse_render_args(Args &args) {
   return o;
 }
 
-double length3(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+// Without overflow: --eye 1e200,1e200,1e200 squared is past double's range.
+double length3(const double v[3]) { return std::hypot(v[0], std::hypot(v[1], v[2])); }
 
 // The camera of frame turn_deg degrees into the turntable (0: the view as
 // given).
@@ -597,6 +600,10 @@ int run_render(Args &args, const char *) {
           format("--pick %u,%u failed", o.pick_x, o.pick_y));
     pick = pick_json(o, p);
   }
+  // Every output written out before any replaces its target: a stats
+  // file that cannot be written (a full disk) must not leave the images
+  // committed.
+  if (stats_file) stats_file->finish();
   for (auto &f : staged) f->commit();
   if (stats_file) stats_file->commit();
   // With --pick, stdout is the pick's JSON alone.

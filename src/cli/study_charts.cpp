@@ -57,6 +57,8 @@ bool run_gnuplot(const std::string &dir, const std::string &script, std::string 
 }  // namespace
 
 void make_directories(const std::string &path) {
+  // "" would put the outputs at "/": not a directory name.
+  if (path.empty()) throw Error("empty output directory name");
   std::string part;
   for (size_t i = 0; i <= path.size(); ++i) {
     if (i == path.size() || path[i] == '/') {
@@ -65,6 +67,9 @@ void make_directories(const std::string &path) {
     }
     if (i < path.size()) part += path[i];
   }
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+    throw Error("cannot write into " + path + ": not a directory");
 }
 
 std::string write_chart(const std::string &out_dir, const Chart &chart, bool draw) {

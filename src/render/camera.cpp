@@ -1,6 +1,7 @@
 /// \file camera.cpp
 #include "render/camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <glm/glm.hpp>
@@ -11,6 +12,15 @@ namespace isc {
 
 namespace {
 
+/// v's direction, scaled by its largest component first so that the length
+/// neither over- nor underflows (an up of (1e300, 1e300, 0) is a direction).
+glm::dvec3 unit(const glm::dvec3& v) {
+  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  if (!(big > 0.0)) return glm::dvec3(0.0);
+  const glm::dvec3 w = v / big;
+  return w / glm::length(w);
+}
+
 glm::dmat4 lookAt(const double e[3], const double c[3], const double u[3]) {
   for (int i = 0; i < 3; ++i)
     if (!std::isfinite(e[i]) || !std::isfinite(c[i]) || !std::isfinite(u[i]))
@@ -18,12 +28,10 @@ glm::dmat4 lookAt(const double e[3], const double c[3], const double u[3]) {
   const glm::dvec3 eye(e[0], e[1], e[2]), center(c[0], c[1], c[2]);
   const glm::dvec3 up(u[0], u[1], u[2]);
   const glm::dvec3 fwd = center - eye;
-  const double dist = glm::length(fwd);
-  if (!(dist > 0.0)) fail(ISC_ERROR_INVALID_ARGUMENT, "eye equals center");
-  const glm::dvec3 f = fwd / dist;
-  const double upLen = glm::length(up);
-  if (!(upLen > 0.0)) fail(ISC_ERROR_INVALID_ARGUMENT, "up is a zero vector");
-  glm::dvec3 s = glm::cross(f, up / upLen);
+  if (!(fwd != glm::dvec3(0.0))) fail(ISC_ERROR_INVALID_ARGUMENT, "eye equals center");
+  const glm::dvec3 f = unit(fwd);  // fwd may overflow (eye -1e308, center 1e308): store() refuses
+  if (!(up != glm::dvec3(0.0))) fail(ISC_ERROR_INVALID_ARGUMENT, "up is a zero vector");
+  glm::dvec3 s = glm::cross(f, unit(up));
   const double sLen = glm::length(s);
   if (!(sLen > 1e-9))
     fail(ISC_ERROR_INVALID_ARGUMENT, "up is parallel to the view direction");

@@ -139,5 +139,49 @@ else
   echo "FAIL good v0.3 flags: $(cat stderr.txt)"
   fails=$((fails + 1))
 fi
+# Found by a review of the CLI (docs/reliability.md): one test each.
+check() {  # name, then a shell condition
+  local name=$1
+  shift
+  if eval "$@"; then
+    echo "ok   $name"
+    passes=$((passes + 1))
+  else
+    echo "FAIL $name: $(head -c 300 stderr.txt 2>/dev/null)"
+    fails=$((fails + 1))
+  fi
+}
+# Two outputs naming one file, spelt differently.
+expect_error "outputs ./out.png and out.png" vol.raw $ok --out out.png --stats ./out.png
+expect_error "outputs dir/../out.png and out.png" vol.raw $ok --out out.png --depth-out adir/../out.png
+# A stats file that cannot be written leaves the image uncommitted.
+rm -f out.png
+"$isocast" render vol.raw $ok --out out.png --stats /dev/full >/dev/null 2>stderr.txt; rc=$?
+check "stats on a full disk: status 2, no image" '[ $rc -eq 2 ] && [ ! -e out.png ]'
+# Output lost on stdout fails the command.
+"$isocast" render vol.raw $ok --pick 8,8 >/dev/full 2>stderr.txt; rc=$?
+check "pick to a full stdout: status 2" '[ $rc -eq 2 ] && grep -q "standard output" stderr.txt'
+# A file name of 240 bytes (the temporary's name must stay within NAME_MAX).
+long=$(printf 'x%.0s' $(seq 1 240)).png
+"$isocast" render vol.raw $ok -q --out "$long" >/dev/null 2>stderr.txt; rc=$?
+check "a 244-byte output name" '[ $rc -eq 0 ] && [ -s "$long" ]'
+rm -f "$long"
+# JSON is UTF-8 whatever the file name's bytes.
+cp vol.raw "$(printf 'v\xff.raw')"
+"$isocast" render "$(printf 'v\xff.raw')" $ok -q --stats out.json >/dev/null 2>stderr.txt; rc=$?
+check "stats of a non-UTF-8 file name parse" 'python3 -c "import json,sys; json.load(open(\"out.json\", encoding=\"utf-8\"))" 2>>stderr.txt'
+# The library's own bounds are accepted (compared in float, as it does).
+"$isocast" render vol.raw $ok -q --clip-plane 1,0,0,-11 --cap-window 1e30,1e30 --out out.png >/dev/null 2>stderr.txt; rc=$?
+check "--cap-window at its bounds" '[ $rc -eq 0 ]'
+# Camera vectors whose squares overflow.
+"$isocast" render vol.raw $ok -q --eye 1e200,1e200,1e200 --out out.png >/dev/null 2>stderr.txt; rc=$?
+check "--eye 1e200,1e200,1e200 is not the centre" '! grep -q "equals" stderr.txt'
+"$isocast" render vol.raw $ok -q --eye 11.5,11.5,100 --up 1e300,1e300,0 --out out.png >/dev/null 2>stderr.txt; rc=$?
+check "--up 1e300,1e300,0 is not parallel" '[ $rc -eq 0 ]'
+# A study into "" or into a file is refused before it runs.
+"$isocast" study --quick --accuracy-only --scenes ml64 --size 16x16 --frames 1 --no-charts --out '' >/dev/null 2>stderr.txt; rc=$?
+check "study --out ''" '[ $rc -eq 2 ] && [ ! -e /study.csv ]'
+"$isocast" study --quick --accuracy-only --scenes ml64 --size 16x16 --frames 1 --no-charts --out vol.raw >/dev/null 2>stderr.txt; rc=$?
+check "study --out a file" '[ $rc -eq 2 ] && grep -q "not a directory" stderr.txt'
 echo "cli errors: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -811,15 +811,23 @@ TEST(Extremes, CameraHelpersRefuseInputsThatOverflow) {
   isc_camera cam, before;
   std::memset(&cam, 0x3c, sizeof cam);
   before = cam;
-  EXPECT_EQ(isc_camera_look_at(&cam, far, o, up, 30, 1, 1, 10), ISC_ERROR_INVALID_ARGUMENT);
+  const double huge[3] = {-1e308, 0, 0}, hugeCenter[3] = {1e308, 0, 0};
+  EXPECT_EQ(isc_camera_look_at(&cam, huge, hugeCenter, up, 30, 1, 1, 10),
+            ISC_ERROR_INVALID_ARGUMENT);  // center - eye overflows
   EXPECT_EQ(isc_camera_look_at(&cam, eye, o, up, 30, 1, 1e200, 1e300), ISC_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(isc_camera_ortho(&cam, eye, o, up, 1e-320, 1, 1, 10), ISC_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(isc_camera_ortho(&cam, eye, o, up, 1, 1, -1.7e308, 1.7e308), ISC_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(isc_camera_look_at(&cam, tiny, o, up, 30, 1, 1, 10), ISC_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(std::memcmp(&cam, &before, sizeof cam), 0) << "a refused call wrote *camera";
-  // Large but representable stays accepted.
+  // Large but representable stays accepted, and so do directions whose
+  // squared lengths over- or underflow (an eye 1.4e300 or 1e-310 from the
+  // centre, an up of (1e300, 1e300, 0): the helpers scale them first).
   ASSERT_EQ(isc_camera_look_at(&cam, eye, o, up, 30, 1, 1e-6, 1e6), ISC_OK);
   for (int i = 0; i < 16; ++i) EXPECT_TRUE(std::isfinite(cam.view[i]) && std::isfinite(cam.projection[i]));
+  const double bigUp[3] = {1e300, 1e300, 0};
+  for (const double *e : {far, tiny}) {
+    ASSERT_EQ(isc_camera_look_at(&cam, e, o, e == far ? up : bigUp, 30, 1, 1, 10), ISC_OK);
+    for (int i = 0; i < 16; ++i) EXPECT_TRUE(std::isfinite(cam.view[i]) && std::isfinite(cam.projection[i]));
+  }
 }
 
 }  // namespace
