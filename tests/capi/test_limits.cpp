@@ -18,6 +18,18 @@ using namespace isct;
 
 namespace {
 
+// A renderer of the sphere volume v, its camera framing it.
+RendererPtr sphereRenderer(const AnalyticVolume &v) {
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0);
+  RendererPtr r(isc_renderer_create(32, 32));
+  EXPECT_TRUE(r);
+  EXPECT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+  EXPECT_EQ(setSurface(r.get(), 0.0), ISC_OK);
+  return r;
+}
+
 TEST(Limits, DefaultsAndBadArguments) {
   AnalyticVolume v =
       sphereField(12, 12, 12, Vec3(1, 1, 1), Vec3(5.5, 5.5, 5.5), 4.0);
@@ -70,13 +82,8 @@ TEST(Limits, MapPastTheMemoryLimitIsLimitNotOutOfMemory) {
   const uint64_t before = isc_volume_memory_bytes(vol.get());
   ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, before + 100),
             ISC_OK);
-  Vec3 lo, hi;
-  v.worldBounds(&lo, &hi);
-  const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0);
-  RendererPtr r(isc_renderer_create(32, 32));
+  RendererPtr r = sphereRenderer(v);
   ASSERT_TRUE(r);
-  ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
-  ASSERT_EQ(setSurface(r.get(), 0.0), ISC_OK);
   ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_MINMAX),
             ISC_OK);
 
@@ -143,22 +150,6 @@ TEST(Limits, PrebuildAtCreateUsesTheDefaultLimit) {
   ASSERT_EQ(isc_volume_get_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, &value),
             ISC_OK);
   EXPECT_EQ(value, ISC_DEFAULT_MAX_MEMORY);
-}
-
-}  // namespace
-
-namespace {
-
-// A renderer of the sphere volume v, its camera framing it.
-RendererPtr sphereRenderer(const AnalyticVolume &v) {
-  Vec3 lo, hi;
-  v.worldBounds(&lo, &hi);
-  const isc_camera cam = orbitCamera(lo, hi, 30, 20, 30, 1.0);
-  RendererPtr r(isc_renderer_create(32, 32));
-  EXPECT_TRUE(r);
-  EXPECT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
-  EXPECT_EQ(setSurface(r.get(), 0.0), ISC_OK);
-  return r;
 }
 
 }  // namespace
