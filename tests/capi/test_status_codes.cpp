@@ -1123,7 +1123,7 @@ TEST_F(RendererStatus, ShortStructsAreNotReadPastTheirSize) {
   ASSERT_NE(map, MAP_FAILED);
   ASSERT_EQ(mprotect(static_cast<uint8_t *>(map) + page, page, PROT_NONE), 0);
   uint8_t *end = static_cast<uint8_t *>(map) + page;
-  for (uint32_t size : {4u, 16u}) {
+  for (uint32_t size : {8u, 16u}) {  // multiples of the structs' alignment
     SCOPED_TRACE(size);
     isc_frame_buffers fb;
     isc_frame_buffers_init(&fb);
