@@ -373,7 +373,7 @@ void write_json(AtomicFile &file, const BenchOptions &o, const LoadedVolume &vol
   j.key("rows").begin_array();
   for (const Row &r : rows) {
     j.begin_object();
-    j.field("scene", r.scene).field("iso", double(r.iso));
+    j.field("scene", r.scene).field("iso", r.iso);
     j.field("method", method_name(r.method)).field("isect", isect_name(r.isect));
     j.field("frames", r.frames);
     j.key("median_ms").begin_object();

@@ -128,10 +128,13 @@ std::string isect_name(const IsectMode &m) {
 }
 
 std::string one_line(const std::string &s) {
+  // A library message may span lines; the other control bytes come from
+  // user text (a file name holding an escape sequence would drive the
+  // terminal), so they are shown as printable() shows them.
   std::string out = s;
   for (char &c : out)
     if (c == '\n' || c == '\r') c = ' ';
-  return out;
+  return printable(out);
 }
 
 void check(isc_status status, const std::string &what, const char *message) {

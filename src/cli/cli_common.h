@@ -109,7 +109,8 @@ bool parse_accel_flag(const std::string &flag, Args &args, AccelOptions &opts);
 // Sets the given knobs on the renderer; throws iscli::Error naming the flag.
 void apply_accel(isc_renderer *renderer, const AccelOptions &opts);
 
-// The message on one line (newlines become spaces).
+// The message on one line: newlines become spaces, other control bytes
+// \t or \xHH (printable()).
 std::string one_line(const std::string &s);
 
 // Milliseconds since t0.

@@ -416,7 +416,7 @@ void stats_json(JsonWriter &j, const isc_frame_stats &st, const RenderOptions &o
   if (frame >= 0) j.field("frame", frame).field("turn_deg", turn_deg);
   j.field("width", o.width).field("height", o.height);
   j.field("method", method_name(o.method)).field("isect", isect_name(o.isect));
-  j.field("iso", double(o.scene.surfaces[0].value));  // the first, as before v0.3
+  j.field("iso", o.scene.surfaces[0].value);  // the first, as before v0.3
   j.key("isosurfaces").begin_array();
   for (const isc_isosurface &surf : isosurfaces_of(o.scene)) {
     j.begin_object().field("value", surf.value);

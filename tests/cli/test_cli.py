@@ -446,6 +446,12 @@ def test_render_multi_iso(cli):
         with open(stats) as f:
             two = json.load(f)["isosurfaces"]
         expect(two[0]["rgba"] == [0, 1, 0, 0.5], "--color colours the first --iso: %r" % two)
+        # "iso" is the float's shortest decimal, as "value" is (not 100.09999847).
+        cli.ok(cli.render_args() + ["--size", "8x8", "--iso", "100.1", "--stats", stats, "-q"])
+        with open(stats) as f:
+            text = f.read()
+        expect('"iso": 100.1,' in text and '"value": 100.1,' in text,
+               "the isovalue 100.1 in the stats: %r" % text[:400])
 
         # The library's side, by the header's contract. The inner surface has
         # one colour throughout (given second, it would get the palette's).

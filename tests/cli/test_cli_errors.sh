@@ -178,6 +178,10 @@ check "--cap-window at its bounds" '[ $rc -eq 0 ]'
 check "--eye 1e200,1e200,1e200 is not the centre" '! grep -q "equals" stderr.txt'
 "$isocast" render vol.raw $ok -q --eye 11.5,11.5,100 --up 1e300,1e300,0 --out out.png >/dev/null 2>stderr.txt; rc=$?
 check "--up 1e300,1e300,0 is not parallel" '[ $rc -eq 0 ]'
+# Control bytes of an output name are shown escaped (an ESC would drive
+# the terminal).
+"$isocast" render vol.raw $ok -q --out "$(printf 'no\033[31mdir/out.png')" >/dev/null 2>stderr.txt; rc=$?
+check "an output name's ESC is escaped" '[ $rc -eq 2 ] && ! grep -q "$(printf "\033")" stderr.txt && grep -qF "no\\x1b[31mdir" stderr.txt'
 # A study into "" or into a file is refused before it runs.
 "$isocast" study --quick --accuracy-only --scenes ml64 --size 16x16 --frames 1 --no-charts --out '' >/dev/null 2>stderr.txt; rc=$?
 check "study --out ''" '[ $rc -eq 2 ] && [ ! -e /study.csv ]'
