@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -538,8 +539,15 @@ template <class T, class Smp>
 bool traceSegment(const FrameT<T, Smp>& f, const Ray& s, Composite& acc,
                   TraceCounters& c) noexcept {
   if (f.params.mode == ISC_INTERSECT_EXACT) {
+    // Every crossing up to the end, however many: a long ray through an
+    // invisible surface crosses it hundreds of times before what it shows
+    // (a bound of 256 lost the slab behind 699). The bound only guards
+    // against a solver repeating a root: a cubic has at most 3 per cell, and
+    // a segment of length L meets at most L sqrt(3) + 3 cells.
+    const double cells = std::ceil((s.tStop - s.tStart) * 1.7320508075688772) + 3.0;
+    const int64_t bound = cells < 1e15 ? 3 * int64_t(cells) + 16 : INT64_MAX;
     auto exact = [&](auto&& r) {
-      for (int n = 0; n < 256 && r.next(c); ++n) {  // 256: a bound, not a limit met
+      for (int64_t n = 0; n < bound && r.next(c); ++n) {
         if (addCrossing(f, s, nullptr, r.crossing, acc, c)) return true;
         r.resume();
       }

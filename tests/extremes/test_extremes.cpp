@@ -561,6 +561,34 @@ TEST(Extremes, AnInfiniteVoxelKeepsTheSkippingTolerance) {
   }
 }
 
+TEST(Extremes, ExactModeGoesOnPastHundredsOfCrossings) {
+  // A 1024-voxel ray along x crosses an invisible surface (opacity 0) 699
+  // times before an opaque slab: every mode shows the slab (exact mode
+  // stopped a ray after 256 crossings and showed nothing).
+  const int nx = 1024, ny = 4, nz = 4;
+  std::vector<uint8_t> vox(size_t(nx) * ny * nz);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        vox[(size_t(k) * ny + j) * nx + i] = i < 700 ? (i % 2 ? 100 : 0) : i < nx - 100 ? 0 : 250;
+  VolumePtr vol = typedVolume(ISC_VOXEL_UINT8, vox.data(), nx, ny, nz);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  isc_camera cam;
+  const double eye[3] = {-10, 1.5, 1.5}, c[3] = {0, 1.5, 1.5}, up[3] = {0, 1, 0};
+  ASSERT_EQ(isc_camera_ortho(&cam, eye, c, up, 1.0, 1.0, 1.0, 4.0 * nx), ISC_OK);
+  RendererPtr r = makeRenderer(4, 4, cam, 200.0);
+  ASSERT_TRUE(r);
+  const isc_isosurface s[2] = {{50.0f, {0, 0, 1, 0}}, {200.0f, {1, 0, 0, 1}}};
+  ASSERT_EQ(isc_renderer_set_isosurfaces(r.get(), s, 2), ISC_OK);
+  for (int method : {ISC_METHOD_BRUTE, ISC_METHOD_MINMAX})
+    for (int mode : kModes) {
+      SCOPED_TRACE(std::string(methodName(method)) + " " + intersectName(mode));
+      const Frame f = renderMode(r.get(), vol.get(), 4, 4, method, mode);
+      EXPECT_EQ(hitCount(f), 16);
+      for (float d : f.depth) EXPECT_NEAR(d, 933.8, 1.0);  // the slab at x = 923.8
+    }
+}
+
 TEST(Extremes, TinyAndHugeSpacing) {
   for (double s : {1e-6, 1e6}) {
     const Vec3 sp(s, 1.3 * s, 0.8 * s);
