@@ -104,6 +104,10 @@ gtest_discover_tests(isocast_capi_tests
 # threads. `make tsan-test` runs the label threads under ThreadSanitizer.
 add_executable(isocast_thread_rules_tests capi/test_thread_rules.cpp)
 target_link_libraries(isocast_thread_rules_tests PRIVATE isocast_test_common GTest::gtest_main)
+if(ISC_WITH_OSMESA)  # a host with its own OSMesa context
+  target_link_libraries(isocast_thread_rules_tests PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(isocast_thread_rules_tests PRIVATE ISC_TEST_OSMESA)
+endif()
 gtest_discover_tests(isocast_thread_rules_tests
   PROPERTIES LABELS "capi;threads"
   DISCOVERY_TIMEOUT ${ISC_DISCOVERY_TIMEOUT})

@@ -219,6 +219,7 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
   if (backend == ISC_POLY_GL) {
     Result r;
     const auto t0 = Clock::now();
+    const GlBinding binding{mGl};
     mGl.begin(mWidth, mHeight, &full[0][0], 1.0, false);
     mGl.cullBack(front);
     const double beginMs = msSince(t0);
@@ -353,6 +354,7 @@ PolyPass::Result PolyPass::drawQuads(const float* quads, size_t count,
   if (backend == ISC_POLY_GL) {
     Result r;
     const auto t0 = Clock::now();
+    const GlBinding binding{mGl};
     mGl.begin(mWidth, mHeight, &m[0][0], 1.0, false);
     mGl.drawQuads(quads, count);
     mGl.readDepth(mNear.data());

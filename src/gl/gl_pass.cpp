@@ -18,6 +18,11 @@ struct GlPass::Impl {
   OSMesaContext context = nullptr;
   std::vector<unsigned char> color;  // the RGBA buffer OSMesa requires
   int width = 0, height = 0;
+  // The binding this thread had before begin(), put back by end().
+  bool bound = false;
+  OSMesaContext prev = nullptr;
+  void* prevBuffer = nullptr;
+  GLint prevWidth = 0, prevHeight = 0, prevType = 0;
   ~Impl() {
     if (context) OSMesaDestroyContext(context);
   }
@@ -32,6 +37,24 @@ void GlPass::begin(int width, int height, const double matrix[16],
                    double clearDepth, bool greater) {
   if (!mImpl) mImpl = std::make_unique<Impl>();
   Impl& g = *mImpl;
+  if (!g.bound) {
+    // OSMesa binds a context to the calling thread until another is bound:
+    // the caller's own, if any, is noted here and restored by end().
+    g.prev = OSMesaGetCurrentContext();
+    GLint format = 0;
+    if (!g.prev || !OSMesaGetColorBuffer(g.prev, &g.prevWidth, &g.prevHeight, &format,
+                                         &g.prevBuffer))
+      g.prev = nullptr;
+    if (g.prev) OSMesaGetIntegerv(OSMESA_TYPE, &g.prevType);
+    g.bound = true;
+  }
+  if (g.context && (width != g.width || height != g.height)) {
+    // Mesa keeps the framebuffer of every size a context was bound at
+    // until the context goes (about 5 MiB per change at 1000 x 700): a new
+    // size gets a new context. This one is bound on no thread (end()).
+    OSMesaDestroyContext(g.context);
+    g.context = nullptr;
+  }
   if (!g.context) {
     g.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
     if (!g.context)
@@ -45,6 +68,14 @@ void GlPass::begin(int width, int height, const double matrix[16],
   if (!OSMesaMakeCurrent(g.context, g.color.data(), GL_UNSIGNED_BYTE, width,
                          height))
     fail(ISC_ERROR_UNSUPPORTED, "OpenGL backend: OSMesaMakeCurrent failed (%dx%d)", width, height);
+  // Mesa binds even when it cannot allocate the depth buffer, and then
+  // reads back nothing without an error.
+  GLint dw = 0, dh = 0, bytes = 0;
+  void* depth = nullptr;
+  if (!OSMesaGetDepthBuffer(g.context, &dw, &dh, &bytes, &depth) || !depth || dw != width ||
+      dh != height)
+    fail(ISC_ERROR_OUT_OF_MEMORY, "OpenGL backend: no %dx%d depth buffer (out of memory)",
+         width, height);
   glViewport(0, 0, width, height);
   glMatrixMode(GL_PROJECTION);
   glLoadMatrixd(matrix);
@@ -59,6 +90,18 @@ void GlPass::begin(int width, int height, const double matrix[16],
   glClearDepth(clearDepth);
   glClear(GL_DEPTH_BUFFER_BIT);
   glEnableClientState(GL_VERTEX_ARRAY);
+}
+
+void GlPass::end() noexcept {
+  if (!mImpl || !mImpl->bound) return;
+  Impl& g = *mImpl;
+  g.bound = false;
+  // Unbound, the context is current on no thread, so it may be used or
+  // destroyed on any other; the caller's binding comes back.
+  if (!g.prev || !OSMesaMakeCurrent(g.prev, g.prevBuffer, GLenum(g.prevType), g.prevWidth,
+                                    g.prevHeight))
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+  g.prev = nullptr;
 }
 
 void GlPass::cullBack(int frontSign) noexcept {
@@ -101,6 +144,7 @@ bool GlPass::available() noexcept { return false; }
 void GlPass::begin(int, int, const double*, double, bool) {
   fail(ISC_ERROR_UNSUPPORTED, "this library was built without OSMesa");
 }
+void GlPass::end() noexcept {}
 void GlPass::cullBack(int) noexcept {}
 void GlPass::drawQuads(const float*, size_t) noexcept {}
 void GlPass::readDepth(float*) noexcept {}

@@ -11,6 +11,14 @@
 
 namespace isc {
 
+class GlPass;
+
+/// Ends a GL pass however its scope is left (GlPass::end()).
+struct GlBinding {
+  GlPass& gl;
+  ~GlBinding();
+};
+
 class GlPass {
  public:
   GlPass();
@@ -22,12 +30,19 @@ class GlPass {
   static bool available() noexcept;
 
   /// Makes the context current on this thread with a width x height
-  /// framebuffer (created or resized here; throws isc::Error on failure),
+  /// framebuffer (created, or re-created at a new size, here; throws
+  /// isc::Error on failure: ISC_ERROR_UNSUPPORTED without a context,
+  /// ISC_ERROR_OUT_OF_MEMORY without a depth buffer),
   /// loads the column-major 4x4 projection (vertices are then given in
   /// the coordinates it maps to clip space), clears depth to clearDepth
   /// and sets the test to LESS (greater == false) or GREATER.
   void begin(int width, int height, const double matrix[16], double clearDepth,
              bool greater);
+  /// Puts back the binding this thread had before the first begin() since
+  /// the last end() (none: unbinds), so that the context is current on no
+  /// thread between passes and the caller's own OSMesa context survives a
+  /// frame. Every pass calls it, also when begin() threw (GlBinding).
+  void end() noexcept;
   /// Culls the quads drawn after it (until the next begin()) whose window
   /// winding is clockwise (frontSign > 0) or counter-clockwise (< 0); 0
   /// draws both sides, as begin() leaves it.
@@ -47,5 +62,7 @@ class GlPass {
   struct Impl;
   std::unique_ptr<Impl> mImpl;
 };
+
+inline GlBinding::~GlBinding() { gl.end(); }
 
 }  // namespace isc

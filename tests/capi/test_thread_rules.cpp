@@ -18,6 +18,11 @@
 #include <thread>
 #include <vector>
 
+#ifdef ISC_TEST_OSMESA
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#endif
+
 #include "capi_util.h"
 #include "volumes.h"
 
@@ -226,5 +231,98 @@ TEST(ThreadRules, RenderersOnDifferentThreadsDestroyedWhileOthersRender) {
   for (std::thread &th : threads) th.join();
   EXPECT_EQ(failures.load(), 0);
 }
+
+/** A PARC renderer (it draws polygons from its first frame on) with the
+ *  given polygon backend. */
+RendererPtr glRenderer(const isc_camera &cam, isc_poly_backend backend) {
+  RendererPtr r(isc_renderer_create(24, 24));
+  if (!r || isc_renderer_set_camera(r.get(), &cam) != ISC_OK || setSurface(r.get(), 0.0) != ISC_OK ||
+      isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_PARC) != ISC_OK ||
+      isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, backend) != ISC_OK)
+    return nullptr;
+  return r;
+}
+
+TEST(ThreadRules, AGlRendererMovesBetweenThreads) {
+  // The header lets a renderer be used from any thread, one at a time.
+  // OSMesa binds a context to the thread that makes it current: a context
+  // left bound on the threads that rendered with it was read after its
+  // renderer had been destroyed on another (a segfault in
+  // OSMesaMakeCurrent; 5 of 5 runs of renderers trading threads crashed).
+  if (!isc_has_feature(ISC_FEATURE_OSMESA)) GTEST_SKIP() << "built without OSMesa";
+  const AnalyticVolume v =
+      sphereField(24, 24, 24, Vec3(1, 1, 1), Vec3(11.5, 11.7, 11.2), 8.0);
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
+  ASSERT_TRUE(vol);
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  const isc_camera cam0 = orbitCamera(lo, hi, 40, 20, 30, 1.0);
+  const isc_camera cam1 = orbitCamera(lo, hi, 44, 22, 30, 1.0);
+  RendererPtr cpu = glRenderer(cam0, ISC_POLY_CPU);
+  ASSERT_TRUE(cpu);
+  const Frame want0 = renderFrame(cpu.get(), vol.get(), 24, 24, ISC_DEPTH_EYE);
+  ASSERT_EQ(isc_renderer_set_camera(cpu.get(), &cam1), ISC_OK);
+  const Frame want1 = renderFrame(cpu.get(), vol.get(), 24, 24, ISC_DEPTH_EYE);
+  ASSERT_EQ(want1.status, ISC_OK);
+  ASSERT_GT(want1.stats.rays_hit, 50u);
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE(round);
+    // Rendered here, then on a worker, which destroys it (round 0), or on
+    // two workers in turn and destroyed here (rounds 1 and 2).
+    isc_renderer *r = glRenderer(cam0, ISC_POLY_GL).release();
+    ASSERT_TRUE(r);
+    EXPECT_TRUE(sameBits(renderFrame(r, vol.get(), 24, 24, ISC_DEPTH_EYE), want0));
+    Frame moved;
+    std::thread([&] {
+      isc_renderer_set_camera(r, &cam1);
+      moved = renderFrame(r, vol.get(), 24, 24, ISC_DEPTH_EYE);
+      if (round == 0) isc_renderer_destroy(r);
+    }).join();
+    EXPECT_TRUE(sameBits(moved, want1));
+    if (round > 0) {
+      Frame again;
+      std::thread([&] { again = renderFrame(r, vol.get(), 24, 24, ISC_DEPTH_EYE); }).join();
+      EXPECT_TRUE(sameBits(again, want1));
+      isc_renderer_destroy(r);
+    }
+    // Another GL renderer on this thread, after the first one is gone.
+    RendererPtr other = glRenderer(cam0, ISC_POLY_GL);
+    ASSERT_TRUE(other);
+    EXPECT_TRUE(sameBits(renderFrame(other.get(), vol.get(), 24, 24, ISC_DEPTH_EYE), want0));
+  }
+}
+
+#ifdef ISC_TEST_OSMESA
+TEST(ThreadRules, AGlFrameLeavesTheCallersOsmesaContextCurrent) {
+  // A host drawing with its own OSMesa context on the rendering thread
+  // gets it back after a frame (it was left with the library's, and with
+  // none once the renderer was destroyed).
+  std::vector<unsigned char> buffer(8 * 8 * 4);
+  OSMesaContext host = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  ASSERT_TRUE(host);
+  ASSERT_TRUE(OSMesaMakeCurrent(host, buffer.data(), GL_UNSIGNED_BYTE, 8, 8));
+  const AnalyticVolume v =
+      sphereField(24, 24, 24, Vec3(1, 1, 1), Vec3(11.5, 11.7, 11.2), 8.0);
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
+  ASSERT_TRUE(vol);
+  Vec3 lo, hi;
+  v.worldBounds(&lo, &hi);
+  RendererPtr r = glRenderer(orbitCamera(lo, hi, 40, 20, 30, 1.0), ISC_POLY_GL);
+  ASSERT_TRUE(r);
+  for (int frame = 0; frame < 2; ++frame) {
+    EXPECT_EQ(renderFrame(r.get(), vol.get(), 24, 24, ISC_DEPTH_EYE).status, ISC_OK);
+    EXPECT_EQ(OSMesaGetCurrentContext(), host);
+  }
+  r.reset();
+  EXPECT_EQ(OSMesaGetCurrentContext(), host);
+  glClearColor(1, 0, 0, 1);
+  glClear(GL_COLOR_BUFFER_BIT);
+  glFinish();
+  EXPECT_EQ(buffer[0], 255);
+  EXPECT_EQ(buffer[3], 255);
+  OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+  OSMesaDestroyContext(host);
+}
+#endif
 
 }  // namespace
