@@ -29,7 +29,12 @@
  *     whose surface the previous frame lost too (a loss counted where it
  *     first occurs) or lies between rays of the previous frame that all
  *     passed it, unclipped up to it (a feature thinner than a pixel, which
- *     a voxel-wide pixel does not rule out; lateExcused).
+ *     a voxel-wide pixel does not rule out; lateExcused), or, unclipped,
+ *     lies in front of four saved rays that went on past it (to a hit
+ *     behind it or none) while isbs's later crossing comes from the ray's
+ *     entry level (a
+ *     whole feature, an even number of crossings, stepped over: no level
+ *     comparison tells it; wholeFeatureSkipped).
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -64,6 +69,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -319,6 +325,24 @@ double storedVoxel(const FuzzVolume &fv, uint64_t i, uint64_t j, uint64_t k) {
   }
 }
 
+/** The fuzzed voxels as the reference's volume, in stored units; false if
+ *  one is not finite (the reference assumes finite voxels). */
+bool refVolume(const FuzzVolume &fv, isct::RefVolume *rv) {
+  const isc_volume_desc &d = fv.desc;
+  for (int a = 0; a < 3; ++a) rv->dims[a] = int(d.dims[a]);
+  rv->values.resize(size_t(d.dims[0] * d.dims[1] * d.dims[2]));
+  size_t n = 0;
+  for (uint64_t k = 0; k < d.dims[2]; ++k)
+    for (uint64_t j = 0; j < d.dims[1]; ++j)
+      for (uint64_t i = 0; i < d.dims[0]; ++i) {
+        const double v = storedVoxel(fv, i, j, k);
+        if (!std::isfinite(v)) return false;
+        rv->values[n++] = v;
+      }
+  rv->index_to_world = indexToWorld(d);
+  return true;
+}
+
 /** An isovalue moved off the stored values: if v (rescaled, in double,
  *  as exact mode and the reference compare it) is within 1e-12 of a
  *  voxel's value (relative), the same stored value plus a clear gap
@@ -378,17 +402,7 @@ void exactAgainstReference(const FuzzVolume &fv, const isc_camera &cam,
   // its plane meet it, and whether they do is rounding (not compared).
   if (d.dims[0] < 2 || d.dims[1] < 2 || d.dims[2] < 2) return;
   isct::RefVolume rv;
-  for (int a = 0; a < 3; ++a) rv.dims[a] = int(d.dims[a]);
-  rv.values.resize(size_t(d.dims[0] * d.dims[1] * d.dims[2]));
-  size_t n = 0;
-  for (uint64_t k = 0; k < d.dims[2]; ++k)
-    for (uint64_t j = 0; j < d.dims[1]; ++j)
-      for (uint64_t i = 0; i < d.dims[0]; ++i) {
-        const double v = storedVoxel(fv, i, j, k);
-        if (!std::isfinite(v)) return;  // the reference assumes finite voxels
-        rv.values[n++] = v;
-      }
-  rv.index_to_world = indexToWorld(d);
+  if (!refVolume(fv, &rv)) return;  // the reference assumes finite voxels
   // The reference works in stored units, as the library does. Surfaces of
   // opacity 0 are crossed but never shown: only the others set the depth.
   std::vector<double> isoStored;
@@ -624,6 +638,22 @@ size_t aroundPixel(int x0, int y0, int k, uint32_t w, uint32_t h) {
   return size_t(y) * w + size_t(x);
 }
 
+/** Pixel j's ray under `cam` from the near plane (a) to the far plane (b),
+ *  in index space; false if the transform is singular. */
+bool pixelSegment(const isc_volume_desc &vd, const isc_camera &cam, size_t j, uint32_t w,
+                  uint32_t h, isct::Vec3 *a, isct::Vec3 *b) {
+  isct::Mat4 inv;
+  if (!isct::invert(isct::Mat4::fromArray(cam.projection) * isct::Mat4::fromArray(cam.view) *
+                        indexToWorld(vd),
+                    &inv))
+    return false;
+  const double cx = 2.0 * (double(j % w) + 0.5) / w - 1.0;
+  const double cy = 1.0 - 2.0 * (double(j / w) + 0.5) / h;
+  *a = isct::transformPoint(inv, isct::Vec3(cx, cy, -1.0));
+  *b = isct::transformPoint(inv, isct::Vec3(cx, cy, 1.0));
+  return true;
+}
+
 /** Whether a late pixel's surface (eye depth `depth` on pixel i under
  *  `cam`) is excused:
  *  - lost before: one of the four pixel centres around its projection
@@ -647,17 +677,12 @@ bool lateExcused(const isc_volume_desc &vd, const isc_camera &cam, const PrevFra
   for (int k = 0; k < 4; ++k)
     if (prev.late[aroundPixel(x0, y0, k, w, h)]) return true;
   const isct::Mat4 toWorld = indexToWorld(vd), prevView = isct::Mat4::fromArray(prev.cam.view);
-  isct::Mat4 prevInv;
-  if (!isct::invert(isct::Mat4::fromArray(prev.cam.projection) * prevView * toWorld, &prevInv))
-    return false;
   for (int k = 0; k < 4; ++k) {
     const size_t j = aroundPixel(x0, y0, k, w, h);
     if (prev.im.rgba[4 * j + 3] != 0 || !(prev.im.depth[j] > prevDepth)) return false;
-    const double cx = 2.0 * (double(j % w) + 0.5) / w - 1.0;
-    const double cy = 1.0 - 2.0 * (double(j / w) + 0.5) / h;
-    const isct::Vec3 a = isct::transformPoint(prevInv, isct::Vec3(cx, cy, -1.0));
-    const isct::Vec3 b = isct::transformPoint(prevInv, isct::Vec3(cx, cy, 1.0));
-    if (!segmentMeetsBox(a, b, vd.dims)) return false;
+    isct::Vec3 a, b;
+    if (!pixelSegment(vd, prev.cam, j, w, h, &a, &b) || !segmentMeetsBox(a, b, vd.dims))
+      return false;
     if (x.clipping()) {
       // The saved ray up to the surface's depth there (eye depth is affine
       // along it), in index space.
@@ -667,6 +692,117 @@ bool lateExcused(const isc_volume_desc &vd, const isc_camera &cam, const PrevFra
       if (!keptWholeInBox(a, p, vd.dims, toWorld, x)) return false;
     }
   }
+  return true;
+}
+
+/** The reference's field of the fuzzed volume and every surface's
+ *  isovalue in stored units (opacity 0 too: the library's levels count
+ *  them), built on the first call that needs them; not ready when a voxel
+ *  is not finite or an axis has one voxel. */
+struct LazyField {
+  std::unique_ptr<isct::ReferenceTracer> tracer;
+  std::vector<double> isoStored;
+  bool tried = false;
+
+  bool ready(const FuzzVolume &fv, const std::vector<isc_isosurface> &surfaces) {
+    if (!tried) {
+      tried = true;
+      const isc_volume_desc &d = fv.desc;
+      isct::RefVolume rv;
+      if (d.dims[0] >= 2 && d.dims[1] >= 2 && d.dims[2] >= 2 && refVolume(fv, &rv)) {
+        for (const isc_isosurface &s : surfaces)
+          isoStored.push_back((double(s.value) - d.rescale_intercept) / d.rescale_slope);
+        tracer = std::make_unique<isct::ReferenceTracer>(std::move(rv));
+      }
+    }
+    return tracer != nullptr;
+  }
+};
+
+/** The level (how many of the stored isovalues it reaches, as the
+ *  library's levelOf) of the field at index point q, or -1 where the
+ *  field lies within 1e-5 (relative) of an isovalue, where the library's
+ *  float samples and this double field may disagree. */
+int levelAt(const isct::ReferenceTracer &tracer, const std::vector<double> &isoStored,
+            const isct::Vec3 &q) {
+  const double f = tracer.field(q);
+  if (!std::isfinite(f)) return -1;
+  int level = 0;
+  for (const double iso : isoStored) {
+    if (std::fabs(f - iso) <= 1e-5 * std::max({1.0, std::fabs(iso), std::fabs(f)})) return -1;
+    level += f >= iso;
+  }
+  return level;
+}
+
+/** Whether a late pixel (minmax's surface at eye depth `depth` on pixel
+ *  i, isbs's at `isbsDepth` behind it) is the method's limit of a whole
+ *  feature skipped (docs/bsurf.md, "A start inside a solid"; finding 65):
+ *  - the four saved rays around the surface's projection into the
+ *    previous frame were inside the box at its depth there and went on
+ *    past it, hit or miss, so they sampled the space around it and
+ *    stepped over what minmax found;
+ *  - isbs's crossing comes from the level the ray has at its entry: the
+ *    lattice point before it (the first one past the crossing in sample
+ *    mode, one either side of it in the others; a point just before it in
+ *    exact mode) is at the entry's level. So the space isbs skipped holds
+ *    an even number of crossings (a sheet entered and left), which no
+ *    comparison of levels tells. A start inside a solid the saved rays
+ *    stepped over (an odd number, finding 54) is searched again from the
+ *    entry, so a crossing from another level is not excused.
+ *  Frames without clipping only (a clip moves the entries), isbs hits
+ *  only (an isbs miss has no crossing to take the level from). */
+bool wholeFeatureSkipped(const isc_volume_desc &vd, const isct::ReferenceTracer &tracer,
+                         const std::vector<double> &isoStored, const isc_camera &cam,
+                         const PrevFrame &prev, size_t i, float depth, float isbsDepth,
+                         int mode, float step, uint32_t w, uint32_t h) {
+  int x0, y0;
+  double prevDepth;
+  if (!std::isfinite(isbsDepth) || !(isbsDepth > depth)) return false;
+  if (!projectIntoPrev(cam, prev.cam, i, depth, w, h, &x0, &y0, &prevDepth)) return false;
+  const isct::Mat4 toWorld = indexToWorld(vd);
+  const double lo[3] = {0.0, 0.0, 0.0};
+  const double hi[3] = {double(vd.dims[0] - 1), double(vd.dims[1] - 1), double(vd.dims[2] - 1)};
+  const isct::Mat4 prevToEye = isct::Mat4::fromArray(prev.cam.view) * toWorld;
+  for (int k = 0; k < 4; ++k) {
+    const size_t j = aroundPixel(x0, y0, k, w, h);
+    if (!(prev.im.depth[j] > prevDepth)) return false;
+    isct::Vec3 a, b;
+    double u0, u1;
+    if (!pixelSegment(vd, prev.cam, j, w, h, &a, &b) || !clipToBox(a, b, lo, hi, &u0, &u1))
+      return false;
+    const isct::Vec3 entry = a + (b - a) * u0;
+    if (!(-isct::transformPoint(prevToEye, entry).z <= prevDepth)) return false;
+  }
+  isct::Vec3 a, b;
+  double u0, u1;
+  if (!pixelSegment(vd, cam, i, w, h, &a, &b) || !clipToBox(a, b, lo, hi, &u0, &u1))
+    return false;
+  const double len = isct::length(b - a);
+  if (!(len > 0.0) || !std::isfinite(len)) return false;
+  const isct::Vec3 dir = (b - a) * (1.0 / len), entry = a + (b - a) * u0;
+  const double ui = atEyeDepth(isct::Mat4::fromArray(cam.view) * toWorld, a, b, isbsDepth);
+  const double ti = (ui - u0) * len;  // voxels from the entry, as the lattice counts
+  if (!std::isfinite(ti) || !(ti > 0.0)) return false;
+  const int entryLevel = levelAt(tracer, isoStored, entry);
+  if (entryLevel < 0) return false;
+  std::vector<double> before;  // where the level before the crossing is taken
+  if (mode == ISC_INTERSECT_EXACT) {
+    before.push_back(ti - 1e-3);
+  } else {
+    const double kf = ti / step;
+    const double kr = std::round(kf);
+    if (mode == ISC_INTERSECT_SAMPLE) {
+      if (!(std::fabs(kf - kr) < 1e-3)) return false;  // not on the lattice
+      before.push_back((kr - 1.0) * step);
+    } else {
+      // Between two lattice points; near one, either may be the bracket's.
+      before.push_back(std::floor(kf) * step);
+      if (std::fabs(kf - kr) < 1e-3) before.push_back((kr - 1.0) * step);
+    }
+  }
+  for (const double t : before)
+    if (!(t >= 0.0) || levelAt(tracer, isoStored, entry + dir * t) != entryLevel) return false;
   return true;
 }
 
@@ -1006,6 +1142,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     Orbit o = orbit;
     PrevFrame prev;
     std::vector<uint8_t> late;
+    LazyField field;
     for (int frame = 0; frame < 4; ++frame) {
       isc_camera c;
       if (!orbitCamera(fv.desc, o, double(w) / h, &c)) break;
@@ -1029,7 +1166,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       if (method != ISC_METHOD_PARC) {
         int violation;
         const int lateCount = bsurfLatePixels(a, b, &violation, &first, &late, [&](size_t i) {
-          return frame > 0 && lateExcused(fv.desc, c, prev, x, i, b.depth[i], w, h);
+          if (frame == 0) return false;
+          if (lateExcused(fv.desc, c, prev, x, i, b.depth[i], w, h)) return true;
+          if (x.clipping() || !field.ready(fv, x.surfaces)) return false;
+          return wholeFeatureSkipped(fv.desc, *field.tracer, field.isoStored, c, prev, i,
+                                     b.depth[i], a.depth[i], mode, step, w, h);
         });
         if (violation >= 0) {
           char what[96];
