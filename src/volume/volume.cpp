@@ -332,12 +332,16 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key, int threads) const {
 
 namespace {
 // An upper bound on the bricked copy's bytes: every voxel padded up to
-// whole bricks, the 64-byte alignment, the two offset tables per axis and
-// the object itself (BrickedVolume::memoryBytes counts the same).
+// whole bricks (of min(B, n) voxels along an axis of n, as build() makes
+// them: a slab of 2 voxels is not padded to 8), the 64-byte alignment,
+// the two offset tables per axis and the object itself
+// (BrickedVolume::memoryBytes counts the same).
 uint64_t brickedBytes(const int dims[3], isc_voxel_type type, const BrickSpec& spec) {
   uint64_t need = voxelSize(type);
-  for (int a = 0; a < 3; ++a)
-    need *= (uint64_t(dims[a]) + uint64_t(spec.size) - 1) / uint64_t(spec.size) * uint64_t(spec.size);
+  for (int a = 0; a < 3; ++a) {
+    const uint64_t n = uint64_t(dims[a]), b = uint64_t(spec.size);
+    need *= (n + b - 1) / b * std::min(b, n);
+  }
   for (int a = 0; a < 3; ++a) need += 2 * sizeof(int64_t) * uint64_t(dims[a]);
   return need + 64 + sizeof(BrickedVolume);
 }

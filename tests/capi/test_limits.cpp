@@ -176,6 +176,26 @@ TEST(Limits, ABuildTheLimitAdmitsNeverEndsAboveIt) {
   }
 }
 
+TEST(Limits, AThinVolumesBrickedCopyIsEstimatedAtItsOwnSize) {
+  // Bricks are min(8, n) voxels along an axis of n, so a slab 2 voxels
+  // thick is not padded to 8: a limit with room for twice the voxels
+  // admits its copy (the estimate padded every axis to 8 and refused it,
+  // 4 to 14 times the real copy on thin volumes).
+  const AnalyticVolume v = sphereField(96, 80, 2, Vec3(1, 1, 1), Vec3(47.5, 39.5, 0.5), 30.0);
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
+  ASSERT_TRUE(vol);
+  const uint64_t voxels = uint64_t(96) * 80 * 2 * sizeof(float);
+  const uint64_t limit = isc_volume_memory_bytes(vol.get()) + 2 * voxels;
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, limit), ISC_OK);
+  RendererPtr r = sphereRenderer(v);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_BRUTE), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_BRICK, ISC_BRICK_ON), ISC_OK);
+  const Frame f = renderFrame(r.get(), vol.get(), 32, 32);
+  EXPECT_EQ(f.status, ISC_OK) << f.message;
+  EXPECT_GT(isc_volume_memory_bytes(vol.get()), limit - 2 * voxels + voxels / 2);  // the copy
+  EXPECT_LE(isc_volume_memory_bytes(vol.get()), limit);
+}
+
 TEST(Limits, ExactModeBuildsOneMapWhateverTheStep) {
   // ISC_PARAM_STEP is unused in exact mode: a step of 16 renders what a
   // step of 1 does with the same map (it built a second one with wider
