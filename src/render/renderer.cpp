@@ -862,8 +862,6 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       poly.saveHoleZ = next.holeZ.data();
     }
     mSavedKey = key;
-  } else {
-    mSaved[0].valid = mSaved[1].valid = false;
   }
   // A flat volume (an axis of one voxel) has no macrocell faces to bound
   // rays seen edge-on: PARC then samples whole rays, as brute force, as it
@@ -923,6 +921,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     saved.levels = poly.saveLevel != nullptr;
     if (saved.levels) markLevelWalls(saved, mEntryZ.data(), mLevelScratch);
     saved.valid = true;
+  } else {
+    // Dropped only once another method's frame is done: a failed one (PARC
+    // out of memory for its faces) keeps it, as the header says.
+    mSaved[0].valid = mSaved[1].valid = false;
   }
 
   if (stats) {

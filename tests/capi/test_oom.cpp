@@ -450,6 +450,50 @@ TEST_P(Oom, FailedParcRenderKeepsTheOtherIsovaluesFaces) {
   EXPECT_GT(r.reported, 0) << "the faces of the new isovalue must allocate";
 }
 
+TEST_P(Oom, FailedParcRenderKeepsTheSavedFrame) {
+  // A PARC frame that fails between two isbs frames keeps the saved frame
+  // (it was dropped before PARC built its faces, so the next isbs frame was
+  // a full one).
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const uint32_t w = 32, h = 28;
+  const isc_volume_desc d = sphereDesc(0);
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol);
+  RendererPtr ren(isc_renderer_create(w, h));
+  ASSERT_TRUE(ren);
+  Vec3 lo, hi;
+  sphere().worldBounds(&lo, &hi);
+  const isc_camera cams[2] = {orbitCamera(lo, hi, 30, 20, 30, 1.0),
+                              orbitCamera(lo, hi, 33, 22, 30, 1.0)};
+  ASSERT_EQ(setSurface(ren.get(), 0.0), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_camera(ren.get(), &cams[0]), ISC_OK);
+  ASSERT_EQ(renderFrame(ren.get(), vol.get(), w, h).status, ISC_OK);
+  SweepResult r = sweep("PARC render between isbs frames", kind, expected,
+                        [&](long n) {
+                          EXPECT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD,
+                                                         ISC_METHOD_PARC),
+                                    ISC_OK);
+                          Buffers b(w, h);
+                          Armed armed(n, kind);
+                          return isc_renderer_render(ren.get(), vol.get(), &b.fb, nullptr);
+                        },
+                        [&](long n, isc_status st) {
+                          ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD,
+                                                         ISC_METHOD_ISBS),
+                                    ISC_OK);
+                          ASSERT_EQ(isc_renderer_set_camera(ren.get(), &cams[n % 2]), ISC_OK);
+                          const Frame f = renderFrame(ren.get(), vol.get(), w, h);
+                          ASSERT_EQ(f.status, ISC_OK) << f.message;
+                          if (st != ISC_OK) {
+                            EXPECT_EQ(f.stats.full_frame, 0u)
+                                << "after allocation #" << n << " failed";
+                          }
+                        });
+  EXPECT_GT(r.reported, 0) << "PARC's first frame must allocate";
+}
+
 TEST_P(Oom, FailedRenderKeepsTheHostDepthPickUses) {
   const int kind = GetParam();
   const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
