@@ -442,8 +442,14 @@ typedef enum isc_poly_backend {
   /** The library's own rasterizer on the renderer's threads. */
   ISC_POLY_CPU = 0,
   /** OpenGL 1.x fixed function on an OSMesa context owned by the renderer,
-   *  created on first use. ISC_ERROR_UNSUPPORTED when the library was built
-   *  without OSMesa (isc_has_feature(ISC_FEATURE_OSMESA) tells). */
+   *  created on first use (and again at each new viewport size).
+   *  ISC_ERROR_UNSUPPORTED when the library was built without OSMesa
+   *  (isc_has_feature(ISC_FEATURE_OSMESA) tells). A frame leaves the
+   *  calling thread's OSMesa binding as it found it: none, or the caller's
+   *  own current OSMesa context. Mesa's own allocations while drawing are
+   *  beyond the library's reach: where Mesa aborts on running out of
+   *  memory, so does the process (the CPU backend reports
+   *  ISC_ERROR_OUT_OF_MEMORY). */
   ISC_POLY_GL = 1
 } isc_poly_backend;
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -96,6 +97,42 @@ double storedFieldAt(const Volume& vol, const glm::dvec3& p) {
     default: return get(float());
   }
 }
+
+/// Undoes the growth of the per-pixel buffers a frame sizes when one of
+/// its allocations fails part way: each buffer tracked goes back to its
+/// size and gives back the capacity it gained (a failed first frame at
+/// 8192 x 8192 kept 2.7 GB and made later, smaller frames fail too: the
+/// header's "a failed call changes nothing"). Contents up to the old size
+/// are kept, so a saved frame survives.
+class GrowthRollback {
+ public:
+  template <class V>
+  void track(V& v) noexcept {
+    assert(mCount < kMax);
+    if (mCount < kMax) mEntries[mCount++] = {&v, v.size(), v.capacity(), &undo<V>};
+  }
+  void commit() noexcept { mCount = 0; }
+  ~GrowthRollback() {
+    for (int i = 0; i < mCount; ++i) mEntries[i].fn(mEntries[i].v, mEntries[i].size, mEntries[i].cap);
+  }
+
+ private:
+  template <class V>
+  static void undo(void* p, size_t size, size_t cap) noexcept {
+    V& v = *static_cast<V*>(p);
+    if (v.capacity() <= cap) return;
+    v.resize(size);    // never larger: no allocation
+    v.shrink_to_fit();  // libstdc++ keeps the buffer if this cannot allocate
+  }
+  struct Entry {
+    void* v;
+    size_t size, cap;
+    void (*fn)(void*, size_t, size_t) noexcept;
+  };
+  static constexpr int kMax = 24;  // render() tracks 18
+  Entry mEntries[kMax];
+  int mCount = 0;
+};
 
 }  // namespace
 
@@ -738,6 +775,9 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   // write it if the caller's output is the same buffer, and kept once the
   // frame is done: a failed frame leaves pick the last good one's.
   const size_t pixels = size_t(mWidth) * mHeight;
+  GrowthRollback growth;
+  growth.track(mHostNext);
+  growth.track(mHostCopy);
   if (fb.host_depth) {
     mHostNext.resize(pixels);
     mHostCopy.resize(pixels);  // kept as it was if the size is the same
@@ -794,6 +834,20 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     // Everything a bounding-surface frame needs is allocated by the first
     // (full) frame of a viewport, so later frames allocate nothing.
     for (SavedFrame& f : mSaved) {
+      growth.track(f.z);
+      growth.track(f.kind);
+      growth.track(f.level);
+      growth.track(f.holeZ);
+    }
+    growth.track(mEntryZ);
+    growth.track(mLevelScratch);
+    growth.track(mWallScratch);
+    growth.track(mGrid.z);
+    growth.track(mGrid.kind);
+    growth.track(mGrid.rowMin);
+    growth.track(mGrid.hitMin);
+    growth.track(mEntryCover);
+    for (SavedFrame& f : mSaved) {
       f.z.resize(pixels);
       f.kind.resize(pixels);
       f.level.resize(pixels);
@@ -806,8 +860,10 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     mGrid.reserve(int(mWidth), int(mHeight));
     if (mContour.volumeId() != vol.id()) mContour.build(vol);
     if (!(mContour.selected() == in.isos)) mContour.select(in.isos);
-    mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
     mEntryCover.resize(pixels);
+    // Last: it replaces its buffers whole, so a failure before it leaves
+    // them as they were (GrowthRollback undoes the others).
+    mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
     if (drawBoundingSurface(key, fitted, vol, s)) {
       const SavedFrame& prev = mSaved[mSavedCurrent];
       start.partCount = mPoly.parts();
@@ -905,6 +961,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   }
 #undef ISC_RENDER_TYPED
   const double msCast = msSince(tCast);
+  growth.commit();  // the frame is done: its buffers stay for the next
   if (fb.host_depth) mHostCopy.swap(mHostNext);
   mHostValid = fb.host_depth != nullptr;
   mHostEye = fb.host_depth_mode == ISC_DEPTH_EYE;

@@ -450,6 +450,44 @@ TEST_P(Oom, FailedParcRenderKeepsTheOtherIsovaluesFaces) {
   EXPECT_GT(r.reported, 0) << "the faces of the new isovalue must allocate";
 }
 
+TEST_P(Oom, FailedFirstFrameOfALargerViewportKeepsNoBuffers) {
+  // The first isbs frame of a larger viewport sizes a dozen per-pixel
+  // buffers; one failing keeps none of the others grown (at 8192 x 8192 a
+  // failed frame kept 2.7 GB, and later smaller frames failed too), and
+  // the saved frame of the viewport before survives.
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const isc_volume_desc desc0 = sphereDesc(ISC_VOLUME_PREBUILD);
+  VolumePtr vol(isc_volume_create(&desc0));
+  ASSERT_TRUE(vol);
+  RendererPtr ren(isc_renderer_create(32, 24));
+  ASSERT_TRUE(ren);
+  ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 1), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS), ISC_OK);
+  ASSERT_EQ(renderFrame(ren.get(), vol.get(), 32, 24).status, ISC_OK);
+  uint64_t held = 0;  // after set_viewport, which sizes its own per-row state
+  SweepResult r = sweep("first isbs frame at 160 x 120", kind, expected,
+                        [&](long n) {
+                          EXPECT_EQ(isc_renderer_set_viewport(ren.get(), 160, 120), ISC_OK);
+                          held = isc_renderer_memory_bytes(ren.get());
+                          Buffers b(160, 120);
+                          Armed armed(n, kind);
+                          return isc_renderer_render(ren.get(), vol.get(), &b.fb, nullptr);
+                        },
+                        [&](long n, isc_status st) {
+                          if (st != ISC_OK) {
+                            // 256: the handle's copy of the error message.
+                            EXPECT_LE(isc_renderer_memory_bytes(ren.get()), held + 256)
+                                << "after allocation #" << n << " failed";
+                          }
+                          ASSERT_EQ(isc_renderer_set_viewport(ren.get(), 32, 24), ISC_OK);
+                          const Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
+                          ASSERT_EQ(f.status, ISC_OK) << f.message;
+                        });
+  EXPECT_GT(r.reported, 0) << "the larger viewport's buffers must allocate";
+}
+
 TEST_P(Oom, FailedParcRenderKeepsTheSavedFrame) {
   // A PARC frame that fails between two isbs frames keeps the saved frame
   // (it was dropped before PARC built its faces, so the next isbs frame was
