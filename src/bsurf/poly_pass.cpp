@@ -202,6 +202,37 @@ int PolyPass::drawSavedNearPlane(const BlockGrid& grid, const glm::dmat4& m) {
   return rasterPolygon(nearTarget(mNear.data(), mWidth, mHeight), clip, 4) > 0 ? 1 : 0;
 }
 
+namespace {
+
+/// OpenGL has no edge slack: where several blocks' walls meet at a pixel
+/// centre (T-junctions that llvmpipe's snapping opens) it may draw none of
+/// them, and the pixel stays at the clear depth, ruled out, though the
+/// mesh covers it (isbs lost up to 26 pixels of 512^2 on GL where the CPU
+/// rasterizer lost 0 or 1). Such a crack is a pixel or a line one pixel
+/// wide: a pixel left at the clear depth between two drawn ones (left and
+/// right, or above and below) takes the nearest depth among its 8
+/// neighbours as they were read back, an earlier start, always safe. The
+/// mesh's outline, drawn on one side only, stays as the CPU backend draws
+/// it. `scratch` holds width * height floats.
+void fillCracks(float* z, float* scratch, int width, int height) {
+  const size_t pixels = size_t(width) * size_t(height);
+  std::copy(z, z + pixels, scratch);
+  for (int y = 1; y + 1 < height; ++y)
+    for (int x = 1; x + 1 < width; ++x) {
+      const size_t i = size_t(y) * width + x;
+      if (scratch[i] < 1.0f) continue;
+      const bool across = scratch[i - 1] < 1.0f && scratch[i + 1] < 1.0f;
+      const bool down = scratch[i - width] < 1.0f && scratch[i + width] < 1.0f;
+      if (!across && !down) continue;
+      float m = 1.0f;
+      for (int yy = y - 1; yy <= y + 1; ++yy)
+        for (int xx = x - 1; xx <= x + 1; ++xx) m = std::min(m, scratch[size_t(yy) * width + xx]);
+      z[i] = m;
+    }
+}
+
+}  // namespace
+
 PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
                                     isc_poly_backend backend, ThreadPool& pool,
                                     bool bothSides) {
@@ -244,6 +275,8 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
     const double emitMs = msSince(tEmit);
     const auto tRead = Clock::now();
     mGl.readDepth(mNear.data());
+    mChunk.resize(std::max(mChunk.size(), mPixels));
+    fillCracks(mNear.data(), mChunk.data(), mWidth, mHeight);
     r.msPolygon = beginMs + flushMs + msSince(tRead);
     r.msSurface = std::max(0.0, emitMs - flushMs);  // the draws it triggered
                                                       // count as polygon time

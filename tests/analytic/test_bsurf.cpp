@@ -829,6 +829,56 @@ TEST(BoundingSurface, SurfaceRisingToTheExitFaceIsFound) {
 // cuts the box), isbs-full renders minmax frames by default: the same
 // images, each a full frame; ISC_PARAM_BSURF_CUT_VIEWS = 1 brings the
 // bounding surface back, and isbs keeps it either way.
+TEST(BoundingSurface, GlMeshLeavesNoPixelUndrawn) {
+  // A rippled field seen in perspective, turned 3 degrees a frame: where
+  // several blocks' walls meet at a pixel centre, llvmpipe drew none of
+  // them and the pixel stayed ruled out, so isbs on OpenGL lost hits that
+  // minmax and the CPU backend find (6 over these 30 frames; the review's
+  // t8_agree). A pixel left at the clear depth between two drawn ones now
+  // takes its neighbours' nearest depth.
+  if (!isc_has_feature(ISC_FEATURE_OSMESA)) GTEST_SKIP() << "built without OSMesa";
+  const double kPi = 3.14159265358979323846;
+  const int n = 48;
+  std::vector<float> vox(size_t(n) * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double X = double(x) / (n - 1) * 2 - 1, Y = double(y) / (n - 1) * 2 - 1,
+                     Z = double(z) / (n - 1) * 2 - 1, r = std::sqrt(X * X + Y * Y);
+        vox[(size_t(z) * n + y) * n + x] =
+            float((1 - std::sin(kPi * Z / 2) + 0.25 * (1 + std::cos(2 * kPi * 6 * std::cos(kPi * r / 2)))) / 2.5);
+      }
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = ISC_VOXEL_FLOAT32;
+  d.data = vox.data();
+  d.dims[0] = d.dims[1] = d.dims[2] = n;
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol);
+  const uint32_t kSize = 256;
+  RendererPtr gl = makeRenderer(ISC_METHOD_ISBS, ISC_POLY_GL, kSize);
+  RendererPtr ref = makeRenderer(ISC_METHOD_MINMAX, ISC_POLY_CPU, kSize);
+  ASSERT_EQ(setSurface(gl.get(), 0.5), ISC_OK);
+  ASSERT_EQ(setSurface(ref.get(), 0.5), ISC_OK);
+  const double c = 0.5 * (n - 1), R = c * std::sqrt(3.0), D = 3 * R;
+  const double fovy = 2 * std::asin(1.0 / 3) * 180 / kPi * 1.05;
+  size_t lost = 0;
+  for (int i = 0; i < 30; ++i) {
+    const double a = 0.4 + 3 * kPi / 180 * i;
+    Vec3 e(std::sin(a) * 0.9, 0.3, std::cos(a) * 0.9);
+    e = Vec3(c, c, c) + e * (D / length(e));
+    const isc_camera cam = lookAt(e, Vec3(c, c, c), {0, 1, 0}, fovy, 1.0, 0.1 * D, D + 2 * R);
+    ASSERT_EQ(isc_renderer_set_camera(gl.get(), &cam), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_camera(ref.get(), &cam), ISC_OK);
+    const Frame a1 = renderFrame(gl.get(), vol.get(), kSize, kSize);
+    const Frame b1 = renderFrame(ref.get(), vol.get(), kSize, kSize);
+    ASSERT_EQ(a1.status, ISC_OK) << a1.message;
+    for (size_t p = 0; p < size_t(kSize) * kSize; ++p)
+      lost += b1.rgba[4 * p + 3] != 0 && a1.rgba[4 * p + 3] == 0;
+  }
+  EXPECT_EQ(lost, 0u);
+}
+
 TEST(BoundingSurface, CutViewsAreMinMaxFramesByDefault) {
   const Vec3 c(23.5, 23.5, 23.5);
   VolumePtr vol = ballVolume(c, 12.0);
