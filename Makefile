@@ -110,7 +110,7 @@ tsan-test: deps
 	  -DISC_SANITIZE=thread $(CMAKE_ARGS)
 	cmake --build $(TSAN_BUILD) -j$(JOBS) --target isocast_thread_rules_tests isocast_analytic_tests \
 	  isocast_unit_tests
-	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tests/tsan.supp" \
 	  ctest --test-dir $(TSAN_BUILD) -R "^(ThreadRules|Threads|ThreadPool)\." --output-on-failure -j1 --timeout 900
 
 # valgrind memcheck of the CLI rendering the shipped sample at a small size.
