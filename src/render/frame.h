@@ -98,8 +98,11 @@ struct FrameT {
   glm::dvec4 nearBase, nearDx, nearDy, farBase, farDx, farDy;
   glm::dmat4 indexToEye, indexToClip, clipToIndex;
   glm::dmat4 projection, invProjection;
-  glm::mat3 gradToWorld;
-  glm::mat3 indexDirToWorld;
+  // Index-space gradients and directions to world directions, each scaled
+  // to a largest entry of 1 (shading wants directions only): double, as
+  // valid spacings reach past float's range (1e-100, or 1e-200 beside 1e100).
+  glm::dmat3 gradToWorld;
+  glm::dmat3 indexDirToWorld;
   // Sorted surfaces: colour and opacity.
   glm::vec3 color[kMaxIsovalues];
   float alpha[kMaxIsovalues];
@@ -367,6 +370,14 @@ struct Composite {
   }
 };
 
+/// v scaled to a largest component of 1, in float (0 if v is 0 or not
+/// finite): a direction that neither overflows nor underflows.
+inline glm::vec3 floatDirection(const glm::dvec3& v) noexcept {
+  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  if (!(big > 0.0) || !std::isfinite(big)) return glm::vec3(0.0f);
+  return glm::vec3(v / big);
+}
+
 /// Shades sorted surface j at t along ray and adds it; true once full.
 template <class T, class Smp>
 bool addSurface(const FrameT<T, Smp>& f, const Ray& ray, double t, int j,
@@ -377,9 +388,10 @@ bool addSurface(const FrameT<T, Smp>& f, const Ray& ray, double t, int j,
                        t * glm::dvec3(ray.d[0], ray.d[1], ray.d[2]);
   const glm::vec3 pf(p);
   const glm::vec3 g = gradientAt(f.sampler, pf.x, pf.y, pf.z);
-  const glm::vec3 dir(float(ray.d[0]), float(ray.d[1]), float(ray.d[2]));
-  const glm::vec3 toEye = -glm::normalize(f.indexDirToWorld * dir);
-  const glm::vec3 rgb = shadeHeadlight(f.gradToWorld * g, toEye, f.color[j], f.material);
+  const glm::dvec3 dir(ray.d[0], ray.d[1], ray.d[2]);
+  const glm::vec3 toEye = -glm::normalize(floatDirection(f.indexDirToWorld * dir));
+  const glm::vec3 rgb = shadeHeadlight(floatDirection(f.gradToWorld * glm::dvec3(g)), toEye,
+                                       f.color[j], f.material);
   return acc.add(rgb, f.alpha[j], t, j, -1, f.opacityThreshold);
 }
 
@@ -603,7 +615,12 @@ template <class T, class Smp>
 float outputDepth(const FrameT<T, Smp>& f, const Ray& ray, double t) noexcept {
   const glm::dvec4 ph(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
                       ray.o[2] + t * ray.d[2], 1.0);
-  if (f.depthEye) return float(-(f.indexToEye * ph).z);
+  if (f.depthEye) {
+    // A visible point's eye depth is > 0, also below float's range.
+    const double e = -(f.indexToEye * ph).z;
+    const float d = float(e);
+    return d == 0.0f && e > 0.0 ? std::numeric_limits<float>::denorm_min() : d;
+  }
   const glm::dvec4 c = f.indexToClip * ph;
   return float(0.5 * c.z / c.w + 0.5);
 }

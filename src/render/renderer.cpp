@@ -31,6 +31,14 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+/// m divided by its largest entry (m is invertible, so that is > 0).
+glm::dmat3 unitScaled(const glm::dmat3& m) {
+  double big = 0.0;
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) big = std::max(big, std::fabs(m[c][r]));
+  return m / big;
+}
+
 bool finite16(const double* m) {
   for (int i = 0; i < 16; ++i)
     if (!std::isfinite(m[i])) return false;
@@ -548,8 +556,8 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.invProjection = glm::inverse(mProjection);
   f.indexToEye = mView * vol.indexToWorld();
   f.indexToClip = mProjection * f.indexToEye;
-  f.gradToWorld = glm::mat3(vol.gradientToWorld());
-  f.indexDirToWorld = glm::mat3(glm::dmat3(vol.indexToWorld()));
+  f.gradToWorld = unitScaled(vol.gradientToWorld());
+  f.indexDirToWorld = unitScaled(glm::dmat3(vol.indexToWorld()));
   for (int j = 0; j < in.params.count; ++j) {
     const float* c = mLevels[size_t(in.sorted[j])].surface.rgba;
     f.color[j] = glm::vec3(c[0], c[1], c[2]);

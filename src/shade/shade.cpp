@@ -22,7 +22,7 @@ glm::vec3 shadeHeadlight(const glm::vec3& gradWorld, const glm::vec3& toEye,
   float nd = 1.0f;  // zero gradient: treat the surface as facing the eye
   if (len > 1e-30f && std::isfinite(len))
     nd = std::fabs(glm::dot(gradWorld, toEye)) / len;  // two-sided
-  nd = nd > 1.0f ? 1.0f : nd;
+  nd = nd <= 1.0f ? nd : 1.0f;  // and NaN (a toEye of 0) to 1
   const float spec = m.specular * specularPower(nd, m.shininess);
   return glm::min(color * (m.ambient + m.diffuse * nd) + glm::vec3(spec),
                   glm::vec3(1.0f));

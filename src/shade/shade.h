@@ -38,9 +38,10 @@ glm::vec3 shadeHeadlight(const glm::vec3& gradWorld, const glm::vec3& toEye,
 /// Straight-alpha "surface over background".
 glm::vec4 compositeOver(const glm::vec4& front, const glm::vec4& back) noexcept;
 
-/// Float in [0,1] to a byte, rounding to nearest.
+/// Float in [0,1] to a byte, rounding to nearest; NaN to 0 (converting
+/// a NaN is undefined behaviour).
 inline unsigned char toByte(float v) noexcept {
-  v = v < 0.0f ? 0.0f : (v > 1.0f ? 1.0f : v);
+  v = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
   return static_cast<unsigned char>(v * 255.0f + 0.5f);
 }
 

@@ -598,6 +598,56 @@ TEST(Extremes, TinyAndHugeSpacing) {
   }
 }
 
+TEST(Extremes, ShadingDoesNotDependOnTheSpacingsScale) {
+  // The same ball and view at spacing s (1, 1.3, 0.8): the index-space
+  // rays are the same, so the images must be too. Spacings past float's
+  // range (valid: the matrix and its inverse are finite in double) made
+  // the shading's float matrices 0 or inf and every colour NaN.
+  auto render = [](double s) {
+    const Vec3 sp(1.0, 1.3, 0.8);
+    AnalyticVolume v = sphereField(16, 14, 18, sp, Vec3(7.2 * sp.x, 6.4 * sp.y, 8.7 * sp.z), 5.5);
+    for (double &a : v.spacing) a *= s;  // the same voxels: values in index units
+    VolumePtr vol = makeVolume(v);
+    EXPECT_TRUE(vol) << isc_last_error_message();
+    const isc_camera cam = orbitCams(v)[0];
+    RendererPtr r = makeRenderer(32, 32, cam, v.iso);
+    Frame f = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
+    expectSane(f, "spacing " + std::to_string(s));
+    return f;
+  };
+  const Frame unit = render(1.0);
+  ASSERT_GT(hitCount(unit), 80);
+  for (double s : {1e-100, 1e-40, 1e40, 1e100}) {
+    SCOPED_TRACE(s);
+    const Frame f = render(s);
+    ASSERT_EQ(f.rgba.size(), unit.rgba.size());
+    EXPECT_EQ(hitCount(f), hitCount(unit));
+    int differ = 0;
+    for (size_t i = 0; i < f.rgba.size(); ++i)
+      differ += std::abs(int(f.rgba[i]) - int(unit.rgba[i])) > 2 ? 1 : 0;
+    EXPECT_EQ(differ, 0);
+  }
+  // A plate 1e10 times thinner than wide: every hit is shaded (a NaN
+  // colour was 0, or undefined behaviour as a byte). Spacings 1e17 or more
+  // apart make a box thinner than double's resolution at the eye's
+  // distance, which no ray finds.
+  const Vec3 sp(1.0, 1.3, 0.8);
+  AnalyticVolume v = sphereField(16, 14, 18, sp, Vec3(7.2 * sp.x, 6.4 * sp.y, 8.7 * sp.z), 5.5);
+  v.spacing[0] = 1e-50;
+  v.spacing[1] = v.spacing[2] = 1e-40;
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  RendererPtr r = makeRenderer(32, 32, orbitCams(v)[0], v.iso);
+  const Frame f = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
+  expectSane(f, "spacings 1e-50, 1e-40, 1e-40");
+  EXPECT_GT(hitCount(f), 50);
+  int unshaded = 0;
+  for (size_t i = 0; i < f.depth.size(); ++i)
+    if (std::isfinite(f.depth[i]))
+      unshaded += f.rgba[4 * i] + f.rgba[4 * i + 1] + f.rgba[4 * i + 2] == 0 ? 1 : 0;
+  EXPECT_EQ(unshaded, 0);
+}
+
 TEST(Extremes, ShearedAndMirroredMatrices) {
   Mat4 shear = Mat4::identity();
   shear(0, 1) = 0.45;  // x += 0.45 y
