@@ -613,19 +613,34 @@ TEST(Extremes, ShadingDoesNotDependOnTheSpacingsScale) {
     RendererPtr r = makeRenderer(32, 32, cam, v.iso);
     Frame f = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
     expectSane(f, "spacing " + std::to_string(s));
-    return f;
+    // And the picked normals (a world direction, the same at any scale).
+    std::vector<Vec3> normals;
+    for (uint32_t y = 0; y < 32; ++y)
+      for (uint32_t x = 0; x < 32; ++x) {
+        isc_pick_result p;
+        isc_pick_result_init(&p);
+        EXPECT_EQ(isc_renderer_pick(r.get(), vol.get(), x, y, &p), ISC_OK);
+        if (p.hit) normals.push_back(Vec3(p.normal[0], p.normal[1], p.normal[2]));
+      }
+    return std::make_pair(f, normals);
   };
-  const Frame unit = render(1.0);
-  ASSERT_GT(hitCount(unit), 80);
+  const auto unit = render(1.0);
+  ASSERT_GT(hitCount(unit.first), 80);
   for (double s : {1e-100, 1e-40, 1e40, 1e100}) {
     SCOPED_TRACE(s);
-    const Frame f = render(s);
-    ASSERT_EQ(f.rgba.size(), unit.rgba.size());
-    EXPECT_EQ(hitCount(f), hitCount(unit));
+    const auto scaled = render(s);
+    const Frame &f = scaled.first;
+    ASSERT_EQ(f.rgba.size(), unit.first.rgba.size());
+    EXPECT_EQ(hitCount(f), hitCount(unit.first));
     int differ = 0;
     for (size_t i = 0; i < f.rgba.size(); ++i)
-      differ += std::abs(int(f.rgba[i]) - int(unit.rgba[i])) > 2 ? 1 : 0;
+      differ += std::abs(int(f.rgba[i]) - int(unit.first.rgba[i])) > 2 ? 1 : 0;
     EXPECT_EQ(differ, 0);
+    ASSERT_EQ(scaled.second.size(), unit.second.size());
+    int turned = 0;
+    for (size_t i = 0; i < unit.second.size(); ++i)
+      turned += dot(scaled.second[i], unit.second[i]) > 0.9999 ? 0 : 1;
+    EXPECT_EQ(turned, 0);
   }
   // A plate 1e10 times thinner than wide: every hit is shaded (a NaN
   // colour was 0, or undefined behaviour as a byte). Spacings 1e17 or more
