@@ -10,6 +10,8 @@
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace isc {
@@ -77,8 +79,19 @@ void GlPass::begin(int width, int height, const double matrix[16],
     fail(ISC_ERROR_OUT_OF_MEMORY, "OpenGL backend: no %dx%d depth buffer (out of memory)",
          width, height);
   glViewport(0, 0, width, height);
+  // Mesa keeps matrices in float: one that scales with world units (a
+  // perspective index-to-clip at spacings of 1e-40 or 1e40) would become 0
+  // or inf and clip every face. Clip coordinates are homogeneous, so the
+  // matrix scaled to a largest entry in [0.5, 1) clips and projects the
+  // same; by a power of two, so that float sees the same digits.
+  double big = 0.0;
+  for (int i = 0; i < 16; ++i) big = std::max(big, std::fabs(matrix[i]));
+  int exponent = 0;
+  if (big > 0.0 && std::isfinite(big)) std::frexp(big, &exponent);
+  double scaled[16];
+  for (int i = 0; i < 16; ++i) scaled[i] = std::ldexp(matrix[i], -exponent);
   glMatrixMode(GL_PROJECTION);
-  glLoadMatrixd(matrix);
+  glLoadMatrixd(scaled);
   glMatrixMode(GL_MODELVIEW);
   glLoadIdentity();
   glDisable(GL_CULL_FACE);

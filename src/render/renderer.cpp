@@ -31,6 +31,17 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+/// |v| and v / |v|, without overflow or underflow in the squares (world
+/// coordinates may reach 1e300); a v that is 0 or not finite as glm has it.
+double scaledLength(const glm::dvec3& v) {
+  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  return big > 0.0 && std::isfinite(big) ? big * glm::length(v / big) : glm::length(v);
+}
+glm::dvec3 scaledNormalize(const glm::dvec3& v) {
+  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  return big > 0.0 && std::isfinite(big) ? glm::normalize(v / big) : glm::normalize(v);
+}
+
 /// m divided by its largest entry (m is invertible, so that is > 0).
 glm::dmat3 unitScaled(const glm::dmat3& m) {
   double big = 0.0;
@@ -657,8 +668,9 @@ Renderer::FrameInputs Renderer::frameInputs(const Volume& vol) const {
     fail(ISC_ERROR_INVALID_OPERATION,
          "no isosurface set (call isc_renderer_set_isosurfaces first)");
   FrameInputs in;
-  // The surfaces in the order of their stored values (a negative rescale
-  // slope reverses it); values equal once rounded to float are one.
+  // The surfaces in the order of their stored values (the rescale slope
+  // is > 0, so the order of the given values); values equal once rounded
+  // to float are one.
   struct S {
     float stored;
     double exact;  // before rounding, for exact mode
@@ -1050,7 +1062,7 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
     const glm::dmat4& m = vol.indexToWorld();
     const glm::dvec3 pi = rec.o + rec.t * rec.d;
     const glm::dvec3 pw = glm::dvec3(m * glm::dvec4(pi, 1.0));
-    const glm::dvec3 dirW = glm::normalize(glm::dmat3(m) * rec.d);
+    const glm::dvec3 dirW = scaledNormalize(glm::dmat3(m) * rec.d);
     // The normal: the clip face's for a cap, else the field's gradient;
     // either turned to face the eye.
     glm::dvec3 n(0.0);
@@ -1069,7 +1081,7 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
           field(pi + glm::dvec3(0, 0, 1.0)) - field(pi - glm::dvec3(0, 0, 1.0)));
       n = vol.gradientToWorld() * g;
     }
-    const double len = glm::length(n);
+    const double len = scaledLength(n);
     n = len > 0.0 && std::isfinite(len) ? n / len : -dirW;
     if (glm::dot(n, dirW) > 0.0) n = -n;
     const double v = storedFieldAt(vol, pi);
@@ -1095,9 +1107,11 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
       r.normal[a] = n[a];
     }
     r.value = v * vol.slope() + vol.intercept();
-    r.t = glm::length(pw - origin);
-    if (!std::isfinite(r.t)) r.t = glm::length(pw - nearPoint);
-    r.depth = -(mView * glm::dvec4(pw, 1.0)).z;
+    r.t = scaledLength(pw - origin);
+    if (!std::isfinite(r.t)) r.t = scaledLength(pw - nearPoint);
+    // As the frame writes it: divided by w (a raw view may be scaled).
+    const glm::dvec4 q = mView * glm::dvec4(pw, 1.0);
+    r.depth = -(q.z / q.w);
   }
   std::memcpy(&result, &r, std::min<size_t>(result.struct_size, sizeof r));
 }

@@ -598,20 +598,40 @@ TEST(Extremes, TinyAndHugeSpacing) {
   }
 }
 
-TEST(Extremes, ShadingDoesNotDependOnTheSpacingsScale) {
+TEST(Extremes, ImagesDoNotDependOnTheSpacingsScale) {
   // The same ball and view at spacing s (1, 1.3, 0.8): the index-space
   // rays are the same, so the images must be too. Spacings past float's
   // range (valid: the matrix and its inverse are finite in double) made
-  // the shading's float matrices 0 or inf and every colour NaN.
-  auto render = [](double s) {
+  // the shading's float matrices 0 or inf and every colour NaN, and PARC
+  // on OpenGL draw nothing (Mesa keeps the perspective index-to-clip
+  // matrix, which scales with world units, in float).
+  struct Config {
+    int method;
+    isc_poly_backend backend;
+  };
+  std::vector<Config> configs = {{ISC_METHOD_MINMAX, ISC_POLY_CPU},
+                                 {ISC_METHOD_PARC, ISC_POLY_CPU},
+                                 {ISC_METHOD_ISBS_FULL, ISC_POLY_CPU}};
+  if (isc_has_feature(ISC_FEATURE_OSMESA)) {
+    configs.push_back({ISC_METHOD_PARC, ISC_POLY_GL});
+    configs.push_back({ISC_METHOD_ISBS_FULL, ISC_POLY_GL});
+  }
+  auto render = [](double s, const Config &c) {
     const Vec3 sp(1.0, 1.3, 0.8);
     AnalyticVolume v = sphereField(16, 14, 18, sp, Vec3(7.2 * sp.x, 6.4 * sp.y, 8.7 * sp.z), 5.5);
     for (double &a : v.spacing) a *= s;  // the same voxels: values in index units
     VolumePtr vol = makeVolume(v);
     EXPECT_TRUE(vol) << isc_last_error_message();
-    const isc_camera cam = orbitCams(v)[0];
-    RendererPtr r = makeRenderer(32, 32, cam, v.iso);
-    Frame f = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
+    const std::vector<isc_camera> cams = orbitCams(v);
+    RendererPtr r = makeRenderer(32, 32, cams[0], v.iso);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, c.backend), ISC_OK);
+    // isbs-full: a second view, bounded by the first frame.
+    Frame f = renderMode(r.get(), vol.get(), 32, 32, c.method, ISC_INTERSECT_EXACT);
+    if (c.method == ISC_METHOD_ISBS_FULL) {
+      EXPECT_EQ(isc_renderer_set_float(r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
+      EXPECT_EQ(isc_renderer_set_camera(r.get(), &cams[1]), ISC_OK);
+      f = renderFrame(r.get(), vol.get(), 32, 32);
+    }
     expectSane(f, "spacing " + std::to_string(s));
     // And the picked normals (a world direction, the same at any scale).
     std::vector<Vec3> normals;
@@ -624,23 +644,26 @@ TEST(Extremes, ShadingDoesNotDependOnTheSpacingsScale) {
       }
     return std::make_pair(f, normals);
   };
-  const auto unit = render(1.0);
-  ASSERT_GT(hitCount(unit.first), 80);
-  for (double s : {1e-100, 1e-40, 1e40, 1e100}) {
-    SCOPED_TRACE(s);
-    const auto scaled = render(s);
-    const Frame &f = scaled.first;
-    ASSERT_EQ(f.rgba.size(), unit.first.rgba.size());
-    EXPECT_EQ(hitCount(f), hitCount(unit.first));
-    int differ = 0;
-    for (size_t i = 0; i < f.rgba.size(); ++i)
-      differ += std::abs(int(f.rgba[i]) - int(unit.first.rgba[i])) > 2 ? 1 : 0;
-    EXPECT_EQ(differ, 0);
-    ASSERT_EQ(scaled.second.size(), unit.second.size());
-    int turned = 0;
-    for (size_t i = 0; i < unit.second.size(); ++i)
-      turned += dot(scaled.second[i], unit.second[i]) > 0.9999 ? 0 : 1;
-    EXPECT_EQ(turned, 0);
+  for (const Config &c : configs) {
+    SCOPED_TRACE(std::string(methodName(c.method)) + (c.backend == ISC_POLY_GL ? " gl" : " cpu"));
+    const auto unit = render(1.0, c);
+    ASSERT_GT(hitCount(unit.first), 80);
+    for (double s : {1e-100, 1e-40, 1e40, 1e100}) {
+      SCOPED_TRACE(s);
+      const auto scaled = render(s, c);
+      const Frame &f = scaled.first;
+      ASSERT_EQ(f.rgba.size(), unit.first.rgba.size());
+      EXPECT_EQ(hitCount(f), hitCount(unit.first));
+      int differ = 0;
+      for (size_t i = 0; i < f.rgba.size(); ++i)
+        differ += std::abs(int(f.rgba[i]) - int(unit.first.rgba[i])) > 2 ? 1 : 0;
+      EXPECT_EQ(differ, 0);
+      ASSERT_EQ(scaled.second.size(), unit.second.size());
+      int turned = 0;
+      for (size_t i = 0; i < unit.second.size(); ++i)
+        turned += dot(scaled.second[i], unit.second[i]) > 0.9999 ? 0 : 1;
+      EXPECT_EQ(turned, 0);
+    }
   }
   // A plate 1e10 times thinner than wide: every hit is shaded (a NaN
   // colour was 0, or undefined behaviour as a byte). Spacings 1e17 or more
@@ -661,6 +684,85 @@ TEST(Extremes, ShadingDoesNotDependOnTheSpacingsScale) {
     if (std::isfinite(f.depth[i]))
       unshaded += f.rgba[4 * i] + f.rgba[4 * i + 1] + f.rgba[4 * i + 2] == 0 ? 1 : 0;
   EXPECT_EQ(unshaded, 0);
+}
+
+TEST(Extremes, AScaledRawViewIsTheSameCamera) {
+  // A view matrix times k is the same camera (eye coordinates are
+  // homogeneous): the same image, and eye depths divided by w. They came
+  // out k times the true depth (negative for k < 0), unlike the host's
+  // depths in the same frame, which were converted through the divide.
+  AnalyticVolume v = ball(24, 24, 24, Vec3(11.5, 11.5, 11.5), 8.0);
+  VolumePtr vol = makeVolume(v);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const isc_camera cam = orbitCams(v)[0];
+  for (int method : {ISC_METHOD_MINMAX, ISC_METHOD_PARC}) {
+    SCOPED_TRACE(methodName(method));
+    RendererPtr r = makeRenderer(32, 32, cam, v.iso);
+    ASSERT_TRUE(r);
+    const Frame plain = renderMode(r.get(), vol.get(), 32, 32, method, ISC_INTERSECT_EXACT);
+    ASSERT_GT(hitCount(plain), 60);
+    isc_pick_result p0;
+    isc_pick_result_init(&p0);
+    ASSERT_EQ(isc_renderer_pick(r.get(), vol.get(), 16, 16, &p0), ISC_OK);
+    ASSERT_TRUE(p0.hit);
+    for (double k : {2.0, 0.5, 1e-3, -1.0}) {
+      SCOPED_TRACE(k);
+      isc_camera scaled = cam;
+      for (double &e : scaled.view) e *= k;
+      ASSERT_EQ(isc_renderer_set_camera(r.get(), &scaled), ISC_OK);
+      const Frame f = renderFrame(r.get(), vol.get(), 32, 32);
+      expectSane(f, "view times " + std::to_string(k));
+      EXPECT_EQ(f.rgba, plain.rgba);
+      int off = 0;
+      for (size_t i = 0; i < f.depth.size(); ++i)
+        if (std::isfinite(plain.depth[i]))
+          off += std::fabs(f.depth[i] - plain.depth[i]) <= 1e-5f * plain.depth[i] ? 0 : 1;
+      EXPECT_EQ(off, 0);
+      isc_pick_result p;
+      isc_pick_result_init(&p);
+      ASSERT_EQ(isc_renderer_pick(r.get(), vol.get(), 16, 16, &p), ISC_OK);
+      EXPECT_NEAR(p.depth, p0.depth, 1e-9 * p0.depth);
+    }
+  }
+}
+
+TEST(Extremes, PickAlongAnAxisOf1e160Spacing) {
+  // Spacing (1e160, 1, 1), seen end-on along x: world coordinates pass
+  // 1e154, where squared lengths overflow. The pick's t came out +inf and
+  // its normal faced away from the eye (the view direction normalized to
+  // 0); the frame itself was right.
+  std::vector<float> vox(24 * 24 * 24);
+  for (int k = 0; k < 24; ++k)
+    for (int j = 0; j < 24; ++j)
+      for (int i = 0; i < 24; ++i)
+        vox[(size_t(k) * 24 + j) * 24 + i] =
+            float(8.0 - std::sqrt((i - 11.5) * (i - 11.5) + (j - 11.5) * (j - 11.5) +
+                                  (k - 11.5) * (k - 11.5)));
+  for (double S : {1e3, 1e160}) {
+    SCOPED_TRACE(S);
+    const double sp[3] = {S, 1, 1};
+    VolumePtr vol = typedVolume(ISC_VOXEL_FLOAT32, vox.data(), 24, 24, 24, sp);
+    ASSERT_TRUE(vol) << isc_last_error_message();
+    const double c[3] = {11.5 * S, 11.5, 11.5}, eye[3] = {c[0] + 40 * S, 12.0, 11.75},
+                 up[3] = {0, 1, 0};
+    isc_camera cam;
+    ASSERT_EQ(isc_camera_ortho(&cam, eye, c, up, 14, 1, S, 100 * S), ISC_OK);
+    RendererPtr r = makeRenderer(32, 32, cam, 0.0);
+    ASSERT_TRUE(r);
+    const Frame f = renderMode(r.get(), vol.get(), 32, 32, ISC_METHOD_MINMAX, ISC_INTERSECT_EXACT);
+    expectSane(f, "spacing " + std::to_string(S));
+    EXPECT_GT(hitCount(f), 100);
+    isc_pick_result p;
+    isc_pick_result_init(&p);
+    ASSERT_EQ(isc_renderer_pick(r.get(), vol.get(), 12, 14, &p), ISC_OK);
+    ASSERT_TRUE(p.hit);
+    // The ball's near side, 40 S - 8 voxels of S from the eye's plane.
+    EXPECT_TRUE(std::isfinite(p.t));
+    EXPECT_NEAR(p.t / S, 40.0 - 8.0, 0.5);
+    EXPECT_GT(p.normal[0], 0.0);  // towards the eye, at +x
+    EXPECT_NEAR(p.normal[0] * p.normal[0] + p.normal[1] * p.normal[1] + p.normal[2] * p.normal[2],
+                1.0, 1e-9);
+  }
 }
 
 TEST(Extremes, ShearedAndMirroredMatrices) {
