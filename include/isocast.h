@@ -50,8 +50,10 @@
  *
  * Errors: every call that can fail returns an ::isc_status (ISC_OK == 0).
  * A failed call changes nothing: objects keep their state and no output the
- * caller owns is written. Each handle keeps the message of its last error
- * (isc_volume_error_message(), isc_renderer_error_message()); creation
+ * caller owns is written. A renderer keeps the message of its last error
+ * (isc_renderer_error_message()); a volume, which many threads may use at
+ * once, keeps one per thread (isc_volume_error_message(): the calling
+ * thread's last failing volume call, if it was on that volume); creation
  * failures leave theirs in per-thread state read by isc_last_status() and
  * isc_last_error_message(). No C++ exception ever leaves the library.
  *
@@ -70,8 +72,9 @@
  *    thread driving it. A volume's is kept per thread (the calling
  *    thread's last failing call on it). isc_last_status() and
  *    isc_last_error_message() are per thread.
- *  - Each renderer owns its worker threads; they are created when the
- *    thread count is set (or at the first render) and never per frame.
+ *  - Each renderer owns its worker threads; they are started by
+ *    isc_renderer_create() and again when the thread count changes, never
+ *    per frame.
  *  - Functions without a handle (version, status strings, feature and
  *    parameter queries, camera helpers, the _init functions) may be called
  *    from any thread at any time.
@@ -149,16 +152,18 @@ typedef enum isc_status {
   ISC_ERROR_INVALID_OPERATION = 3,
   /** Memory could not be allocated. */
   ISC_ERROR_OUT_OF_MEMORY = 4,
-  /** The feature exists in the API but not in this build or version
-   *  (e.g. methods reserved for a later version). */
+  /** The feature exists in the API but not in this build, or not on this
+   *  machine (ISC_POLY_GL in a build without OSMesa, or when OSMesa cannot
+   *  make a context). */
   ISC_ERROR_UNSUPPORTED = 5,
   /** The input exceeds a configured limit (ISC_LIMIT_*). */
   ISC_ERROR_LIMIT = 6
 } isc_status;
 
 /**
- * \brief A static, human-readable name for a status code ("ISC_OK",
- *        "invalid argument", ...). Unknown codes give "unknown status".
+ * \brief A static, human-readable name for a status code: its enum name
+ *        and meaning ("ISC_OK: success", "ISC_ERROR_INVALID_ARGUMENT:
+ *        invalid argument", ...). Unknown codes give "unknown status".
  *        Never NULL. Thread-safe. Since v0.1.
  */
 ISC_API const char *isc_status_string(isc_status status);
@@ -286,7 +291,7 @@ ISC_API void isc_volume_desc_init(isc_volume_desc *desc);
  *   dims, strides, spacing, matrix or rescale, or data_bytes too small),
  *   ISC_ERROR_LIMIT (more than max_voxels voxels) or
  *   ISC_ERROR_OUT_OF_MEMORY; isc_last_error_message() says why.
- * Thread-safe. Since v0.1.
+ * The caller owns the handle: isc_volume_destroy(). Thread-safe. Since v0.1.
  */
 ISC_API isc_volume *isc_volume_create(const isc_volume_desc *desc);
 
@@ -320,7 +325,7 @@ ISC_API isc_status isc_volume_value_range(const isc_volume *volume,
 typedef enum isc_limit {
   /** Bytes the library may hold for the volume, as isc_volume_memory_bytes()
    *  counts them, including what building a structure needs at its peak
-   *  (estimated from above): a min-max map (or, later, a bricked copy) that
+   *  (estimated from above): a min-max map or bricked copy that
    *  would pass it is not built, and the render that needs it fails with
    *  ISC_ERROR_LIMIT instead of ISC_ERROR_OUT_OF_MEMORY. Structures built
    *  before the limit was lowered are kept. Default ISC_DEFAULT_MAX_MEMORY.
@@ -471,7 +476,7 @@ typedef enum isc_brick_mode {
 /**
  * \brief Renderer parameters. Explicit values, grouped by hundreds; never
  *        renumbered. Each says its type (int or float), default and bounds
- *        (also available from isc_renderer_param_bounds()).
+ *        (also available from isc_param_bounds()).
  */
 typedef enum isc_param {
   /* --- traversal, 100s --- */
@@ -569,8 +574,11 @@ typedef enum isc_param {
  *        [1, ISC_MAX_VIEWPORT]), a default camera looking down -z at the
  *        origin, no isosurface, a transparent black background and the
  *        defaults of every ::isc_param.
+ *        Its worker threads (ISC_PARAM_THREADS) are started here. The
+ *        caller owns the handle: isc_renderer_destroy().
  * \return the handle or NULL; then isc_last_status() is
- *   ISC_ERROR_INVALID_ARGUMENT or ISC_ERROR_OUT_OF_MEMORY. Since v0.1.
+ *   ISC_ERROR_INVALID_ARGUMENT or ISC_ERROR_OUT_OF_MEMORY. Thread-safe.
+ *   Since v0.1.
  */
 ISC_API isc_renderer *isc_renderer_create(uint32_t width, uint32_t height);
 
@@ -582,15 +590,20 @@ ISC_API void isc_renderer_destroy(isc_renderer *renderer);
  *        per-row spans are reallocated here; the buffers a method keeps per
  *        pixel (the saved frame, the polygon pass's depth, the host depth
  *        pick uses) by the next render that needs them. A new size drops
- *        the host depth isc_renderer_pick() would use.
- * \return ISC_ERROR_INVALID_ARGUMENT, ISC_ERROR_OUT_OF_MEMORY. Since v0.1.
+ *        the host depth isc_renderer_pick() would use. Renderer calls
+ *        follow the thread rules above (one thread at a time).
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, a side out of range),
+ *   ISC_ERROR_OUT_OF_MEMORY; either way the viewport is unchanged.
+ *   Since v0.1.
  */
 ISC_API isc_status isc_renderer_set_viewport(isc_renderer *renderer,
                                              uint32_t width, uint32_t height);
 
 /**
  * \brief Sets the camera (copied). Matrices must be finite and view*projection
- *        invertible. \return ISC_ERROR_INVALID_ARGUMENT. Since v0.1.
+ *        invertible. \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer or
+ *        camera, or bad matrices; the camera is unchanged).
+ *        Since v0.1.
  */
 ISC_API isc_status isc_renderer_set_camera(isc_renderer *renderer,
                                            const isc_camera *camera);
@@ -620,16 +633,19 @@ typedef struct isc_isosurface {
  * those whose samples straddle each value. Surfaces of opacity 0 are
  * crossed but neither shaded nor written to depth: the depth output is
  * that of the first crossing with non-zero opacity.
- * \return ISC_ERROR_INVALID_ARGUMENT (the renderer keeps its surfaces).
- *   Since v0.1; several surfaces since v0.3.
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer, NULL surfaces with a
+ *   count, too many, or a bad value or colour; the renderer keeps its
+ *   surfaces). Since v0.1; several surfaces since v0.3.
  */
 ISC_API isc_status isc_renderer_set_isosurfaces(isc_renderer *renderer,
                                                 const isc_isosurface *surfaces,
                                                 uint32_t count);
 
 /**
- * \brief Sets the background (straight RGBA in [0,1], default 0,0,0,0).
- * \return ISC_ERROR_INVALID_ARGUMENT. Since v0.1.
+ * \brief Sets the background (straight RGBA in [0,1], default 0,0,0,0;
+ *        copied).
+ * \return ISC_ERROR_INVALID_ARGUMENT (NULL renderer or rgba, a channel
+ *   outside [0,1] or NaN; the background is unchanged). Since v0.1.
  */
 ISC_API isc_status isc_renderer_set_background(isc_renderer *renderer,
                                                const float rgba[4]);
@@ -700,7 +716,8 @@ ISC_API isc_status isc_renderer_set_clip_box(isc_renderer *renderer,
  * \brief Sets an integer parameter.
  * \return ISC_ERROR_INVALID_ARGUMENT for a NULL renderer, an unknown or
  *   float parameter, or a value out of bounds (the renderer keeps its old
- *   value); ISC_ERROR_UNSUPPORTED for a method this version reserves;
+ *   value); ISC_ERROR_UNSUPPORTED for ISC_POLY_GL in a build without
+ *   OSMesa;
  *   ISC_ERROR_OUT_OF_MEMORY if worker threads cannot be started (the
  *   renderer keeps the threads it had). Since v0.1.
  */
@@ -715,11 +732,15 @@ ISC_API isc_status isc_renderer_set_int(isc_renderer *renderer,
 ISC_API isc_status isc_renderer_set_float(isc_renderer *renderer,
                                           isc_param param, float value);
 
-/** \brief Reads an integer parameter. \return ISC_ERROR_INVALID_ARGUMENT. */
+/** \brief Reads an integer parameter into *value.
+ *  \return ISC_ERROR_INVALID_ARGUMENT for a NULL renderer or value, or an
+ *    unknown or float parameter (*value is not written). Since v0.1. */
 ISC_API isc_status isc_renderer_get_int(const isc_renderer *renderer,
                                         isc_param param, int32_t *value);
 
-/** \brief Reads a float parameter. \return ISC_ERROR_INVALID_ARGUMENT. */
+/** \brief Reads a float parameter into *value.
+ *  \return ISC_ERROR_INVALID_ARGUMENT for a NULL renderer or value, or an
+ *    unknown or integer parameter (*value is not written). Since v0.1. */
 ISC_API isc_status isc_renderer_get_float(const isc_renderer *renderer,
                                           isc_param param, float *value);
 
@@ -735,7 +756,8 @@ ISC_API isc_status isc_param_bounds(isc_param param, double *min_value,
 
 /**
  * \brief The message of the renderer's last error ("" if none). Owned by the
- *        renderer, valid until its next failing call. NULL gives "".
+ *        renderer, valid until its next failing call: read it on the
+ *        thread driving the renderer. NULL gives "". Since v0.1.
  */
 ISC_API const char *isc_renderer_error_message(const isc_renderer *renderer);
 
@@ -792,8 +814,9 @@ typedef enum isc_frame_flags {
  *        isc_frame_buffers_init() first. Both outputs are optional.
  */
 typedef struct isc_frame_buffers {
-  /** sizeof(isc_frame_buffers), set by isc_frame_buffers_init(); any other
-   *  value is INVALID_ARGUMENT in this version. */
+  /** sizeof(isc_frame_buffers), set by isc_frame_buffers_init(), or the
+   *  shorter v0.2 size (no host depth: see below); any other value is
+   *  INVALID_ARGUMENT. */
   uint32_t struct_size;
   /** width*height RGBA8 pixels or NULL; rows rgba_pitch bytes apart. A
    *  pitch is ignored when its buffer is NULL. */
@@ -870,7 +893,8 @@ typedef struct isc_frame_stats {
   uint32_t threads;
 } isc_frame_stats;
 
-/** \brief Fills *stats with zeros and sets struct_size. NULL: no-op. */
+/** \brief Fills *stats with zeros and sets struct_size. NULL: no-op.
+ *         Since v0.1. */
 ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
 
 /**

@@ -573,7 +573,9 @@ void BlockGrid::buildBlocks(const SavedFrame& f, int r0, int r1, uint8_t miss) {
 bool SurfaceStart::seen(const glm::dvec3& p, int level) const noexcept {
   // In float: a 4x4 transform and four lookups per ray, where double
   // glm code cost several times more; window units keep float exact
-  // enough (pixels up to 4096, z in [0, 1]).
+  // enough (z in [0, 1]; a pixel coordinate of 4096 is spaced 5e-4 pixel
+  // apart, one of ISC_MAX_VIEWPORT, 16384, 2e-3: under the band's
+  // hundredth of a pixel below).
   const glm::vec4 c = prevIndexToClipF * glm::vec4(glm::vec3(p), 1.0f);
   if (!(c.w > 0.0f)) return false;
   const float inv = 1.0f / c.w;

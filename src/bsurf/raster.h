@@ -6,8 +6,9 @@
 /// Coverage is inclusive on edges and reaches kEdgeSlack past them, so
 /// polygons sharing an edge or a vertex leave no crack even where rounding
 /// puts a pixel centre on it a hair outside each (a pixel centre on the
-/// edge is covered by all; for a min or max buffer that is harmless). Arithmetic is in double so that viewports up
-/// to 4096 pixels keep sub-pixel edge tests exact enough.
+/// edge is covered by all; for a min or max buffer that is harmless). Arithmetic is in double: at
+/// ISC_MAX_VIEWPORT (16384) an edge test rounds to about 1e-8 pixel, far
+/// below kEdgeSlack.
 #pragma once
 
 #include <glm/glm.hpp>

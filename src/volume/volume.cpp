@@ -210,8 +210,9 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
     const float step = float(findParam(ISC_PARAM_STEP)->def);
     const int node = int(findParam(ISC_PARAM_MINMAX_NODE)->def);
     v->minMaxMap(MinMaxKey::forTraversal(node, 0.0f, step, v->mDims));
-    // Not the bricked copy: it is as large as the voxels and only the
-    // renderers that ask for bricking read it (docs/bricking.md).
+    // Not the bricked copy: it is as large as the voxels, and a volume
+    // rendered only by brute force, PARC or isbs never reads it
+    // (docs/bricking.md).
   }
   return v;
 }
