@@ -50,7 +50,8 @@ const char *const kBenchHelp =
     "  --isect-list I1,I2,...  measure several intersection modes (rows method x isect)\n"
     "  --step S                sampling step in voxels (default 1)\n"
     "  --node M / --beta B     min-max node size and apron (library defaults)\n"
-    "  --frames N              measured frames per row (default 36: 180 degrees)\n"
+    "  --frames N              measured frames per row (default 36: the first at the\n"
+    "                          warm-up's view, the last 175 degrees on)\n"
     "  --azimuth A             first azimuth in degrees (default 30)\n"
     "  --elevation E           elevation in degrees (default 20)\n"
     "  --fovy DEG / --ortho    projection (default perspective, 30 degrees)\n"
@@ -452,9 +453,9 @@ int run_bench(Args &args, const char *) {
   load_volume(o.volume, o.prebuild ? ISC_VOLUME_PREBUILD : 0, vol);
   std::printf("read %.0f ms, isc_volume_create %.1f ms%s\n", vol.read_ms, vol.create_ms,
               o.prebuild ? " (with the min-max map prebuilt)" : "");
-  std::printf("image %ux%u, %d thread%s, step %g, %d frames + 1 warm-up, %g deg/frame from "
+  std::printf("image %ux%u, %s, step %g, %d frames + 1 warm-up, %g deg/frame from "
               "azimuth %g, elevation %g\n",
-              o.width, o.height, o.threads, o.threads == 1 ? "" : "s", double(o.step), o.frames,
+              o.width, o.height, threads_text(o.threads).c_str(), double(o.step), o.frames,
               o.degrees_per_frame, o.azimuth, o.elevation);
   std::fflush(stdout);
 

@@ -3,7 +3,7 @@
 // size and the best), 3 image-space bounding surface only, 4 bounding
 // surface with all optimisations, plus the LF min-max map alone. Each row
 // is one renderer rendering a sequence of frames, each turned DEG degrees
-// about the screen's x and then y axis from the previous one (the paper
+// about the screen's y and then its x axis from the previous one (the paper
 // used 5, and notes about 20% more time at 20). Frame 0 is a full frame:
 // reported apart, left out of the medians.
 #include <algorithm>
@@ -530,9 +530,11 @@ void print_tables(const BenchOptions &o, const std::vector<Row> &rows) {
   std::printf("\ncolumns: medians in ms of the whole render (total) and of the paper's three "
               "components: polygon rendering (ms_polygon), ray casting (ms_raycast), "
               "bounding-surface generation (ms_surface); vs brute = brute total / total; vs "
-              "PARC best = the best PARC macrocell's total (same backend) / total; frame 0 = "
-              "the first, full frame's total (left out of the medians); polygons, rays cast "
-              "and ruled out are medians; full = full frames among frames 1..N.\n");
+              "PARC best = the best PARC macrocell's total (same backend; for rows without "
+              "one, the best of all backends) / total; frame 0 = the first, full frame's total "
+              "(left out of the medians); the components' medians need not add up to the total's; "
+              "polygons, rays cast and ruled out are medians (PARC's on gl count its near and far "
+              "passes, twice the cpu count); full = full frames among frames 1..N.\n");
 
   // Why rows were refused, once per message.
   std::set<std::string> seen;
@@ -977,10 +979,10 @@ int run_table1(BenchOptions &o) {
   std::string backends;
   for (isc_poly_backend b : o.backends) backends += (backends.empty() ? "" : ",") + std::string(poly_backend_name(b));
   std::printf("read %.0f ms, isc_volume_create %.1f ms\n", vol.read_ms, vol.create_ms);
-  std::printf("Table 1 protocol: image %ux%u, %d thread%s, %s intersection, step %g; frame 0 "
-              "then %d frames, each turned DEG about the screen's x and y axes (DEG = %s) from "
+  std::printf("Table 1 protocol: image %ux%u, %s, %s intersection, step %g; frame 0 "
+              "then %d frames, each turned DEG about the screen's y and x axes (DEG = %s) from "
               "azimuth %g, elevation %g; polygon backends %s%s\n",
-              o.width, o.height, o.threads, o.threads == 1 ? "" : "s",
+              o.width, o.height, threads_text(o.threads).c_str(),
               isect_name(o.isects[0]).c_str(), double(o.step), o.frames, steps.c_str(),
               o.azimuth, o.elevation, backends.empty() ? "-" : backends.c_str(),
               dropped_gl ? " (gl: not in this library, isc_has_feature(ISC_FEATURE_OSMESA) = 0)"

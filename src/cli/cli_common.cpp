@@ -117,6 +117,11 @@ IsectMode parse_isect(const std::string &name) {
   return m;
 }
 
+std::string threads_text(int threads) {
+  if (threads == 0) return "threads: one per core the process may use (--threads 0)";
+  return std::to_string(threads) + (threads == 1 ? " thread" : " threads");
+}
+
 std::string isect_name(const IsectMode &m) {
   switch (m.mode) {
     case ISC_INTERSECT_SAMPLE: return "sample";

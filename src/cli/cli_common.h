@@ -66,6 +66,8 @@ IsectMode parse_isect(const std::string &name);
 // The library's default intersection mode and secant refinements.
 IsectMode library_default_isect();
 std::string isect_name(const IsectMode &m);
+// "1 thread", "N threads", or for 0 the library's automatic count.
+std::string threads_text(int threads);
 
 // Throws iscli::Error "<what>: <status string>: <renderer message>" unless
 // status is ISC_OK.

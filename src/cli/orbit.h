@@ -60,7 +60,7 @@ void orbit_about_axis(CameraSetup &setup, const double axis[3], double deg);
 void rotate_view_xy(CameraSetup &setup, double deg);
 
 // The angle in degrees of one rotate_view_xy(deg) step (the composite of the
-// two rotations: about 7.07 for 5, 24.3 for 20).
+// two rotations: about 7.07 for 5, 28.21 for 20).
 double rotate_view_xy_angle(double deg);
 
 // Builds the library camera. Returns the library's status.
