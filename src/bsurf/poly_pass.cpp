@@ -204,29 +204,43 @@ int PolyPass::drawSavedNearPlane(const BlockGrid& grid, const glm::dmat4& m) {
 
 namespace {
 
-/// OpenGL has no edge slack: where several blocks' walls meet at a pixel
-/// centre (T-junctions that llvmpipe's snapping opens) it may draw none of
-/// them, and the pixel stays at the clear depth, ruled out, though the
-/// mesh covers it (isbs lost up to 26 pixels of 512^2 on GL where the CPU
-/// rasterizer lost 0 or 1). Such a crack is a pixel or a line one pixel
-/// wide: a pixel left at the clear depth between two drawn ones (left and
-/// right, or above and below) takes the nearest depth among its 8
-/// neighbours as they were read back, an earlier start, always safe. The
-/// mesh's outline, drawn on one side only, stays as the CPU backend draws
-/// it. `scratch` holds width * height floats.
-void fillCracks(float* z, float* scratch, int width, int height) {
+/// OpenGL has no edge slack: where several faces meet at a pixel centre
+/// (T-junctions that llvmpipe's snapping opens, or two faces clipped at
+/// the near plane, each rounding their shared edge's new vertex its own
+/// way) it may draw none of them there, and the pixel keeps the clear
+/// depth or shows a face behind, though the faces cover it (isbs lost up
+/// to 26 pixels of 512^2 on GL where the CPU rasterizer lost 0 or 1; PARC
+/// 1 pixel of 160 x 120 with the eye inside the volume). Such a crack is
+/// a pixel or a line one pixel wide. A pixel at the clear depth between
+/// two drawn ones (left and right, or above and below) takes the nearest
+/// depth among its 8 neighbours as they were read back (for a GREATER
+/// buffer the farthest): an earlier start or a later end, always safe.
+/// With anyDepth, so does a pixel farther (nearer) than both neighbours
+/// across, which a crack showing a face behind is; not for the bounding
+/// surface, whose steps make such pixels common (a third of a view's
+/// pixels at block 2), but for PARC's faces cut by the near plane. The
+/// outline, drawn on one side only, stays as the CPU backend draws it.
+/// `scratch` holds width * height floats.
+template <bool Greater>
+void fillCracks(float* z, float* scratch, int width, int height, bool anyDepth) {
   const size_t pixels = size_t(width) * size_t(height);
   std::copy(z, z + pixels, scratch);
+  const float clear = Greater ? 0.0f : 1.0f;
+  auto before = [](float a, float b) { return Greater ? a > b : a < b; };  // a drawn in front of b
   for (int y = 1; y + 1 < height; ++y)
     for (int x = 1; x + 1 < width; ++x) {
       const size_t i = size_t(y) * width + x;
-      if (scratch[i] < 1.0f) continue;
-      const bool across = scratch[i - 1] < 1.0f && scratch[i + 1] < 1.0f;
-      const bool down = scratch[i - width] < 1.0f && scratch[i + width] < 1.0f;
+      const float c = scratch[i];
+      if (!anyDepth && c != clear) continue;
+      const bool across = before(scratch[i - 1], c) && before(scratch[i + 1], c);
+      const bool down = before(scratch[i - width], c) && before(scratch[i + width], c);
       if (!across && !down) continue;
-      float m = 1.0f;
+      float m = c;
       for (int yy = y - 1; yy <= y + 1; ++yy)
-        for (int xx = x - 1; xx <= x + 1; ++xx) m = std::min(m, scratch[size_t(yy) * width + xx]);
+        for (int xx = x - 1; xx <= x + 1; ++xx) {
+          const float v = scratch[size_t(yy) * width + xx];
+          m = before(v, m) ? v : m;
+        }
       z[i] = m;
     }
 }
@@ -276,7 +290,7 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
     const auto tRead = Clock::now();
     mGl.readDepth(mNear.data());
     mChunk.resize(std::max(mChunk.size(), mPixels));
-    fillCracks(mNear.data(), mChunk.data(), mWidth, mHeight);
+    fillCracks<false>(mNear.data(), mChunk.data(), mWidth, mHeight, false);
     r.msPolygon = beginMs + flushMs + msSince(tRead);
     r.msSurface = std::max(0.0, emitMs - flushMs);  // the draws it triggered
                                                       // count as polygon time
@@ -383,7 +397,7 @@ PolyPass::Result PolyPass::drawMesh(const BlockGrid& grid, const glm::dmat4& m,
 PolyPass::Result PolyPass::drawQuads(const float* quads, size_t count,
                                      const glm::dmat4& m,
                                      isc_poly_backend backend,
-                                     ThreadPool& pool) {
+                                     ThreadPool& pool, bool nearCut) {
   if (backend == ISC_POLY_GL) {
     Result r;
     const auto t0 = Clock::now();
@@ -394,6 +408,15 @@ PolyPass::Result PolyPass::drawQuads(const float* quads, size_t count,
     mGl.begin(mWidth, mHeight, &m[0][0], 0.0, true);
     mGl.drawQuads(quads, count);
     mGl.readDepth(mFar.data());
+    // Macrocells' faces share whole edges, which OpenGL draws without
+    // cracks until the near plane cuts them: only then are they filled
+    // (filling every frame cost PARC on GL 4 to 7% more samples in Table
+    // 1's scenes, whose eye is outside the volume).
+    if (nearCut) {
+      mChunk.resize(std::max(mChunk.size(), mPixels));
+      fillCracks<false>(mNear.data(), mChunk.data(), mWidth, mHeight, true);
+      fillCracks<true>(mFar.data(), mChunk.data(), mWidth, mHeight, true);
+    }
     r.msPolygon = msSince(t0);
     r.polygons = 2 * count;
     mUsedParts = 1;

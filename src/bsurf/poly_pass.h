@@ -60,9 +60,10 @@ class PolyPass {
     return isc::drawSilhouetteWedges(sil, fitted, mNear.data(), mWidth, mHeight);
   }
   /// count quads (4 vertices of 3 floats each) mapped by m: nearest and
-  /// farthest window z per pixel.
+  /// farthest window z per pixel. nearCut: the near plane of m cuts some
+  /// quads, so that OpenGL may open cracks between them (fillCracks).
   Result drawQuads(const float* quads, size_t count, const glm::dmat4& m,
-                   isc_poly_backend backend, ThreadPool& pool);
+                   isc_poly_backend backend, ThreadPool& pool, bool nearCut);
 
   int parts() const noexcept { return mUsedParts; }
   const float* nearZ(int part) const noexcept {

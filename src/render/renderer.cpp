@@ -519,7 +519,8 @@ void Renderer::drawParc(const Volume& vol, const IsoRanges& isos,
   s.ms_surface = msSince(t0);
   mPoly.resize(int(mWidth), int(mHeight), mPool.size(), true);
   const PolyPass::Result res = mPoly.drawQuads(
-      mParcQuads.data(), mParcQuadCount, fitted, mPolyBackend, mPool);
+      mParcQuads.data(), mParcQuadCount, fitted, mPolyBackend, mPool,
+      nearPlaneCutsBox(fitted, vol.dims()));
   s.ms_polygon = res.msPolygon;
   s.polygons = res.polygons;
 }

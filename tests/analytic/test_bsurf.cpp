@@ -636,6 +636,59 @@ TEST(Parc, MatchesMinMaxWithTheNearPlaneAtTheEye) {
   }
 }
 
+TEST(Parc, GlMatchesMinMaxWithTheEyeInsideTheVolume) {
+  // An orthographic eye inside two thin shells (the review's
+  // repro_parc_gl): faces the near plane cuts share new vertices that
+  // llvmpipe rounds differently in each, and the crack between them showed
+  // nothing (PARC on OpenGL differed from minmax on 1 pixel of 160 x 120).
+  if (!isc_has_feature(ISC_FEATURE_OSMESA)) GTEST_SKIP() << "built without OSMesa";
+  const double kPi = 3.14159265358979323846;
+  const int n = 64;
+  std::vector<uint8_t> vox(size_t(n) * n * n);
+  const double c = (n - 1) / 2.0, R1 = 0.4 * n;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double d = length(Vec3(x, y, z) - Vec3(c, c, c)),
+                     d2 = length(Vec3(x, y, z) - Vec3(0.7 * c, c, 1.2 * c));
+        const double v = std::max(200 * std::max(0.0, 1 - std::fabs(d - R1) / 1.2),
+                                  200 * std::max(0.0, 1 - std::fabs(d2 - 0.4 * R1) / 0.96));
+        vox[(size_t(z) * n + y) * n + x] = uint8_t(std::lround(v));
+      }
+  isc_volume_desc desc;
+  isc_volume_desc_init(&desc);
+  desc.type = ISC_VOXEL_UINT8;
+  desc.data = vox.data();
+  desc.dims[0] = desc.dims[1] = desc.dims[2] = n;
+  VolumePtr vol(isc_volume_create(&desc));
+  ASSERT_TRUE(vol);
+  const uint32_t w = 160, h = 120;
+  const double R = 0.5 * std::sqrt(3.0) * (n - 1), az = kPi, el = 20 * kPi / 180;
+  const Vec3 dir(std::sin(az) * std::cos(el), -std::cos(az) * std::cos(el), std::sin(el));
+  const Vec3 eye = Vec3(c, c, c) + dir * (0.4 * R);
+  const Vec3 at = eye + Vec3(dir.y, dir.z, 0.1) * R;
+  const double e[3] = {eye.x, eye.y, eye.z}, t[3] = {at.x, at.y, at.z}, up[3] = {0, 0, 1};
+  isc_camera cam;
+  ASSERT_EQ(isc_camera_ortho(&cam, e, t, up, 0.5 * R, double(w) / h, 0.5, 0.4 * R + 1.2 * R), ISC_OK);
+  Frame frames[2];
+  const int methods[2] = {ISC_METHOD_MINMAX, ISC_METHOD_PARC};
+  for (int k = 0; k < 2; ++k) {
+    RendererPtr r(isc_renderer_create(w, h));
+    ASSERT_TRUE(r);
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, methods[k]), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, ISC_POLY_GL), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_camera(r.get(), &cam), ISC_OK);
+    ASSERT_EQ(setSurface(r.get(), 100.0), ISC_OK);
+    frames[k] = renderFrame(r.get(), vol.get(), w, h, ISC_DEPTH_EYE);
+    ASSERT_EQ(frames[k].status, ISC_OK) << frames[k].message;
+  }
+  EXPECT_GT(frames[0].stats.rays_hit, 1000u);
+  EXPECT_EQ(differingPixels(frames[1], frames[0]), 0u);
+  EXPECT_EQ(std::memcmp(frames[1].depth.data(), frames[0].depth.data(),
+                        frames[0].depth.size() * sizeof(float)),
+            0);
+}
+
 // An orthographic camera whose depth range spans 1e120 units: window z
 // rounds every point of the volume to one depth, so no face that PARC or
 // the bounding surface draws tells where along a ray it lies

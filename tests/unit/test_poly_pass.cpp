@@ -626,8 +626,8 @@ TEST(PolyPass, BackendsAgreeOnParcFaces) {
   for (const auto& v : {glm::dvec2(30, 20), glm::dvec2(-60, 45), glm::dvec2(170, -30)}) {
     SCOPED_TRACE(testing::Message() << "view " << v.x << "," << v.y);
     const glm::dmat4 m = view(v.x, v.y, w, h);
-    cpu.drawQuads(quads.data(), quads.size() / 12, m, ISC_POLY_CPU, pool);
-    gl.drawQuads(quads.data(), quads.size() / 12, m, ISC_POLY_GL, pool);
+    cpu.drawQuads(quads.data(), quads.size() / 12, m, ISC_POLY_CPU, pool, false);
+    gl.drawQuads(quads.data(), quads.size() / 12, m, ISC_POLY_GL, pool, false);
     std::vector<float> nearC(size_t(w) * h), farC(size_t(w) * h);
     for (size_t i = 0; i < nearC.size(); ++i) {
       nearC[i] = cpu.nearZ(0)[i];
