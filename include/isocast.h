@@ -40,7 +40,10 @@
  *    the background. Rows top-down unless ISC_FRAME_BOTTOM_UP is set.
  *  - Depth: either GL window z in [0,1] under the camera's projection
  *    (1.0 = no surface) or linear eye depth -z_eye in world units
- *    (+inf = no surface): the depth of the first surface hit.
+ *    (+inf = no surface): the depth of the first surface hit. A view whose
+ *    last row is (0, 0, 0, k) is the same camera as its affine 1/k
+ *    multiple, and z_eye is divided by k; a raw projective view (another
+ *    last row) gives -z of the homogeneous eye point, undivided.
  *  - Steps, node sizes and margins are measured in voxels (index space).
  *  - A ray is traced between the near and far planes, clipped to the box
  *    [0,nx-1]x[0,ny-1]x[0,nz-1]; surfaces outside near..far are not shown.

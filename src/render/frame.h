@@ -97,6 +97,7 @@ struct FrameT {
   // (x, y) are base + x*dx + y*dy (before the divide).
   glm::dvec4 nearBase, nearDx, nearDy, farBase, farDx, farDy;
   glm::dmat4 indexToEye, indexToClip, clipToIndex;
+  double viewW = 1.0;  // eye depth's divisor (eyeDepthDivisor)
   glm::dmat4 projection, invProjection;
   // Index-space gradients and directions to world directions, each scaled
   // to a largest entry of 1 (shading wants directions only): double, as
@@ -616,11 +617,8 @@ float outputDepth(const FrameT<T, Smp>& f, const Ray& ray, double t) noexcept {
   const glm::dvec4 ph(ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
                       ray.o[2] + t * ray.d[2], 1.0);
   if (f.depthEye) {
-    // Divided by w: a raw view need not have a last row of (0, 0, 0, 1)
-    // (any multiple of one is the same camera). A visible point's eye
-    // depth is > 0, also below float's range.
-    const glm::dvec4 q = f.indexToEye * ph;
-    const double e = -(q.z / q.w);
+    // A visible point's eye depth is > 0, also below float's range.
+    const double e = -(f.indexToEye * ph).z / f.viewW;
     const float d = float(e);
     return d == 0.0f && e > 0.0 ? std::numeric_limits<float>::denorm_min() : d;
   }

@@ -42,6 +42,16 @@ glm::dvec3 scaledNormalize(const glm::dvec3& v) {
   return big > 0.0 && std::isfinite(big) ? glm::normalize(v / big) : glm::normalize(v);
 }
 
+/// What eye depth is divided by: k for a view whose last row is
+/// (0, 0, 0, k), a multiple of an affine one and so the same camera (eye
+/// coordinates are homogeneous). A projective view (a raw matrix whose
+/// last row is not) keeps -z undivided: near w = 0 the divide would make
+/// the depth of two roundings of one point differ without bound.
+double eyeDepthDivisor(const glm::dmat4& view) {
+  const bool affine = view[0][3] == 0.0 && view[1][3] == 0.0 && view[2][3] == 0.0;
+  return affine && view[3][3] != 0.0 ? view[3][3] : 1.0;
+}
+
 /// m divided by its largest entry (m is invertible, so that is > 0).
 glm::dmat3 unitScaled(const glm::dmat3& m) {
   double big = 0.0;
@@ -567,6 +577,7 @@ void Renderer::renderTyped(const Volume& vol, const MinMaxMap* map,
   f.projection = mProjection;
   f.invProjection = glm::inverse(mProjection);
   f.indexToEye = mView * vol.indexToWorld();
+  f.viewW = eyeDepthDivisor(mView);
   f.indexToClip = mProjection * f.indexToEye;
   f.gradToWorld = unitScaled(vol.gradientToWorld());
   f.indexDirToWorld = unitScaled(glm::dmat3(vol.indexToWorld()));
@@ -1110,9 +1121,7 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
     r.value = v * vol.slope() + vol.intercept();
     r.t = scaledLength(pw - origin);
     if (!std::isfinite(r.t)) r.t = scaledLength(pw - nearPoint);
-    // As the frame writes it: divided by w (a raw view may be scaled).
-    const glm::dvec4 q = mView * glm::dvec4(pw, 1.0);
-    r.depth = -(q.z / q.w);
+    r.depth = -(mView * glm::dvec4(pw, 1.0)).z / eyeDepthDivisor(mView);
   }
   std::memcpy(&result, &r, std::min<size_t>(result.struct_size, sizeof r));
 }
