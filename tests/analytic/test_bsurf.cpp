@@ -95,6 +95,16 @@ TurntableResult turntable(const isc_volume *vol, double iso, int method, int ref
   return out;
 }
 
+/** A zero-copy n^3 volume of the caller's voxels. */
+VolumePtr cubeVolume(isc_voxel_type type, const void *voxels, int n) {
+  isc_volume_desc d;
+  isc_volume_desc_init(&d);
+  d.type = type;
+  d.data = voxels;
+  d.dims[0] = d.dims[1] = d.dims[2] = uint64_t(n);
+  return VolumePtr(isc_volume_create(&d));
+}
+
 int backends(int *list) {
   int n = 0;
   list[n++] = ISC_POLY_CPU;
@@ -655,12 +665,7 @@ TEST(Parc, GlMatchesMinMaxWithTheEyeInsideTheVolume) {
                                   200 * std::max(0.0, 1 - std::fabs(d2 - 0.4 * R1) / 0.96));
         vox[(size_t(z) * n + y) * n + x] = uint8_t(std::lround(v));
       }
-  isc_volume_desc desc;
-  isc_volume_desc_init(&desc);
-  desc.type = ISC_VOXEL_UINT8;
-  desc.data = vox.data();
-  desc.dims[0] = desc.dims[1] = desc.dims[2] = n;
-  VolumePtr vol(isc_volume_create(&desc));
+  VolumePtr vol = cubeVolume(ISC_VOXEL_UINT8, vox.data(), n);
   ASSERT_TRUE(vol);
   const uint32_t w = 160, h = 120;
   const double R = 0.5 * std::sqrt(3.0) * (n - 1), az = kPi, el = 20 * kPi / 180;
@@ -901,12 +906,7 @@ TEST(BoundingSurface, GlMeshLeavesNoPixelUndrawn) {
         vox[(size_t(z) * n + y) * n + x] =
             float((1 - std::sin(kPi * Z / 2) + 0.25 * (1 + std::cos(2 * kPi * 6 * std::cos(kPi * r / 2)))) / 2.5);
       }
-  isc_volume_desc d;
-  isc_volume_desc_init(&d);
-  d.type = ISC_VOXEL_FLOAT32;
-  d.data = vox.data();
-  d.dims[0] = d.dims[1] = d.dims[2] = n;
-  VolumePtr vol(isc_volume_create(&d));
+  VolumePtr vol = cubeVolume(ISC_VOXEL_FLOAT32, vox.data(), n);
   ASSERT_TRUE(vol);
   const uint32_t kSize = 256;
   RendererPtr gl = makeRenderer(ISC_METHOD_ISBS, ISC_POLY_GL, kSize);
