@@ -7,19 +7,11 @@
 #include <glm/glm.hpp>
 
 #include "common/error.h"
+#include "common/scaled_vec.h"
 
 namespace isc {
 
 namespace {
-
-/// v's direction, scaled by its largest component first so that the length
-/// neither over- nor underflows (an up of (1e300, 1e300, 0) is a direction).
-glm::dvec3 unit(const glm::dvec3& v) {
-  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
-  if (!(big > 0.0)) return glm::dvec3(0.0);
-  const glm::dvec3 w = v / big;
-  return w / glm::length(w);
-}
 
 glm::dmat4 lookAt(const double e[3], const double c[3], const double u[3]) {
   for (int i = 0; i < 3; ++i)
@@ -29,9 +21,9 @@ glm::dmat4 lookAt(const double e[3], const double c[3], const double u[3]) {
   const glm::dvec3 up(u[0], u[1], u[2]);
   const glm::dvec3 fwd = center - eye;
   if (!(fwd != glm::dvec3(0.0))) fail(ISC_ERROR_INVALID_ARGUMENT, "eye equals center");
-  const glm::dvec3 f = unit(fwd);  // fwd may overflow (eye -1e308, center 1e308): store() refuses
+  const glm::dvec3 f = unitOf(fwd);  // fwd may overflow (eye -1e308, center 1e308): store() refuses
   if (!(up != glm::dvec3(0.0))) fail(ISC_ERROR_INVALID_ARGUMENT, "up is a zero vector");
-  glm::dvec3 s = glm::cross(f, unit(up));
+  glm::dvec3 s = glm::cross(f, unitOf(up));
   const double sLen = glm::length(s);
   if (!(sLen > 1e-9))
     fail(ISC_ERROR_INVALID_ARGUMENT, "up is parallel to the view direction");

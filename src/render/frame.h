@@ -17,6 +17,7 @@
 #include <glm/glm.hpp>
 
 #include "accel/parc.h"
+#include "common/scaled_vec.h"
 #include "bsurf/box_contour.h"
 #include "bsurf/bsurf.h"
 #include "bsurf/poly_pass.h"
@@ -374,7 +375,7 @@ struct Composite {
 /// v scaled to a largest component of 1, in float (0 if v is 0 or not
 /// finite): a direction that neither overflows nor underflows.
 inline glm::vec3 floatDirection(const glm::dvec3& v) noexcept {
-  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  const double big = largestMagnitude(v);
   if (!(big > 0.0) || !std::isfinite(big)) return glm::vec3(0.0f);
   return glm::vec3(v / big);
 }

@@ -31,17 +31,6 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-/// |v| and v / |v|, without overflow or underflow in the squares (world
-/// coordinates may reach 1e300); a v that is 0 or not finite as glm has it.
-double scaledLength(const glm::dvec3& v) {
-  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
-  return big > 0.0 && std::isfinite(big) ? big * glm::length(v / big) : glm::length(v);
-}
-glm::dvec3 scaledNormalize(const glm::dvec3& v) {
-  const double big = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
-  return big > 0.0 && std::isfinite(big) ? glm::normalize(v / big) : glm::normalize(v);
-}
-
 /// What eye depth is divided by: k for a view whose last row is
 /// (0, 0, 0, k), a multiple of an affine one and so the same camera (eye
 /// coordinates are homogeneous). A projective view (a raw matrix whose
@@ -1074,7 +1063,7 @@ void Renderer::pick(const Volume& vol, uint32_t x, uint32_t y, isc_pick_result& 
     const glm::dmat4& m = vol.indexToWorld();
     const glm::dvec3 pi = rec.o + rec.t * rec.d;
     const glm::dvec3 pw = glm::dvec3(m * glm::dvec4(pi, 1.0));
-    const glm::dvec3 dirW = scaledNormalize(glm::dmat3(m) * rec.d);
+    const glm::dvec3 dirW = unitOf(glm::dmat3(m) * rec.d);
     // The normal: the clip face's for a cap, else the field's gradient;
     // either turned to face the eye.
     glm::dvec3 n(0.0);
