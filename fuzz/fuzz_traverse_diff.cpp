@@ -31,8 +31,8 @@
  *     passed it, unclipped up to it (a feature thinner than a pixel, which
  *     a voxel-wide pixel does not rule out; lateExcused), or, unclipped,
  *     lies in front of four saved rays that went on past it (to a hit
- *     behind it or none) while isbs's later crossing comes from the ray's
- *     entry level (a
+ *     behind it or none) while isbs's later crossing, or for an isbs miss
+ *     the ray's last lattice point, is at the ray's entry level (a
  *     whole feature, an even number of crossings, stepped over: no level
  *     comparison tells it; wholeFeatureSkipped).
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
@@ -745,20 +745,21 @@ int levelAt(const isct::ReferenceTracer &tracer, const std::vector<double> &isoS
  *  - isbs's crossing comes from the level the ray has at its entry: the
  *    lattice point before it (the first one past the crossing in sample
  *    mode, one either side of it in the others; a point just before it in
- *    exact mode) is at the entry's level. So the space isbs skipped holds
- *    an even number of crossings (a sheet entered and left), which no
- *    comparison of levels tells. A start inside a solid the saved rays
- *    stepped over (an odd number, finding 54) is searched again from the
- *    entry, so a crossing from another level is not excused.
- *  Frames without clipping only (a clip moves the entries), isbs hits
- *  only (an isbs miss has no crossing to take the level from). */
+ *    exact mode) is at the entry's level; for an isbs miss, the ray's
+ *    last lattice point is (finding 67: a dip with nothing behind it).
+ *    So the space isbs skipped holds an even number of crossings (a
+ *    sheet entered and left), which no comparison of levels tells. A
+ *    start inside a solid the saved rays stepped over (an odd number,
+ *    finding 54) is searched again from the entry, so a crossing from
+ *    another level is not excused.
+ *  Frames without clipping only (a clip moves the entries). */
 bool wholeFeatureSkipped(const isc_volume_desc &vd, const isct::ReferenceTracer &tracer,
                          const std::vector<double> &isoStored, const isc_camera &cam,
                          const PrevFrame &prev, size_t i, float depth, float isbsDepth,
                          int mode, float step, uint32_t w, uint32_t h) {
   int x0, y0;
   double prevDepth;
-  if (!std::isfinite(isbsDepth) || !(isbsDepth > depth)) return false;
+  if (!(isbsDepth > depth)) return false;
   if (!projectIntoPrev(cam, prev.cam, i, depth, w, h, &x0, &y0, &prevDepth)) return false;
   const isct::Mat4 toWorld = indexToWorld(vd);
   const double lo[3] = {0.0, 0.0, 0.0};
@@ -781,18 +782,24 @@ bool wholeFeatureSkipped(const isc_volume_desc &vd, const isct::ReferenceTracer 
   const double len = isct::length(b - a);
   if (!(len > 0.0) || !std::isfinite(len)) return false;
   const isct::Vec3 dir = (b - a) * (1.0 / len), entry = a + (b - a) * u0;
-  const double ui = atEyeDepth(isct::Mat4::fromArray(cam.view) * toWorld, a, b, isbsDepth);
-  const double ti = (ui - u0) * len;  // voxels from the entry, as the lattice counts
-  if (!std::isfinite(ti) || !(ti > 0.0)) return false;
   const int entryLevel = levelAt(tracer, isoStored, entry);
   if (entryLevel < 0) return false;
   std::vector<double> before;  // where the level before the crossing is taken
-  if (mode == ISC_INTERSECT_EXACT) {
-    before.push_back(ti - 1e-3);
+  if (!std::isfinite(isbsDepth)) {
+    // An isbs miss: the ray's last lattice point (exact mode: just before
+    // its end) is at the entry's level, so it holds an even number of
+    // crossings, the skipped feature's.
+    const double tEnd = (u1 - u0) * len;
+    before.push_back(mode == ISC_INTERSECT_EXACT ? tEnd - 1e-3 : std::floor(tEnd / step) * step);
   } else {
+    const double ui = atEyeDepth(isct::Mat4::fromArray(cam.view) * toWorld, a, b, isbsDepth);
+    const double ti = (ui - u0) * len;  // voxels from the entry, as the lattice counts
+    if (!std::isfinite(ti) || !(ti > 0.0)) return false;
     const double kf = ti / step;
     const double kr = std::round(kf);
-    if (mode == ISC_INTERSECT_SAMPLE) {
+    if (mode == ISC_INTERSECT_EXACT) {
+      before.push_back(ti - 1e-3);
+    } else if (mode == ISC_INTERSECT_SAMPLE) {
       if (!(std::fabs(kf - kr) < 1e-3)) return false;  // not on the lattice
       before.push_back((kr - 1.0) * step);
     } else {
