@@ -11,6 +11,7 @@
 
 #include <glm/glm.hpp>
 
+#include "common/line_vector.h"
 #include "trace/ray.h"
 
 namespace isc {
@@ -61,16 +62,16 @@ enum PixelKind : uint8_t { kNoBox = 0, kMiss = 1, kHit = 2 };
 /// (under the frame's fitted projection) of its hit or, for a miss, of
 /// its exit from the box. Row 0 is the bottom row.
 struct SavedFrame {
-  std::vector<float> z;
-  std::vector<uint8_t> kind;
+  LineVector<float> z;
+  LineVector<uint8_t> kind;
   // With clipping or nearCut (levels): the ray's levelCode where it
   // entered what the clip keeps, or at the near plane (kNoLevel: not
   // known), for the entry-level rule (SurfaceStart::seen) and
   // markLevelWalls.
-  std::vector<uint16_t> level;
+  LineVector<uint16_t> level;
   // For a ray in two parts: the window z of the middle of the hole
   // between them, to tell which part's level holds at a depth.
-  std::vector<float> holeZ;
+  LineVector<float> holeZ;
   glm::dmat4 indexToClip{1.0};  // fitted
   glm::dmat3 viewRotation{1.0};
   int width = 0, height = 0;

@@ -72,14 +72,18 @@ struct Segments {
   bool live[2] = {true, true};  // false: narrowed to nothing
 };
 
-/// The tiles threads take in turn: 64 x 4 pixels, not 16 x 16. A tile row
-/// then covers whole cache lines of the one-byte kinds a saving frame
-/// writes (16 pixels shared each line with three tiles of the same band,
-/// which the other thread was often writing), and a row's runs of empty
-/// pixels are longer. Frame by frame (tests/bench/ab_frames.py, 2 threads):
-/// isbs-full bone 0.955 at 512^2 and 0.975 at 256^2, skin 0.984; min-max
-/// skin 0.983 to 0.987, bone 0.979. 32 x 8 gained nothing (0.99 to 1.01).
-constexpr int kFrameTileX = 64, kFrameTileY = 4;
+/// The tiles threads take in turn: 256 x 4 pixels (whole rows at 256^2).
+/// Two threads take neighbouring tiles, so every cache line a tile edge
+/// shares is written by both at once: 16 x 16 tiles shared the one-byte
+/// kinds a saving frame writes (16 pixels a quarter of a line), 64 x 4
+/// tiles still shared the lines their rows start and end in (malloc
+/// aligns to 16 bytes; the saved frame's buffers are LineVectors now), and
+/// the caller's images. Frame by frame (tests/bench/ab_frames.py, 2
+/// threads) against 64 x 4: isbs-full bone 0.90 and 0.91, skin 0.963 and
+/// 0.965, bone at 512^2 0.924, min-max skin 0.978 and bone 0.989; 128 x 4
+/// 0.940 (bone) and 0.980 (skin), 256 x 2 0.953 and 0.967, 256 x 8 0.942
+/// and 0.972.
+constexpr int kFrameTileX = 256, kFrameTileY = 4;
 
 /// Everything a tile task needs, for voxel type T read through Smp
 /// (Sampler<T>, or a bricked sampler from trace/bricked_sampler.h).

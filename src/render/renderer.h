@@ -161,7 +161,7 @@ class Renderer {
   BlockGrid mGrid;
   PolyPass mPoly;
   std::vector<float> mEntryCover;  // box faces the saved frame saw from behind
-  std::vector<float> mEntryZ;      // this frame's entry depths (markLevelWalls)
+  LineVector<float> mEntryZ;      // this frame's entry depths (markLevelWalls)
   std::vector<uint16_t> mLevelScratch;  // markLevelWalls' working memory
   std::vector<uint8_t> mWallScratch;    // markExitContours' working memory
   // PARC: macrocell ranges and the faces for the last isovalue range.
