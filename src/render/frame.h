@@ -79,10 +79,11 @@ struct Segments {
 /// tiles still shared the lines their rows start and end in (malloc
 /// aligns to 16 bytes; the saved frame's buffers are LineVectors now), and
 /// the caller's images. Frame by frame (tests/bench/ab_frames.py, 2
-/// threads) against 64 x 4: isbs-full bone 0.90 and 0.91, skin 0.963 and
-/// 0.965, bone at 512^2 0.924, min-max skin 0.978 and bone 0.989; 128 x 4
-/// 0.940 (bone) and 0.980 (skin), 256 x 2 0.953 and 0.967, 256 x 8 0.942
-/// and 0.972.
+/// threads) against 64 x 4, on a slow stretch of the host: isbs-full bone
+/// 0.90 and 0.91, skin 0.963 and 0.965, bone at 512^2 0.924, min-max skin
+/// 0.978 and bone 0.989 (128 x 4: 0.940 bone, 0.980 skin; 256 x 2: 0.953,
+/// 0.967; 256 x 8: 0.942, 0.972). On a fast stretch an hour later, 1.00:
+/// the shared lines cost most when the host is busy.
 constexpr int kFrameTileX = 256, kFrameTileY = 4;
 
 /// Everything a tile task needs, for voxel type T read through Smp
