@@ -146,22 +146,42 @@ std::vector<Window> nodeWindows(int dim, int fine, int fineCount, int size,
   return w;
 }
 
-/// in has dims d (x fastest); reduces along y with windows w, whole rows
-/// of x at a time.
+/// One plane of nx x ny ranges (x fastest) reduced along y with windows
+/// w into outLo/outHi (nx x w.size(), already empty), whole rows of x at
+/// a time.
+template <class T>
+void reducePlaneY(const T* inLo, const T* inHi, int nx, const std::vector<Window>& w,
+                  T* outLo, T* outHi) {
+  for (size_t yn = 0; yn < w.size(); ++yn)
+    for (int y = w[yn].first; y <= w[yn].last; ++y)
+      widenRow(outLo + nx * yn, outHi + nx * yn, inLo + size_t(nx) * y, inHi + size_t(nx) * y,
+               nx);
+}
+
+/// One row of ranges reduced along x with windows w into out[w.size()].
+template <class T>
+void reduceRowX(const T* lo, const T* hi, const std::vector<Window>& w, MinMaxRange<T>* out) {
+  for (size_t n = 0; n < w.size(); ++n) {
+    MinMaxRange<T> r = emptyRange<T>();
+    for (int x = w[n].first; x <= w[n].last; ++x) {
+      r.lo = std::min(r.lo, lo[x]);
+      r.hi = std::max(r.hi, hi[x]);
+    }
+    out[n] = r;
+  }
+}
+
+/// in has dims d (x fastest); reduces along y with windows w.
 template <class T>
 RangePlanes<T> reduceRows(const RangePlanes<T>& in, const int d[3],
                           const std::vector<Window>& w, int threads) {
   const int nx = d[0], ny = d[1], nz = d[2], oy = int(w.size());
   RangePlanes<T> out(size_t(nx) * oy * nz);
   parallelFor(nz, threads, [&](int zb, int ze) {
-    for (int z = zb; z < ze; ++z)
-      for (int yn = 0; yn < oy; ++yn) {
-        const size_t o = size_t(nx) * (yn + size_t(oy) * z);
-        for (int y = w[size_t(yn)].first; y <= w[size_t(yn)].last; ++y) {
-          const size_t i = size_t(nx) * (y + size_t(ny) * z);
-          widenRow(&out.lo[o], &out.hi[o], &in.lo[i], &in.hi[i], nx);
-        }
-      }
+    for (int z = zb; z < ze; ++z) {
+      const size_t i = size_t(nx) * ny * z, o = size_t(nx) * oy * z;
+      reducePlaneY(&in.lo[i], &in.hi[i], nx, w, &out.lo[o], &out.hi[o]);
+    }
   });
   return out;
 }
@@ -190,18 +210,8 @@ std::vector<MinMaxRange<T>> reduceX(const RangePlanes<T>& in, const int d[3],
   const int nx = d[0], rows = d[1] * d[2], ox = int(w.size());
   std::vector<MinMaxRange<T>> out(size_t(ox) * rows);
   parallelFor(rows, threads, [&](int rb, int re) {
-    for (int row = rb; row < re; ++row) {
-      const T* lo = &in.lo[size_t(nx) * row];
-      const T* hi = &in.hi[size_t(nx) * row];
-      for (int n = 0; n < ox; ++n) {
-        MinMaxRange<T> r = emptyRange<T>();
-        for (int x = w[size_t(n)].first; x <= w[size_t(n)].last; ++x) {
-          r.lo = std::min(r.lo, lo[x]);
-          r.hi = std::max(r.hi, hi[x]);
-        }
-        out[size_t(ox) * row + n] = r;
-      }
-    }
+    for (int row = rb; row < re; ++row)
+      reduceRowX(&in.lo[size_t(nx) * row], &in.hi[size_t(nx) * row], w, &out[size_t(ox) * row]);
   });
   return out;
 }
@@ -220,32 +230,52 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
   // windows combine whole rows of x, an element-wise min/max over
   // contiguous memory that the compiler vectorizes; the x pass then runs on
   // a sixteenth of the voxels. (x first cost about 13 instructions a voxel.)
+  // One z slab of nodes at a time, through two planes of scratch per
+  // thread, so no pass's output spans the volume: for the hip CT those
+  // outputs were 65 MB, and faulting their pages in took most of a first
+  // frame.
   const int m = key.node, a = key.apron[0];
   const std::vector<Window> wz = voxelWindows(dims[2], m, a);
-  const int nx = dims[0], ny = dims[1];
-  RangePlanes<T> zs(size_t(nx) * ny * wz.size());
+  const std::vector<Window> wy = voxelWindows(dims[1], m, a);
+  const std::vector<Window> wx = voxelWindows(dims[0], m, a);
+  const int nx = dims[0], ny = dims[1], oy = int(wy.size()), ox = int(wx.size());
+  const int slabs = int(wz.size());
   const bool packed = g.sx == int64_t(sizeof(T));
-  parallelFor(int(wz.size()), threads, [&](int kb, int ke) {
-    for (int kn = kb; kn < ke; ++kn)
+  struct Scratch {
+    RangePlanes<T> z, zy;  // a slab's z pass (nx * ny), then its y pass (nx * oy)
+  };
+  const int parts = parallelParts(slabs, threads);
+  std::vector<Scratch> scratch;
+  scratch.reserve(size_t(parts));
+  for (int t = 0; t < parts; ++t)
+    scratch.push_back({RangePlanes<T>(size_t(nx) * ny), RangePlanes<T>(size_t(nx) * oy)});
+  std::vector<MinMaxRange<T>> fine(size_t(ox) * oy * slabs);
+  parallelFor(slabs, threads, [&](int kb, int ke) {
+    Scratch& sc = scratch[size_t(kb / parallelChunk(slabs, threads))];
+    const MinMaxRange<T> none = emptyRange<T>();
+    for (int kn = kb; kn < ke; ++kn) {
+      std::fill(sc.z.lo.begin(), sc.z.lo.end(), none.lo);
+      std::fill(sc.z.hi.begin(), sc.z.hi.end(), none.hi);
       for (int y = 0; y < ny; ++y) {
-        const size_t o = size_t(nx) * (y + size_t(ny) * kn);
+        const size_t o = size_t(nx) * y;
         for (int z = wz[size_t(kn)].first; z <= wz[size_t(kn)].last; ++z) {
           const unsigned char* src = g.base + y * g.sy + z * g.sz;
           if (packed)
-            widenRow(&zs.lo[o], &zs.hi[o], src, int64_t(sizeof(T)), nx);
+            widenRow(&sc.z.lo[o], &sc.z.hi[o], src, int64_t(sizeof(T)), nx);
           else
-            widenRow(&zs.lo[o], &zs.hi[o], src, g.sx, nx);
+            widenRow(&sc.z.lo[o], &sc.z.hi[o], src, g.sx, nx);
         }
       }
+      std::fill(sc.zy.lo.begin(), sc.zy.lo.end(), none.lo);
+      std::fill(sc.zy.hi.begin(), sc.zy.hi.end(), none.hi);
+      reducePlaneY(sc.z.lo.data(), sc.z.hi.data(), nx, wy, sc.zy.lo.data(), sc.zy.hi.data());
+      for (int yn = 0; yn < oy; ++yn)
+        reduceRowX(&sc.zy.lo[size_t(nx) * yn], &sc.zy.hi[size_t(nx) * yn], wx,
+                   &fine[size_t(ox) * (yn + size_t(oy) * kn)]);
+    }
   });
-  int d[3] = {nx, ny, int(wz.size())};
-  RangePlanes<T> zy = reduceRows(zs, d, voxelWindows(ny, m, a), threads);
-  zs = RangePlanes<T>(0);
-  d[1] = nodeCount(ny, m);
-  std::vector<MinMaxRange<T>> fine = reduceX(zy, d, voxelWindows(nx, m, a), threads);
-  zy = RangePlanes<T>(0);
-  d[0] = nodeCount(nx, m);
-  const int fineCount[3] = {d[0], d[1], d[2]};
+  scratch.clear();
+  const int fineCount[3] = {ox, oy, slabs};
 
   auto setLevel = [&](int l, int size, int apron) {
     MinMaxLevel& lv = map->mLevels[l];

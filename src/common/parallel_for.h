@@ -13,10 +13,22 @@
 
 namespace isc {
 
+/// How many ranges parallelFor(count, threads, ...) makes, at most, and
+/// their length: range i begins at i * parallelChunk(...), so a body can
+/// find its own scratch (allocated before, on the caller's thread, since a
+/// throw on another thread would end the process).
+inline int parallelParts(int count, int threads) {
+  return std::max(1, std::min(threads, count));
+}
+inline int parallelChunk(int count, int threads) {
+  const int parts = parallelParts(count, threads);
+  return std::max(1, (count + parts - 1) / parts);
+}
+
 template <class F>
 void parallelFor(int count, int threads, const F& body) {
-  threads = std::max(1, std::min(threads, count));
-  const int chunk = (count + threads - 1) / threads;
+  threads = parallelParts(count, threads);
+  const int chunk = parallelChunk(count, threads);
   std::vector<std::thread> pool;
   int next = 1;  // the first range no thread took
   if (threads > 1) {

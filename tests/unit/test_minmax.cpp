@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
+#include <type_traits>
 
 #include "accel/minmax_map.h"
 #include "trace/traverse.h"
@@ -82,6 +84,61 @@ TEST(MinMaxMap, EveryNodeHoldsItsWidenedBox) {
           }
     }
   }
+}
+
+/// The finest level of an int16 or float map (not packed) is exactly its
+/// widened box's range, whatever the build's thread count: the build's
+/// slabs of nodes each go through their thread's own scratch planes.
+template <class T>
+void expectExactFinestLevel(std::mt19937& rng, isc_voxel_type type, int threads) {
+  std::uniform_int_distribution<int> dim(1, 30);
+  const int nx = dim(rng), ny = dim(rng), nz = dim(rng);
+  const std::vector<uint8_t> bytes = test::randomVoxels(rng, nx, ny, nz);
+  std::vector<T> vox(bytes.size());
+  for (size_t i = 0; i < vox.size(); ++i) vox[i] = T(37 * int(bytes[i]) - 4000);
+  if constexpr (std::is_floating_point_v<T>)
+    if (!vox.empty()) vox[rng() % vox.size()] = std::numeric_limits<T>::quiet_NaN();
+  const auto vol = test::makeVolume(vox.data(), type, nx, ny, nz);
+  const int node = 2 + int(rng() % 7);
+  const MinMaxKey key = MinMaxKey::forTraversal(node, 0.0f, 1.0f, vol->dims());
+  const auto& map = static_cast<const MinMaxMapT<T>&>(vol->minMaxMap(key, threads));
+  const MinMaxLevel& lv = map.level(0);
+  for (int k = 0; k < lv.count[2]; ++k)
+    for (int j = 0; j < lv.count[1]; ++j)
+      for (int i = 0; i < lv.count[0]; ++i) {
+        const int n[3] = {i, j, k};
+        int lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::max(0, n[a] * lv.size - lv.apron);
+          hi[a] = std::min(vol->dim(a) - 1, (n[a] + 1) * lv.size + lv.apron);
+        }
+        T mn = std::numeric_limits<T>::max(), mx = std::numeric_limits<T>::lowest();
+        bool nan = false;
+        for (int z = lo[2]; z <= hi[2]; ++z)
+          for (int y = lo[1]; y <= hi[1]; ++y)
+            for (int x = lo[0]; x <= hi[0]; ++x) {
+              const T v = vox[size_t(x + nx * (y + ny * z))];
+              nan |= v != v;
+              if (v == v) mn = std::min(mn, v), mx = std::max(mx, v);
+            }
+        const auto r = map.range(0, size_t(i + j * lv.strideY + k * lv.strideZ));
+        if (nan) {  // a NaN makes the range everything
+          ASSERT_EQ(r.lo, -std::numeric_limits<T>::infinity());
+          ASSERT_EQ(r.hi, std::numeric_limits<T>::infinity());
+        } else {
+          ASSERT_EQ(r.lo, mn) << "threads " << threads << " node " << i << "," << j << "," << k;
+          ASSERT_EQ(r.hi, mx) << "threads " << threads << " node " << i << "," << j << "," << k;
+        }
+      }
+}
+
+TEST(MinMaxMap, FinestLevelIsExactForAnyThreadCount) {
+  std::mt19937 rng(19);
+  for (int trial = 0; trial < 8; ++trial)
+    for (int threads : {1, 2, 3, 7}) {
+      expectExactFinestLevel<int16_t>(rng, ISC_VOXEL_INT16, threads);
+      expectExactFinestLevel<float>(rng, ISC_VOXEL_FLOAT32, threads);
+    }
 }
 
 TEST(MinMaxMap, SegmentsStayInsideTheWidenedBox) {
