@@ -8,6 +8,7 @@
 #include <new>
 
 #include "common/error.h"
+#include "common/huge_pages.h"
 #include "common/parallel_for.h"
 #include "volume/volume.h"
 
@@ -68,6 +69,7 @@ std::unique_ptr<BrickedVolume> BrickedVolume::build(const Volume& v,
   b->mBrickBytes = total;
   b->mStorageBytes = size_t(total) + 63;
   b->mStorage.reset(new unsigned char[b->mStorageBytes]);  // may throw: nothing held yet
+  adviseHugePages(b->mStorage.get(), b->mStorageBytes);
   const uintptr_t p = reinterpret_cast<uintptr_t>(b->mStorage.get());
   b->mData = b->mStorage.get() + ((64 - p % 64) % 64);
   switch (v.type()) {

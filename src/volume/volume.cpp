@@ -12,6 +12,7 @@
 #include "volume/bricked.h"
 #include "common/enum_bits.h"
 #include "common/error.h"
+#include "common/huge_pages.h"
 #include "render/params.h"
 #include "render/thread_pool.h"
 
@@ -188,6 +189,8 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
 
   if (d.flags & ISC_VOLUME_COPY) {
     // Packed copy, x fastest, whatever the caller's strides were.
+    v->mOwned.reserve(size_t(voxels * esize));
+    adviseHugePages(v->mOwned.data(), v->mOwned.capacity());
     v->mOwned.resize(size_t(voxels * esize));
     const auto* src = static_cast<const unsigned char*>(d.data);
     unsigned char* dst = v->mOwned.data();
