@@ -339,27 +339,32 @@ std::unique_ptr<MinMaxMap> MinMaxMap::build(const Volume& volume,
   fail(ISC_ERROR_UNKNOWN, "min-max map: unknown voxel type");
 }
 
-uint64_t MinMaxMap::buildBytes(const Volume& volume,
-                               const MinMaxKey& key) noexcept {
+uint64_t MinMaxMap::buildBytes(const Volume& volume, const MinMaxKey& key,
+                               int threads) noexcept {
   // Counts of ranges, in doubles (no overflow for any accepted dims): the
-  // finest level's z and y passes (alive together) and the level itself;
-  // its planes, copied once for the coarser levels; each coarser level's
-  // z and y passes and the level. Summing all of them bounds the peak.
+  // finest level's scratch planes (a z pass and a y pass per thread) and
+  // the level itself; its planes, copied once for the coarser levels; each
+  // coarser level's z and y passes and the level; and the passes'
+  // windows. Summing all of them bounds the peak.
   const int* n = volume.dims();
   const int m = key.node;
   const double fx = nodeCount(n[0], m), fy = nodeCount(n[1], m),
                fz = nodeCount(n[2], m);
-  double ranges = double(n[0]) * n[1] * fz + double(n[0]) * fy * fz + fx * fy * fz;
+  const double parts = parallelParts(int(fz), threads);
+  double ranges = parts * (double(n[0]) * n[1] + double(n[0]) * fy) + fx * fy * fz;
   if (key.levels > 1) ranges += fx * fy * fz;
   ranges += 0.5 * fx * fy * fz + 1.0;  // a uint8 map's packed finest level
+  double windows = fx + fy + fz;
   int size = m;
   for (int l = 1; l < key.levels; ++l) {
     size *= kMinMaxLevelFactor;
     const double cx = nodeCount(n[0], size), cy = nodeCount(n[1], size),
                  cz = nodeCount(n[2], size);
     ranges += fx * fy * cz + fx * cy * cz + cx * cy * cz;
+    windows += cx + cy + cz;
   }
   const double bytes = ranges * 2.0 * double(voxelSize(volume.type())) +
+                       windows * double(sizeof(Window)) + parts * 128.0 +
                        double(sizeof(MinMaxMapT<float>)) + 4096.0;
   return bytes >= 1.8e19 ? UINT64_MAX : uint64_t(bytes);
 }

@@ -74,9 +74,10 @@ class MinMaxMap {
   /// Builds the map for volume (uses up to `threads` threads).
   static std::unique_ptr<MinMaxMap> build(const Volume& volume,
                                           const MinMaxKey& key, int threads);
-  /// An upper bound of the bytes build() allocates at its peak (the kept
-  /// levels plus the passes' temporaries), for ISC_LIMIT_MAX_MEMORY.
-  static uint64_t buildBytes(const Volume& volume, const MinMaxKey& key) noexcept;
+  /// An upper bound of the bytes build() allocates at its peak with
+  /// `threads` threads (the kept levels plus the passes' temporaries), for
+  /// ISC_LIMIT_MAX_MEMORY.
+  static uint64_t buildBytes(const Volume& volume, const MinMaxKey& key, int threads) noexcept;
 
  protected:
   template <class T>

@@ -326,9 +326,10 @@ const MinMaxMap& Volume::minMaxMap(const MinMaxKey& key, int threads) const {
   // ISC_LIMIT_MAX_MEMORY: refuse before allocating anything.
   char what[64];
   std::snprintf(what, sizeof what, "the min-max map (node %d)", key.node);
-  const Reservation budget(*this, MinMaxMap::buildBytes(*this, key), what);
+  const int builders = buildThreads(threads);
+  const Reservation budget(*this, MinMaxMap::buildBytes(*this, key, builders), what);
   mMaps.reserve(mMaps.size() + 1);  // so push_back below cannot throw
-  std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, buildThreads(threads));
+  std::unique_ptr<MinMaxMap> map = MinMaxMap::build(*this, key, builders);
   mMapBytes += map->memoryBytes();
   mMaps.push_back(std::move(map));
   return *mMaps.back();
