@@ -31,10 +31,10 @@
  *     passed it, unclipped up to it (a feature thinner than a pixel, which
  *     a voxel-wide pixel does not rule out; lateExcused), or, unclipped,
  *     lies in front of four saved rays that went on past it (to a hit
- *     behind it or none) while isbs's later crossing, or for an isbs miss
- *     the ray's last lattice point, is at the ray's entry level (a
- *     whole feature, an even number of crossings, stepped over: no level
- *     comparison tells it; wholeFeatureSkipped).
+ *     behind it or none) while the ray's level comes back to its entry
+ *     level once and stays there up to isbs's later crossing or, for an
+ *     isbs miss, its end (a whole feature, an even number of crossings,
+ *     stepped over: no level comparison tells it; wholeFeatureSkipped).
  *  3. ISC_INTERSECT_EXACT against the double-precision dense-bisection
  *     reference tracer (tests/common/reference_tracer.h), on volumes whose
  *     voxels are all finite: depth within 1e-3 voxel along the ray and the
@@ -736,22 +736,24 @@ int levelAt(const isct::ReferenceTracer &tracer, const std::vector<double> &isoS
 }
 
 /** Whether a late pixel (minmax's surface at eye depth `depth` on pixel
- *  i, isbs's at `isbsDepth` behind it) is the method's limit of a whole
- *  feature skipped (docs/bsurf.md, "A start inside a solid"; finding 65):
+ *  i, isbs's at `isbsDepth` behind it, or none) is the method's limit of a
+ *  whole feature skipped (docs/bsurf.md, "A start inside a solid";
+ *  findings 65 and 67):
  *  - the four saved rays around the surface's projection into the
- *    previous frame were inside the box at its depth there and went on
- *    past it, hit or miss, so they sampled the space around it and
- *    stepped over what minmax found;
- *  - isbs's crossing comes from the level the ray has at its entry: the
- *    lattice point before it (the first one past the crossing in sample
- *    mode, one either side of it in the others; a point just before it in
- *    exact mode) is at the entry's level; for an isbs miss, the ray's
- *    last lattice point is (finding 67: a dip with nothing behind it).
- *    So the space isbs skipped holds an even number of crossings (a
- *    sheet entered and left), which no comparison of levels tells. A
- *    start inside a solid the saved rays stepped over (an odd number,
- *    finding 54) is searched again from the entry, so a crossing from
- *    another level is not excused.
+ *    previous frame were inside the box at its depth there (entered
+ *    before it, left after) and went on past it, hit or miss, so they
+ *    sampled the space around it and stepped over what minmax found;
+ *  - from minmax's crossing to where isbs's search ended (its crossing,
+ *    or the ray's end for a miss) the ray's lattice comes back to the
+ *    entry's level once and stays there, and the point before isbs's
+ *    crossing (the first lattice point past it in sample mode, one either
+ *    side of it in the others; a point just before it in exact mode), or
+ *    the ray's end, is at the entry's level. So the space isbs skipped
+ *    holds one whole feature (a sheet entered and left, or a dip inside
+ *    a solid), which no comparison of levels tells, and nothing behind
+ *    it that isbs passed. A start inside a solid the saved rays stepped
+ *    over (an odd number of crossings, finding 54) is searched again from
+ *    the entry, so a crossing from another level is not excused.
  *  Frames without clipping only (a clip moves the entries). */
 bool wholeFeatureSkipped(const isc_volume_desc &vd, const isct::ReferenceTracer &tracer,
                          const std::vector<double> &isoStored, const isc_camera &cam,
@@ -772,8 +774,10 @@ bool wholeFeatureSkipped(const isc_volume_desc &vd, const isct::ReferenceTracer 
     double u0, u1;
     if (!pixelSegment(vd, prev.cam, j, w, h, &a, &b) || !clipToBox(a, b, lo, hi, &u0, &u1))
       return false;
-    const isct::Vec3 entry = a + (b - a) * u0;
-    if (!(-isct::transformPoint(prevToEye, entry).z <= prevDepth)) return false;
+    // In the box at the surface's depth: entered before it, left after.
+    if (!(-isct::transformPoint(prevToEye, a + (b - a) * u0).z <= prevDepth) ||
+        !(-isct::transformPoint(prevToEye, a + (b - a) * u1).z >= prevDepth))
+      return false;
   }
   isct::Vec3 a, b;
   double u0, u1;
@@ -784,21 +788,37 @@ bool wholeFeatureSkipped(const isc_volume_desc &vd, const isct::ReferenceTracer 
   const isct::Vec3 dir = (b - a) * (1.0 / len), entry = a + (b - a) * u0;
   const int entryLevel = levelAt(tracer, isoStored, entry);
   if (entryLevel < 0) return false;
-  std::vector<double> before;  // where the level before the crossing is taken
+  const isct::Mat4 toEye = isct::Mat4::fromArray(cam.view) * toWorld;
+  const double tEnd = (u1 - u0) * len;  // voxels from the entry, as the lattice counts
+  const double tFound = (atEyeDepth(toEye, a, b, depth) - u0) * len;  // minmax's crossing
+  // Where isbs's search ended: its crossing, or the ray's end for a miss.
+  const double tStop =
+      std::isfinite(isbsDepth) ? (atEyeDepth(toEye, a, b, isbsDepth) - u0) * len : tEnd;
+  if (!std::isfinite(tFound) || !std::isfinite(tStop) || !(tStop > 0.0)) return false;
+  // Between them the level comes back to the entry's once and stays
+  // there: one whole feature, nothing behind it (a review showed a miss,
+  // or a later hit, past a thick surface the saved rays hit excused
+  // without this). On the lattice (exact mode: every 1/16 voxel or step).
+  const double dt = mode == ISC_INTERSECT_EXACT ? std::min(double(step), 1.0 / 16) : step;
+  bool back = false;
+  for (double k = std::ceil(tFound / dt); k * dt < tStop - 0.5 * dt; k += 1.0) {
+    const int level = levelAt(tracer, isoStored, entry + dir * (k * dt));
+    if (level < 0) return false;
+    if (level == entryLevel)
+      back = true;
+    else if (back)
+      return false;
+  }
+  std::vector<double> before;  // where the level before isbs's crossing is taken
   if (!std::isfinite(isbsDepth)) {
-    // An isbs miss: the ray's last lattice point (exact mode: just before
-    // its end) is at the entry's level, so it holds an even number of
-    // crossings, the skipped feature's.
-    const double tEnd = (u1 - u0) * len;
-    before.push_back(mode == ISC_INTERSECT_EXACT ? tEnd - 1e-3 : std::floor(tEnd / step) * step);
+    // A miss: the ray's end (in the sampled modes the lattice's last
+    // sample is the exit itself) is at the entry's level.
+    before.push_back(tEnd - 1e-3);
   } else {
-    const double ui = atEyeDepth(isct::Mat4::fromArray(cam.view) * toWorld, a, b, isbsDepth);
-    const double ti = (ui - u0) * len;  // voxels from the entry, as the lattice counts
-    if (!std::isfinite(ti) || !(ti > 0.0)) return false;
-    const double kf = ti / step;
+    const double kf = tStop / step;
     const double kr = std::round(kf);
     if (mode == ISC_INTERSECT_EXACT) {
-      before.push_back(ti - 1e-3);
+      before.push_back(tStop - 1e-3);
     } else if (mode == ISC_INTERSECT_SAMPLE) {
       if (!(std::fabs(kf - kr) < 1e-3)) return false;  // not on the lattice
       before.push_back((kr - 1.0) * step);

@@ -250,8 +250,8 @@ std::unique_ptr<MinMaxMap> buildMinMax(const Volume& vol, const MinMaxKey& key,
   for (int t = 0; t < parts; ++t)
     scratch.push_back({RangePlanes<T>(size_t(nx) * ny), RangePlanes<T>(size_t(nx) * oy)});
   std::vector<MinMaxRange<T>> fine(size_t(ox) * oy * slabs);
-  parallelFor(slabs, threads, [&](int kb, int ke) {
-    Scratch& sc = scratch[size_t(kb / parallelChunk(slabs, threads))];
+  parallelForParts(slabs, threads, [&](int part, int kb, int ke) {
+    Scratch& sc = scratch[size_t(part)];
     const MinMaxRange<T> none = emptyRange<T>();
     for (int kn = kb; kn < ke; ++kn) {
       std::fill(sc.z.lo.begin(), sc.z.lo.end(), none.lo);

@@ -13,22 +13,19 @@
 
 namespace isc {
 
-/// How many ranges parallelFor(count, threads, ...) makes, at most, and
-/// their length: range i begins at i * parallelChunk(...), so a body can
-/// find its own scratch (allocated before, on the caller's thread, since a
-/// throw on another thread would end the process).
+/// How many ranges parallelFor(count, threads, ...) makes, at most: a
+/// caller sizes per-range scratch by it (allocated before, on its own
+/// thread, since a throw on another thread would end the process).
 inline int parallelParts(int count, int threads) {
   return std::max(1, std::min(threads, count));
 }
-inline int parallelChunk(int count, int threads) {
-  const int parts = parallelParts(count, threads);
-  return std::max(1, (count + parts - 1) / parts);
-}
 
+/// As parallelFor, with the range's index in [0, parallelParts(count,
+/// threads)): body(part, begin, end).
 template <class F>
-void parallelFor(int count, int threads, const F& body) {
+void parallelForParts(int count, int threads, const F& body) {
   threads = parallelParts(count, threads);
-  const int chunk = parallelChunk(count, threads);
+  const int chunk = std::max(1, (count + threads - 1) / threads);
   std::vector<std::thread> pool;
   int next = 1;  // the first range no thread took
   if (threads > 1) {
@@ -36,17 +33,22 @@ void parallelFor(int count, int threads, const F& body) {
       pool.reserve(size_t(threads - 1));
       for (; next < threads; ++next) {
         const int b = next * chunk, e = std::min(count, b + chunk);
-        if (b < e) pool.emplace_back([&body, b, e] { body(b, e); });
+        if (b < e) pool.emplace_back([&body, next, b, e] { body(next, b, e); });
       }
     } catch (...) {
     }
   }
-  body(0, std::min(count, chunk));
+  body(0, 0, std::min(count, chunk));
   for (int t = next; t < threads; ++t) {
     const int b = t * chunk, e = std::min(count, b + chunk);
-    if (b < e) body(b, e);
+    if (b < e) body(t, b, e);
   }
   for (std::thread& th : pool) th.join();
+}
+
+template <class F>
+void parallelFor(int count, int threads, const F& body) {
+  parallelForParts(count, threads, [&body](int, int b, int e) { body(b, e); });
 }
 
 }  // namespace isc

@@ -1,7 +1,8 @@
 /// \file renderer.cpp
 /// \brief Frame orchestration: validate, fetch (or lazily build) the
-/// min-max map, then trace 16x16 pixel tiles on the renderer's threads,
-/// taken from an atomic counter so slow tiles do not stall a thread.
+/// min-max map, then trace 256 x 4 pixel tiles (frame.h) on the
+/// renderer's threads, taken from an atomic counter so slow tiles do not
+/// stall a thread.
 #include "render/renderer.h"
 
 #include <algorithm>
