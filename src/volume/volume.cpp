@@ -188,18 +188,27 @@ std::unique_ptr<Volume> Volume::create(const isc_volume_desc& d) {
   v->mIntercept = d.rescale_intercept;
 
   if (d.flags & ISC_VOLUME_COPY) {
-    // Packed copy, x fastest, whatever the caller's strides were.
-    v->mOwned.reserve(size_t(voxels * esize));
-    adviseHugePages(v->mOwned.data(), v->mOwned.capacity());
-    v->mOwned.resize(size_t(voxels * esize));
+    // Packed copy, x fastest, whatever the caller's strides were: not
+    // zeroed first (every byte is written), a row at a time where the
+    // caller's rows are packed.
+    v->mOwnedBytes = size_t(voxels * esize);
+    v->mOwned.reset(new unsigned char[v->mOwnedBytes]);
+    adviseHugePages(v->mOwned.get(), v->mOwnedBytes);
     const auto* src = static_cast<const unsigned char*>(d.data);
-    unsigned char* dst = v->mOwned.data();
+    unsigned char* dst = v->mOwned.get();
+    const size_t rowBytes = size_t(d.dims[0]) * size_t(esize);
     for (uint64_t k = 0; k < d.dims[2]; ++k)
-      for (uint64_t j = 0; j < d.dims[1]; ++j)
-        for (uint64_t i = 0; i < d.dims[0]; ++i, dst += esize)
-          std::memcpy(dst, src + i * strides[0] + j * strides[1] + k * strides[2],
-                      esize);
-    v->mData = v->mOwned.data();
+      for (uint64_t j = 0; j < d.dims[1]; ++j) {
+        const unsigned char* row = src + j * strides[1] + k * strides[2];
+        if (strides[0] == int64_t(esize)) {
+          std::memcpy(dst, row, rowBytes);
+          dst += rowBytes;
+        } else {
+          for (uint64_t i = 0; i < d.dims[0]; ++i, dst += esize)
+            std::memcpy(dst, row + i * strides[0], esize);
+        }
+      }
+    v->mData = v->mOwned.get();
     v->mStrides[0] = int64_t(esize);
     v->mStrides[1] = v->mStrides[0] * int64_t(d.dims[0]);
     v->mStrides[2] = v->mStrides[1] * int64_t(d.dims[1]);
@@ -393,7 +402,7 @@ uint64_t Volume::limit(int limit) const {
 }
 
 uint64_t Volume::memoryBytes() const noexcept {
-  return sizeof(Volume) + mOwned.capacity() + mMapBytes.load() +
+  return sizeof(Volume) + mOwnedBytes + mMapBytes.load() +
          mBrickBytes.load();
 }
 

@@ -123,7 +123,8 @@ class Volume {
   int mDims[3] = {1, 1, 1};
   int64_t mStrides[3] = {1, 1, 1};
   const unsigned char* mData = nullptr;
-  std::vector<unsigned char> mOwned;
+  std::unique_ptr<unsigned char[]> mOwned;  // ISC_VOLUME_COPY's voxels
+  size_t mOwnedBytes = 0;
   glm::dmat4 mIndexToWorld{1.0};
   glm::dmat4 mWorldToIndex{1.0};
   glm::dmat3 mGradToWorld{1.0};
