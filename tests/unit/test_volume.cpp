@@ -61,6 +61,31 @@ TEST(Volume, PaddedRowsAndPermutedAxesAddressTheRightVoxels) {
   }
 }
 
+TEST(Volume, PaddedRowsOfPackedVoxelsAreCopiedRowByRow) {
+  // 3 x 2 x 2 int16, x packed, rows and planes padded: ISC_VOLUME_COPY
+  // copies whole rows here, and must leave the padding behind.
+  std::vector<int16_t> buf(64, -1);
+  auto at = [](int i, int j, int k) { return int16_t(100 * i + 10 * j + k); };
+  const int64_t sx = 2, sy = 10, sz = 26;  // bytes
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k) buf[size_t((i * sx + j * sy + k * sz) / 2)] = at(i, j, k);
+  isc_volume_desc d = desc(buf.data(), 3, 2, 2);
+  d.strides[0] = sx;
+  d.strides[1] = sy;
+  d.strides[2] = sz;
+  d.data_bytes = buf.size() * 2;
+  d.flags = ISC_VOLUME_COPY;
+  const auto v = Volume::create(d);
+  std::fill(buf.begin(), buf.end(), int16_t(-7));  // the copy no longer reads it
+  const VoxelGrid<int16_t> g = v->grid<int16_t>();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k) EXPECT_EQ(g.at(i, j, k), at(i, j, k));
+  EXPECT_EQ(v->minStored(), 0.0f);
+  EXPECT_EQ(v->maxStored(), 211.0f);
+}
+
 TEST(Volume, RejectsOverlapsAndShortBuffers) {
   std::vector<int16_t> buf(1000);
   isc_volume_desc d = desc(buf.data(), 10, 10, 10);
