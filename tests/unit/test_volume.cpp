@@ -2,6 +2,7 @@
 /// \brief Volume validation, strided access and copies.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
