@@ -33,29 +33,43 @@ isc_status statusOf(const isc_volume_desc& d) {
   }
 }
 
-TEST(Volume, PaddedRowsAndPermutedAxesAddressTheRightVoxels) {
-  // 3 x 2 x 2 int16, stored z fastest, rows padded.
+/// 3 x 2 x 2 int16 voxels, 100 i + 10 j + k, at byte strides (sx, sy, sz)
+/// in a buffer of 64 values, the others -1.
+int16_t stridedValue(int i, int j, int k) { return int16_t(100 * i + 10 * j + k); }
+
+std::vector<int16_t> stridedVoxels(const int64_t s[3]) {
   std::vector<int16_t> buf(64, -1);
-  auto at = [](int i, int j, int k) { return int16_t(100 * i + 10 * j + k); };
-  const int64_t sz = 2, sy = 8, sx = 40;  // bytes
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 2; ++j)
       for (int k = 0; k < 2; ++k)
-        buf[size_t((i * sx + j * sy + k * sz) / 2)] = at(i, j, k);
+        buf[size_t((i * s[0] + j * s[1] + k * s[2]) / 2)] = stridedValue(i, j, k);
+  return buf;
+}
+
+isc_volume_desc stridedDesc(const std::vector<int16_t>& buf, const int64_t s[3], uint32_t flags) {
   isc_volume_desc d = desc(buf.data(), 3, 2, 2);
-  d.strides[0] = sx;
-  d.strides[1] = sy;
-  d.strides[2] = sz;
+  for (int a = 0; a < 3; ++a) d.strides[a] = s[a];
   d.data_bytes = buf.size() * 2;
+  d.flags = flags;
+  return d;
+}
+
+void expectStridedVoxels(const Volume& v) {
+  const VoxelGrid<int16_t> g = v.grid<int16_t>();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k) EXPECT_EQ(g.at(i, j, k), stridedValue(i, j, k));
+  EXPECT_EQ(v.minStored(), 0.0f);
+  EXPECT_EQ(v.maxStored(), 211.0f);
+}
+
+TEST(Volume, PaddedRowsAndPermutedAxesAddressTheRightVoxels) {
+  // Stored z fastest, rows padded.
+  const int64_t strides[3] = {40, 8, 2};  // bytes
+  const std::vector<int16_t> buf = stridedVoxels(strides);
   for (uint32_t flags : {0u, uint32_t(ISC_VOLUME_COPY)}) {
-    d.flags = flags;
-    const auto v = Volume::create(d);
-    const VoxelGrid<int16_t> g = v->grid<int16_t>();
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 2; ++j)
-        for (int k = 0; k < 2; ++k) EXPECT_EQ(g.at(i, j, k), at(i, j, k));
-    EXPECT_EQ(v->minStored(), 0.0f);
-    EXPECT_EQ(v->maxStored(), 211.0f);
+    const auto v = Volume::create(stridedDesc(buf, strides, flags));
+    expectStridedVoxels(*v);
     if (flags) {
       EXPECT_GE(v->memoryBytes(), 24u);  // the packed copy counts
     }
@@ -63,28 +77,13 @@ TEST(Volume, PaddedRowsAndPermutedAxesAddressTheRightVoxels) {
 }
 
 TEST(Volume, PaddedRowsOfPackedVoxelsAreCopiedRowByRow) {
-  // 3 x 2 x 2 int16, x packed, rows and planes padded: ISC_VOLUME_COPY
-  // copies whole rows here, and must leave the padding behind.
-  std::vector<int16_t> buf(64, -1);
-  auto at = [](int i, int j, int k) { return int16_t(100 * i + 10 * j + k); };
-  const int64_t sx = 2, sy = 10, sz = 26;  // bytes
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 2; ++j)
-      for (int k = 0; k < 2; ++k) buf[size_t((i * sx + j * sy + k * sz) / 2)] = at(i, j, k);
-  isc_volume_desc d = desc(buf.data(), 3, 2, 2);
-  d.strides[0] = sx;
-  d.strides[1] = sy;
-  d.strides[2] = sz;
-  d.data_bytes = buf.size() * 2;
-  d.flags = ISC_VOLUME_COPY;
-  const auto v = Volume::create(d);
+  // x packed, rows and planes padded: ISC_VOLUME_COPY copies whole rows
+  // here, and must leave the padding behind.
+  const int64_t strides[3] = {2, 10, 26};  // bytes
+  std::vector<int16_t> buf = stridedVoxels(strides);
+  const auto v = Volume::create(stridedDesc(buf, strides, ISC_VOLUME_COPY));
   std::fill(buf.begin(), buf.end(), int16_t(-7));  // the copy no longer reads it
-  const VoxelGrid<int16_t> g = v->grid<int16_t>();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 2; ++j)
-      for (int k = 0; k < 2; ++k) EXPECT_EQ(g.at(i, j, k), at(i, j, k));
-  EXPECT_EQ(v->minStored(), 0.0f);
-  EXPECT_EQ(v->maxStored(), 211.0f);
+  expectStridedVoxels(*v);
 }
 
 TEST(Volume, RejectsOverlapsAndShortBuffers) {
