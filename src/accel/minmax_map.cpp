@@ -344,8 +344,9 @@ uint64_t MinMaxMap::buildBytes(const Volume& volume, const MinMaxKey& key,
   // Counts of ranges, in doubles (no overflow for any accepted dims): the
   // finest level's scratch planes (a z pass and a y pass per thread) and
   // the level itself; its planes, copied once for the coarser levels; each
-  // coarser level's z and y passes and the level; and the passes'
-  // windows. Summing all of them bounds the peak.
+  // coarser level's z and y passes and the level; the passes' windows;
+  // and per part its Scratch, thread and pool slot (parts * 128). Summing
+  // all of them bounds the peak.
   const int* n = volume.dims();
   const int m = key.node;
   const double fx = nodeCount(n[0], m), fy = nodeCount(n[1], m),
