@@ -5,7 +5,7 @@
  *
  * Byte 0 picks the reader; the rest is the file:
  *   0  raw volume file (read_volume_file on a .raw path)
- *   1  gzip volume file (read_volume_file on a .raw.gz path, through gzread)
+ *   1  gzip volume file (read_volume_file on a .raw.gz path)
  *   2  gzip in memory (gunzip_exact)
  *   3  PNG in memory (decode_png_rgba)
  *   4  PNG file (read_png_rgba)
@@ -98,6 +98,19 @@ void volumeReader(Data &in, bool gz) {
   size_t n;
   const uint8_t *file = in.rest(&n);
   const std::string path = writeScratch(gz ? "v.raw.gz" : "v.raw", file, n);
+  // A gzip file reads as the same bytes held in memory would (the file
+  // arrives in pieces, the memory at once), or fails as they would.
+  bool inMemory = false;
+  std::vector<uint8_t> memory;
+  if (gz) {
+    try {
+      memory = iscli::gunzip_exact(
+          file, n, iscli::volume_byte_size(dims, type, kMaxBytes));
+      inMemory = true;
+    } catch (const iscli::Error &e) {
+      checkMessage(e);
+    }
+  }
   try {
     iscli::VolumeData v = iscli::read_volume_file(path, dims, type, kMaxBytes);
     const uint64_t want =
@@ -109,8 +122,14 @@ void volumeReader(Data &in, bool gz) {
     if (!gz)
       ISC_FUZZ_CHECK(n == want && std::memcmp(v.voxels.data(), file, n) == 0,
                      "raw bytes");
+    else  // read_volume_file returns voxels in host order
+      ISC_FUZZ_CHECK(inMemory && (iscli::little_endian_to_host(memory, type),
+                                  memory == v.voxels),
+                     "the gzip file and the same bytes in memory differ");
   } catch (const iscli::Error &e) {
     checkMessage(e);
+    ISC_FUZZ_CHECK(!gz || !inMemory,
+                   "a gzip file failed that reads from memory");
   }
 }
 

@@ -34,10 +34,6 @@ void resize_buffer(std::vector<uint8_t> &buf, uint64_t bytes, const std::string 
   }
 }
 
-struct GzCloser {
-  void operator()(gzFile_s *f) const { gzclose(f); }
-};
-
 }  // namespace
 
 VoxelType parse_voxel_type(const std::string &name) {
@@ -120,68 +116,140 @@ std::vector<uint8_t> read_exact_raw_file(const std::string &path, uint64_t expec
   return buf;
 }
 
-std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expected) {
-  // Open the file ourselves first, for a plain errno message.
-  {
-    std::FILE *probe = std::fopen(path.c_str(), "rb");
-    if (!probe) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
-    struct stat st;
-    bool dir = fstat(fileno(probe), &st) == 0 && S_ISDIR(st.st_mode);
-    std::fclose(probe);
-    if (dir) throw Error("cannot read " + quoted(path) + ": it is a directory");
+namespace {
+
+// Compressed bytes in pieces: next() points at the following piece and
+// returns its size, 0 at the end (it throws on a read error).
+class ByteSource {
+ public:
+  virtual ~ByteSource() = default;
+  virtual size_t next(const uint8_t **piece) = 0;
+};
+
+class MemorySource : public ByteSource {
+ public:
+  MemorySource(const void *data, size_t size)
+      : mData(static_cast<const uint8_t *>(data)), mLeft(size) {}
+  size_t next(const uint8_t **piece) override {
+    size_t n = std::min<size_t>(mLeft, 1u << 30);  // z_stream counts in uInt
+    *piece = mData;
+    mData += n;
+    mLeft -= n;
+    return n;
   }
-  std::unique_ptr<gzFile_s, GzCloser> gz(gzopen(path.c_str(), "rb"));
-  if (!gz) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
-  gzbuffer(gz.get(), 1u << 18);
-  // zlib would copy a file without a gzip header through unchanged; a name
-  // ending in .gz promises gzip data, so anything else is an error.
-  if (gzdirect(gz.get()) && expected > 0)
-    throw Error("cannot read " + quoted(path) + ": not gzip data (the name ends in .gz)");
-  // The buffer grows with the data that actually arrives, so a tiny file
-  // with huge declared dims fails without first allocating them all.
+
+ private:
+  const uint8_t *mData;
+  size_t mLeft;
+};
+
+class FileSource : public ByteSource {
+ public:
+  FileSource(std::FILE *f, const std::string &path) : mFile(f), mPath(path), mBuf(1u << 18) {}
+  size_t next(const uint8_t **piece) override {
+    size_t n = std::fread(mBuf.data(), 1, mBuf.size(), mFile);
+    if (n == 0 && std::ferror(mFile))
+      throw Error("cannot read " + quoted(mPath) + ": " + std::strerror(errno));
+    *piece = mBuf.data();
+    return n;
+  }
+
+ private:
+  std::FILE *mFile;
+  const std::string &mPath;
+  std::vector<uint8_t> mBuf;
+};
+
+struct InflateEnder {
+  void operator()(z_stream *zs) const { inflateEnd(zs); }
+};
+
+// Inflates the gzip members that `source` holds, one after another as RFC
+// 1952 allows, into exactly `expected` bytes. Zero bytes may follow the last
+// member (tape padding, which gzip also accepts); anything else there is an
+// error, as is a stream that does not start as gzip. The output grows with
+// the data that actually arrives, so a tiny input declaring a huge size
+// fails without allocating it. `name` and `need` word the messages.
+std::vector<uint8_t> inflate_gzip(ByteSource &source, uint64_t expected, const std::string &name,
+                                  const std::string &need) {
   check_allocatable(expected);
-  std::vector<uint8_t> buf;
-  uint64_t got = 0;
-  const uint64_t kChunk = uint64_t(1) << 26;  // gzread takes an unsigned int
-  while (got < expected) {
-    unsigned want = unsigned(std::min(kChunk, expected - got));
-    resize_buffer(buf, got + want, path);
-    int n = gzread(gz.get(), buf.data() + got, want);
-    if (n < 0) {
-      int errnum = 0;
-      const char *msg = gzerror(gz.get(), &errnum);
-      throw Error("cannot read " + quoted(path) + ": corrupt gzip data (" +
-                  (msg && *msg ? msg : "unknown zlib error") + ")");
-    }
-    if (n == 0) break;
-    got += uint64_t(n);
-  }
-  if (got < expected) {
-    int errnum = 0;
-    const char *msg = gzerror(gz.get(), &errnum);
-    std::string why = errnum != Z_OK && msg && *msg ? std::string(", ") + msg : std::string();
-    throw Error(quoted(path) + " decompresses to " + bytes_text(got) +
-                " but dims and type need " + bytes_text(expected) + " (file too short" + why + ")");
-  }
+  z_stream zs;
+  std::memset(&zs, 0, sizeof zs);
+  if (inflateInit2(&zs, 15 + 16) != Z_OK) throw Error("out of memory starting zlib");
+  std::unique_ptr<z_stream, InflateEnder> ender(&zs);
+  auto refill = [&]() {
+    const uint8_t *piece = nullptr;
+    size_t n = source.next(&piece);
+    zs.next_in = const_cast<Bytef *>(piece);
+    zs.avail_in = uInt(n);
+    return n > 0;
+  };
+  auto zlib_why = [&]() { return std::string(zs.msg ? zs.msg : "unknown zlib error"); };
+  if (!refill() || zs.next_in[0] != 0x1f)
+    throw Error("cannot read " + name + ": not gzip data");
+
+  const uint64_t kChunk = uint64_t(1) << 26;
+  std::vector<uint8_t> out;
+  uint64_t produced = 0;
   unsigned char extra;
-  int n = gzread(gz.get(), &extra, 1);
-  if (n > 0)
-    throw Error(quoted(path) + " decompresses to more than the " + bytes_text(expected) +
-                " dims and type need (file too long)");
-  if (n < 0) {
-    int errnum = 0;
-    const char *msg = gzerror(gz.get(), &errnum);
-    throw Error("cannot read " + quoted(path) + ": corrupt gzip data (" +
-                (msg && *msg ? msg : "unknown zlib error") + ")");
+  for (;;) {
+    const bool at_end = zs.avail_in == 0 && !refill();
+    if (produced < expected) {
+      if (out.size() == produced) resize_buffer(out, std::min(expected, produced + kChunk), name);
+      zs.next_out = out.data() + produced;
+      zs.avail_out = uInt(std::min<uint64_t>(out.size() - produced, 1u << 30));
+    } else {
+      zs.next_out = &extra;
+      zs.avail_out = 1;
+    }
+    const uInt room = zs.avail_out;
+    const int ret = inflate(&zs, Z_NO_FLUSH);
+    const uInt wrote = room - zs.avail_out;
+    if (produced >= expected && wrote > 0)
+      throw Error(name + " decompresses to more than the " + bytes_text(expected) + " " + need +
+                  " (too long)");
+    produced += wrote;
+    if (ret == Z_STREAM_END) {
+      // Another member, zero padding to the end, or garbage.
+      bool zeros = false;
+      for (;;) {
+        if (zs.avail_in == 0 && !refill()) break;
+        if (!zeros && zs.next_in[0] == 0x1f) break;
+        const uint8_t *p = zs.next_in, *end = p + zs.avail_in;
+        while (p < end && *p == 0) ++p;
+        if (p < end)
+          throw Error("cannot read " + name + ": bytes after the gzip data that are not gzip");
+        zeros = true;
+        zs.avail_in = 0;
+      }
+      if (zs.avail_in == 0) break;  // the end of the input
+      inflateReset(&zs);
+      continue;
+    }
+    if (ret == Z_BUF_ERROR && at_end)  // no progress, and no more input
+      throw Error("cannot read " + name + ": truncated gzip data (it ends after " +
+                  std::to_string(produced) + " of the " + bytes_text(expected) + " " + need + ")");
+    if (ret == Z_MEM_ERROR) throw Error("out of memory inflating " + name);
+    if (ret != Z_OK && ret != Z_BUF_ERROR)
+      throw Error("cannot read " + name + ": corrupt gzip data (" + zlib_why() + ")");
   }
-  // A stream cut short exactly at a member end of the data but before its
-  // CRC trailer shows up as an error here.
-  int errnum = 0;
-  const char *msg = gzerror(gz.get(), &errnum);
-  if (errnum != Z_OK)
-    throw Error("cannot read " + quoted(path) + ": corrupt or truncated gzip data (" +
-                (msg && *msg ? msg : "unknown zlib error") + ")");
-  return buf;
+  if (produced != expected)
+    throw Error(name + " decompresses to " + bytes_text(produced) + " but " + need + " " +
+                bytes_text(expected) + " (too short)");
+  return out;
+}
+
+}  // namespace
+
+std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expected) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE *)> f(std::fopen(path.c_str(), "rb"),
+                                                     &std::fclose);
+  if (!f) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
+  struct stat st;
+  if (fstat(fileno(f.get()), &st) == 0 && S_ISDIR(st.st_mode))
+    throw Error("cannot read " + quoted(path) + ": it is a directory");
+  FileSource source(f.get(), path);
+  return inflate_gzip(source, expected, quoted(path), "dims and type need");
 }
 
 std::vector<uint8_t> read_exact_file(const std::string &path, uint64_t expected) {
@@ -190,71 +258,8 @@ std::vector<uint8_t> read_exact_file(const std::string &path, uint64_t expected)
 }
 
 std::vector<uint8_t> gunzip_exact(const void *data, size_t size, uint64_t expected) {
-  std::vector<uint8_t> out;
-  resize_buffer(out, expected, "<memory>");
-  z_stream zs;
-  std::memset(&zs, 0, sizeof zs);
-  if (inflateInit2(&zs, 15 + 16) != Z_OK) throw Error("zlib: inflateInit2 failed");
-  const uint8_t *in = static_cast<const uint8_t *>(data);
-  size_t in_left = size;
-  uint64_t produced = 0;
-  unsigned char extra[1];
-  bool too_long = false;
-  int ret = Z_OK;
-  for (;;) {
-    if (zs.avail_in == 0 && in_left) {
-      uInt take = uInt(std::min<size_t>(in_left, 1u << 30));
-      zs.next_in = const_cast<Bytef *>(in);
-      zs.avail_in = take;
-      in += take;
-      in_left -= take;
-    }
-    if (produced < expected) {
-      zs.next_out = out.data() + produced;
-      zs.avail_out = uInt(std::min<uint64_t>(expected - produced, 1u << 30));
-    } else {
-      zs.next_out = extra;
-      zs.avail_out = 1;
-    }
-    uInt before = zs.avail_out;
-    ret = inflate(&zs, Z_NO_FLUSH);
-    uInt wrote = before - zs.avail_out;
-    if (produced >= expected && wrote > 0) {
-      too_long = true;
-      break;
-    }
-    produced += wrote;
-    if (ret == Z_STREAM_END) {
-      // Skip to a following gzip member, if any (ignore trailing zeros).
-      while (zs.avail_in == 0 && in_left) {
-        uInt take = uInt(std::min<size_t>(in_left, 1u << 30));
-        zs.next_in = const_cast<Bytef *>(in);
-        zs.avail_in = take;
-        in += take;
-        in_left -= take;
-      }
-      if (zs.avail_in >= 2 && zs.next_in[0] == 0x1f && zs.next_in[1] == 0x8b) {
-        inflateReset(&zs);
-        continue;
-      }
-      break;
-    }
-    if (ret != Z_OK) break;
-    if (zs.avail_in == 0 && in_left == 0 && wrote == 0) {
-      ret = Z_BUF_ERROR;
-      break;
-    }
-  }
-  std::string zmsg = zs.msg ? zs.msg : "";
-  inflateEnd(&zs);
-  if (too_long)
-    throw Error("gzip data decompresses to more than the expected " + bytes_text(expected));
-  if (ret != Z_STREAM_END)
-    throw Error("corrupt or truncated gzip data" + (zmsg.empty() ? "" : " (" + zmsg + ")"));
-  if (produced != expected)
-    throw Error("gzip data decompresses to " + bytes_text(produced) + ", expected " +
-                bytes_text(expected));
-  return out;
+  MemorySource source(data, size);
+  return inflate_gzip(source, expected, "gzip data", "the caller expects");
 }
 
 void little_endian_to_host(std::vector<uint8_t> &voxels, VoxelType type) {

@@ -37,14 +37,16 @@ uint64_t volume_byte_size(const uint64_t dims[3], VoxelType type,
 // True if path ends in ".gz".
 bool is_gzip_path(const std::string &path);
 
-// Reads a whole file that must hold exactly expected_bytes bytes: through
-// zlib's gzread when path ends in ".gz", plainly otherwise.
+// Reads a whole file that must hold exactly expected_bytes bytes: inflated
+// when path ends in ".gz" (one or more gzip members, then nothing but zero
+// bytes), plainly otherwise.
 std::vector<uint8_t> read_exact_file(const std::string &path, uint64_t expected_bytes);
 std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expected_bytes);
 std::vector<uint8_t> read_exact_raw_file(const std::string &path, uint64_t expected_bytes);
 
-// Decompresses a gzip stream held in memory (one or more members) that must
-// inflate to exactly expected_bytes bytes. For fuzzing and tests.
+// Decompresses a gzip stream held in memory by the same rules (one or more
+// members, then nothing but zero bytes) that must inflate to exactly
+// expected_bytes bytes. For fuzzing and tests.
 std::vector<uint8_t> gunzip_exact(const void *data, size_t size, uint64_t expected_bytes);
 
 // A volume read from a file: voxels in host byte order, packed.

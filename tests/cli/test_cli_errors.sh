@@ -29,6 +29,13 @@ open("crc.raw.gz", "wb").write(g[:-8] + b"\0" * 8)
 open("garbage.raw.gz", "wb").write(b"\x1f\x8b\x08garbage")
 open("notgz.raw.gz", "wb").write(b)
 open("tiny.raw.gz", "wb").write(gzip.compress(b"abc", mtime=0))
+# After the gzip data: garbage, zeros then garbage, a member too many; and
+# what gzip accepts: two members, zero padding.
+open("trail.raw.gz", "wb").write(g + b"garbage")
+open("zerotrail.raw.gz", "wb").write(g + b"\0" * 700 + b"x")
+open("extra.raw.gz", "wb").write(g + gzip.compress(b"x", mtime=0))
+open("members.raw.gz", "wb").write(gzip.compress(b[:5000], mtime=0) + gzip.compress(b[5000:], mtime=0))
+open("padded.raw.gz", "wb").write(g + b"\0" * 700)
 # Host depth (PFM) for a 16x16 image: good, and hostile.
 import struct
 def pfm(w, h, values, scale=b"-1.0"):
@@ -91,6 +98,9 @@ if ( fails=0; [ -n "${ISC_SANITIZED:-}" ] || ulimit -v 4000000
 expect_error "gzip bad crc"         crc.raw.gz $ok $outs
 expect_error "garbage gzip header"  garbage.raw.gz $ok $outs
 expect_error "raw data named .gz"   notgz.raw.gz $ok $outs
+expect_error "garbage after gzip"   trail.raw.gz $ok $outs
+expect_error "zeros, then garbage"  zerotrail.raw.gz $ok $outs
+expect_error "gzip member too many" extra.raw.gz $ok $outs
 expect_error "missing file"         nothere.raw $ok $outs
 expect_error "directory as volume"  adir $ok $outs
 expect_error "non-finite iso"       vol.raw --dims 24 24 24 --type uint8 --iso nan $outs
@@ -127,6 +137,18 @@ else
   echo "FAIL good input: $(cat stderr.txt)"
   fails=$((fails + 1))
 fi
+# Two gzip members, or zero padding after the data, read as the one member.
+for f in members padded; do
+  rm -f out.png
+  if "$isocast" render $f.raw.gz $ok --out out.png >/dev/null 2>stderr.txt &&
+     "$isocast" render vol.raw.gz $ok --out ref.png >/dev/null 2>>stderr.txt && cmp -s out.png ref.png; then
+    echo "ok   $f.raw.gz renders as vol.raw.gz"
+    passes=$((passes + 1))
+  else
+    echo "FAIL $f.raw.gz: $(cat stderr.txt)"
+    fails=$((fails + 1))
+  fi
+done
 # The flags' good values render (a host depth and caps need no library
 # feature beyond the header's).
 rm -f out.png out.pfm out.json
