@@ -332,6 +332,10 @@ typedef enum isc_limit {
    *  would pass it is not built, and the render that needs it fails with
    *  ISC_ERROR_LIMIT instead of ISC_ERROR_OUT_OF_MEMORY. Structures built
    *  before the limit was lowered are kept. Default ISC_DEFAULT_MAX_MEMORY.
+   *  The macrocell ranges and faces a renderer builds for the volume with
+   *  ISC_METHOD_PARC are bounded by it too, with what the volume holds,
+   *  though the renderer keeps them (isc_renderer_memory_bytes() counts
+   *  them; since v0.4).
    *  The copy made by ISC_VOLUME_COPY is bounded by max_voxels instead
    *  (it is made at create, before any limit can be set). */
   ISC_LIMIT_MAX_MEMORY = 1
@@ -911,7 +915,8 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   ISC_ERROR_LIMIT (the min-max map, or the bricked copy ISC_BRICK_ON
  *   asks for, that this frame needs would pass the volume's
  *   ISC_LIMIT_MAX_MEMORY, with what builds running at once on other
- *   threads need; since v0.2),
+ *   threads need; since v0.2; or PARC's macrocell ranges and faces
+ *   would, since v0.4),
  *   ISC_ERROR_OUT_OF_MEMORY (building the min-max map, the bricked copy or
  *   PARC's macrocells on first use, or the per-pixel buffers of the first
  *   frame of a viewport with a method or host depth),

@@ -41,9 +41,22 @@ void blockRanges(const Volume& v, int k, const int n[3], float* lo,
 
 }  // namespace
 
+namespace {
+// Macrocells of k cells per axis (the last one partial).
+void cellsPerAxis(const Volume& v, int k, int n[3]) {
+  for (int a = 0; a < 3; ++a) n[a] = std::max(1, (v.dim(a) - 1 + k - 1) / k);
+}
+}  // namespace
+
+uint64_t ParcCells::rangeBytes(const Volume& v, int k) {
+  int n[3];
+  cellsPerAxis(v, k, n);
+  return 2 * sizeof(float) * uint64_t(n[0]) * uint64_t(n[1]) * uint64_t(n[2]);
+}
+
 void ParcCells::build(const Volume& v, int k) {
   int n[3];
-  for (int a = 0; a < 3; ++a) n[a] = std::max(1, (v.dim(a) - 1 + k - 1) / k);
+  cellsPerAxis(v, k, n);
   const size_t count = size_t(n[0]) * n[1] * n[2];
   std::vector<float> lo(count), hi(count);
   switch (v.type()) {
@@ -107,19 +120,13 @@ bool ParcCells::activeSpan(const double o[3], const double d[3], double t0, doub
   return found;
 }
 
-size_t ParcCells::faces(const IsoRanges& isos, std::vector<float>& out) const {
+template <class Put>
+void ParcCells::eachFace(const IsoRanges& isos, Put put) const {
   auto active = [&](int x, int y, int z) {
     if (x < 0 || y < 0 || z < 0 || x >= mN[0] || y >= mN[1] || z >= mN[2])
       return false;
     const size_t b = (size_t(z) * mN[1] + y) * mN[0] + x;
     return isos.meets(mLo[b], mHi[b]);
-  };
-  size_t quads = 0, used = 0;
-  auto put = [&](const float (&v)[12]) {
-    if (used + 12 > out.size()) out.resize(std::max<size_t>(out.size() * 2, 12 * 4096));
-    std::copy(v, v + 12, out.begin() + long(used));
-    used += 12;
-    ++quads;
   };
   auto edge = [&](int b, int a) {
     return float(std::min(b * mK, mDims[a] - 1));
@@ -138,8 +145,18 @@ size_t ParcCells::faces(const IsoRanges& isos, std::vector<float>& out) const {
         if (!active(x, y, z - 1)) put({x0, y0, z0, x1, y0, z0, x1, y1, z0, x0, y1, z0});
         if (!active(x, y, z + 1)) put({x0, y0, z1, x1, y0, z1, x1, y1, z1, x0, y1, z1});
       }
-  out.resize(used);
+}
+
+size_t ParcCells::faceCount(const IsoRanges& isos) const {
+  size_t quads = 0;
+  eachFace(isos, [&](const float(&)[12]) { ++quads; });
   return quads;
+}
+
+void ParcCells::faces(const IsoRanges& isos, size_t quads, std::vector<float>& out) const {
+  out.resize(quads * 12);
+  float* to = out.data();
+  eachFace(isos, [&](const float (&v)[12]) { to = std::copy(v, v + 12, to); });
 }
 
 }  // namespace isc

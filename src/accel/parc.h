@@ -40,12 +40,17 @@ class ParcCells {
   /// Computes the ranges of volume's macrocells of k cells per side
   /// (throws std::bad_alloc).
   void build(const Volume& volume, int k);
+  /// The bytes build(volume, k) keeps.
+  static uint64_t rangeBytes(const Volume& volume, int k);
 
-  /// The faces between active and inactive (or outside) macrocells, as
-  /// quads of 4 index-space vertices (x, y, z floats) in out (resized, so
-  /// it allocates only when it grows). A block is active when its range
-  /// meets one of the isovalue ranges. Returns the quad count.
-  size_t faces(const IsoRanges& isos, std::vector<float>& out) const;
+  /// The number of faces between active and inactive (or outside)
+  /// macrocells. A block is active when its range meets one of the
+  /// isovalue ranges.
+  size_t faceCount(const IsoRanges& isos) const;
+  /// Those faces, faceCount(isos) of them, as quads of 4 index-space
+  /// vertices (x, y, z floats) in out (resized, so it allocates only when
+  /// it grows; throws std::bad_alloc before writing anything).
+  void faces(const IsoRanges& isos, size_t quads, std::vector<float>& out) const;
 
   /// Whether the macrocell holding index-space point (x, y, z) (clamped
   /// to the volume) is active for the isovalue ranges.
@@ -75,6 +80,9 @@ class ParcCells {
   }
 
  private:
+  template <class Put>
+  void eachFace(const IsoRanges& isos, Put put) const;
+
   uint64_t mVolumeId = 0;
   int mK = 0;
   int mN[3] = {0, 0, 0};     // macrocells per axis

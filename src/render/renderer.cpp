@@ -507,13 +507,23 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
 void Renderer::drawParc(const Volume& vol, const IsoRanges& isos,
                         const glm::dmat4& fitted, isc_frame_stats& s) {
   const auto t0 = Clock::now();
+  // The macrocells and faces are the renderer's, but built for the volume:
+  // its ISC_LIMIT_MAX_MEMORY bounds them too (macrocells of 2 on a noisy
+  // volume have hundreds of MB of faces), checked before they grow.
   if (mParc.volumeId() != vol.id() || mParc.k() != mParcCell) {
+    const Volume::Reservation budget(vol, ParcCells::rangeBytes(vol, mParcCell),
+                                     "PARC's macrocell ranges");
     mParc.build(vol, mParcCell);
     mParcIsos.count = -1;  // faces are stale
   }
   if (!(isos == mParcIsos)) {
+    const size_t quads = mParc.faceCount(isos);
+    const Volume::Reservation budget(
+        vol, mParc.memoryBytes() + uint64_t(quads) * 12 * sizeof(float),
+        "PARC's macrocell ranges and faces");
     mParcIsos.count = -1;  // faces() overwrites mParcQuads before it may throw
-    mParcQuadCount = mParc.faces(isos, mParcQuads);
+    mParc.faces(isos, quads, mParcQuads);
+    mParcQuadCount = quads;
     mParcIsos = isos;
   }
   s.ms_surface = msSince(t0);

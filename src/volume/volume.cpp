@@ -290,37 +290,27 @@ void Volume::computeRange() {
   mFiniteMag = std::max(std::fabs(mMin), std::fabs(mMax));
 }
 
-/// `need` bytes of the volume's ISC_LIMIT_MAX_MEMORY held for one build
-/// until it ends: with what the volume holds and what other builds hold,
-/// at most the limit (else ISC_ERROR_LIMIT, naming `what`). A build that
-/// completes adds its structure's bytes to the volume's before this is
-/// released, so the two are never both counted short.
-class Volume::Reservation {
- public:
-  Reservation(const Volume& v, uint64_t need, const char* what) : mV(v), mNeed(need) {
-    std::lock_guard<std::mutex> lock(v.mBudgetMutex);
-    const uint64_t held = v.memoryBytes(), cap = v.mMaxMemory.load();
-    const uint64_t others = v.mReservedBytes;
-    if (need > cap || held > cap - need || others > cap - need - held)
-      fail(ISC_ERROR_LIMIT,
-           "%s needs up to %llu bytes; with the %llu the volume holds and %llu "
-           "that builds running now need, that passes its limit of %llu bytes "
-           "(ISC_LIMIT_MAX_MEMORY)",
-           what, (unsigned long long)need, (unsigned long long)held,
-           (unsigned long long)others, (unsigned long long)cap);
-    v.mReservedBytes += need;
-  }
-  ~Reservation() {
-    std::lock_guard<std::mutex> lock(mV.mBudgetMutex);
-    mV.mReservedBytes -= mNeed;
-  }
-  Reservation(const Reservation&) = delete;
-  Reservation& operator=(const Reservation&) = delete;
+// A build that completes adds its structure's bytes to the volume's before
+// its reservation is released, so the two are never both counted short.
+Volume::Reservation::Reservation(const Volume& v, uint64_t need, const char* what)
+    : mV(v), mNeed(need) {
+  std::lock_guard<std::mutex> lock(v.mBudgetMutex);
+  const uint64_t held = v.memoryBytes(), cap = v.mMaxMemory.load();
+  const uint64_t others = v.mReservedBytes;
+  if (need > cap || held > cap - need || others > cap - need - held)
+    fail(ISC_ERROR_LIMIT,
+         "%s needs up to %llu bytes; with the %llu the volume holds and %llu "
+         "that builds running now need, that passes its limit of %llu bytes "
+         "(ISC_LIMIT_MAX_MEMORY)",
+         what, (unsigned long long)need, (unsigned long long)held,
+         (unsigned long long)others, (unsigned long long)cap);
+  v.mReservedBytes += need;
+}
 
- private:
-  const Volume& mV;
-  uint64_t mNeed;
-};
+Volume::Reservation::~Reservation() {
+  std::lock_guard<std::mutex> lock(mV.mBudgetMutex);
+  mV.mReservedBytes -= mNeed;
+}
 
 namespace {
 int buildThreads(int threads) {

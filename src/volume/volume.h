@@ -108,6 +108,24 @@ class Volume {
 
   uint64_t memoryBytes() const noexcept;
 
+  /// `need` bytes of ISC_LIMIT_MAX_MEMORY held while it lives: with what
+  /// the volume holds and what other builds running now hold, at most the
+  /// limit, else the constructor throws isc::Error(ISC_ERROR_LIMIT) naming
+  /// `what`. The volume's own builds hold one until their structure is
+  /// counted; a renderer building a structure of its own for the volume
+  /// (PARC's macrocells) holds one for the build.
+  class Reservation {
+   public:
+    Reservation(const Volume& v, uint64_t need, const char* what);
+    ~Reservation();
+    Reservation(const Reservation&) = delete;
+    Reservation& operator=(const Reservation&) = delete;
+
+   private:
+    const Volume& mV;
+    uint64_t mNeed;
+  };
+
   /// Unique per volume created in this process (never reused), so that a
   /// renderer can tell a new volume from one at a recycled address.
   uint64_t id() const noexcept { return mId; }
@@ -143,7 +161,6 @@ class Volume {
 
   // ISC_LIMIT_MAX_MEMORY across builds that run at once (a map and a
   // bricked copy lock different mutexes): each reserves its peak first.
-  class Reservation;
   mutable std::mutex mBudgetMutex;
   mutable uint64_t mReservedBytes = 0;  // guarded by mBudgetMutex
 };

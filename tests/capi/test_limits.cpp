@@ -216,3 +216,54 @@ TEST(Limits, ExactModeBuildsOneMapWhateverTheStep) {
   EXPECT_EQ(sixteen.rgba, one.rgba);
   EXPECT_EQ(isc_volume_memory_bytes(vol.get()), held);
 }
+
+TEST(Limits, ParcMacrocellsAndFacesAreBoundedByTheVolumesLimit) {
+  // PARC's macrocell ranges and faces are the renderer's but built for the
+  // volume: a limit that holds only the volume's map refuses them with
+  // ISC_ERROR_LIMIT (they were built whatever the limit: hundreds of MB of
+  // faces with macrocells of 2 on a noisy CT), and one with room for them
+  // admits them.
+  const AnalyticVolume v = sphereField(40, 36, 30, Vec3(1, 1, 1), Vec3(19.5, 17.2, 14.6), 12.0);
+  VolumePtr vol = makeVolume(v, ISC_VOLUME_PREBUILD);
+  ASSERT_TRUE(vol);
+  const uint64_t held = isc_volume_memory_bytes(vol.get());
+  RendererPtr r = sphereRenderer(v);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_PARC), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_PARC_CELL, 2), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, ISC_POLY_CPU), ISC_OK);
+
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, held), ISC_OK);
+  const uint64_t emptyRenderer = isc_renderer_memory_bytes(r.get());
+  const Frame refused = renderFrame(r.get(), vol.get(), 32, 32);
+  ASSERT_EQ(refused.status, ISC_ERROR_LIMIT) << refused.message;
+  EXPECT_NE(refused.message.find("PARC"), std::string::npos) << refused.message;
+  EXPECT_NE(refused.message.find("ISC_LIMIT_MAX_MEMORY"), std::string::npos) << refused.message;
+  // The ranges alone are 20 x 18 x 15 macrocells of two floats, 43200
+  // bytes; none may be kept (the frame's row scratch may).
+  EXPECT_LT(isc_renderer_memory_bytes(r.get()), emptyRenderer + 43200);
+  EXPECT_EQ(isc_volume_memory_bytes(vol.get()), held);
+
+  // Without a limit it renders; its PARC structures are then known to fit
+  // in what the renderer holds, and a limit with room for that admits them
+  // on a fresh renderer, the same image.
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, 0), ISC_OK);
+  const Frame free = renderFrame(r.get(), vol.get(), 32, 32);
+  ASSERT_EQ(free.status, ISC_OK) << free.message;
+  EXPECT_GT(free.stats.rays_hit, 50u);
+  const uint64_t renderer = isc_renderer_memory_bytes(r.get());
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, held + renderer), ISC_OK);
+  RendererPtr fresh = sphereRenderer(v);
+  ASSERT_EQ(isc_renderer_set_int(fresh.get(), ISC_PARAM_METHOD, ISC_METHOD_PARC), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(fresh.get(), ISC_PARAM_PARC_CELL, 2), ISC_OK);
+  ASSERT_EQ(isc_renderer_set_int(fresh.get(), ISC_PARAM_POLY_BACKEND, ISC_POLY_CPU), ISC_OK);
+  const Frame fits = renderFrame(fresh.get(), vol.get(), 32, 32);
+  ASSERT_EQ(fits.status, ISC_OK) << fits.message;
+  EXPECT_EQ(fits.rgba, free.rgba);
+
+  // Faces built are kept under a lower limit; another isovalue's are not
+  // built past it.
+  ASSERT_EQ(isc_volume_set_limit(vol.get(), ISC_LIMIT_MAX_MEMORY, held), ISC_OK);
+  EXPECT_EQ(renderFrame(r.get(), vol.get(), 32, 32).status, ISC_OK);
+  ASSERT_EQ(setSurface(r.get(), 0.5), ISC_OK);
+  EXPECT_EQ(renderFrame(r.get(), vol.get(), 32, 32).status, ISC_ERROR_LIMIT);
+}
