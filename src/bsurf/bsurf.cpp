@@ -9,6 +9,7 @@
 #endif
 
 #include "bsurf/box_contour.h"
+#include "common/scaled_vec.h"
 #include "bsurf/raster.h"
 #include "render/thread_pool.h"
 
@@ -163,7 +164,7 @@ unsigned frontFaces(const glm::dmat4& m, const int dims[3]) {
   // The eye in homogeneous index space: clip (0, 0, -1, 0) maps back to
   // the eye point (perspective) or to the direction towards the viewer
   // (orthographic, w = 0).
-  const glm::dvec4 e = glm::inverse(m) * glm::dvec4(0.0, 0.0, -1.0, 0.0);
+  const glm::dvec4 e = inverseScaled(m) * glm::dvec4(0.0, 0.0, -1.0, 0.0);
   unsigned bits = 0;
   for (int a = 0; a < 3; ++a)
     for (int side = 0; side < 2; ++side) {
@@ -247,7 +248,7 @@ Silhouette savedSilhouette(const glm::dmat4& prev, int prevWidth, int prevHeight
       centre = w;
     }
   }
-  const glm::dmat4 prevInv = glm::inverse(prev);
+  const glm::dmat4 prevInv = inverseScaled(prev);
   const unsigned front = frontFaces(prev, dims);
   for (int a = 0; a < 3; ++a)
     for (int c = 0; c < 8; ++c) {
@@ -358,7 +359,7 @@ void drawSilhouetteBands(const Silhouette& sil, const glm::dmat4& prev, int prev
                          int prevHeight, const glm::dmat4& m, const int dims[3],
                          unsigned faces, float* cover, int width, int height) {
   const DepthTarget t = nearTarget(cover, width, height);
-  const glm::dmat4 prevInv = glm::inverse(prev);
+  const glm::dmat4 prevInv = inverseScaled(prev);
   for (int f = 0; f < 6; ++f) {
     if (!(faces & (1u << f))) continue;
     const int a = f / 2;
@@ -644,7 +645,7 @@ bool SurfaceStart::movesAway(const Ray& ray) const noexcept {
 }
 
 bool SurfaceStart::allRaysMoveAway(const glm::dmat4& m, int w, int h) const noexcept {
-  const glm::dmat4 inv = glm::inverse(m);
+  const glm::dmat4 inv = inverseScaled(m);
   for (int corner = 0; corner < 4; ++corner) {
     // Pixel centres span NDC [-1 + 1/w, 1 - 1/w] (and likewise in y).
     const double x = ((corner & 1) ? 1.0 : -1.0) * (1.0 - 1.0 / w);

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "bsurf/raster.h"
+#include "common/scaled_vec.h"
 #include "render/thread_pool.h"
 
 namespace isc {
@@ -118,7 +119,7 @@ glm::dmat4 windowToClip(int width, int height) {
 
 int PolyPass::drawNearCaps(const BlockGrid& grid, const glm::dmat4& m) {
   const glm::dmat4 full = m * windowToClip(grid.width, grid.height);
-  const glm::dmat4 inv = glm::inverse(full);
+  const glm::dmat4 inv = inverseScaled(full);
   // The new viewport's near-plane corners in the saved window, where the
   // near plane is z = a x + b y + c (counter-clockwise in the new view).
   const double ndc[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};

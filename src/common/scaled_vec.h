@@ -2,6 +2,7 @@
 /// \brief Lengths and directions of double vectors whose squares would over-
 /// or underflow (world coordinates reach 1e300, directions in index space of
 /// tiny spacings 1e100): each is divided by its largest component first.
+/// Likewise inverses of matrices whose determinant would.
 #pragma once
 
 #include <algorithm>
@@ -27,6 +28,42 @@ inline glm::dvec3 unitOf(const glm::dvec3& v) noexcept {
 inline double scaledLength(const glm::dvec3& v) noexcept {
   const double big = largestMagnitude(v);
   return big > 0.0 && std::isfinite(big) ? big * glm::length(v / big) : glm::length(v);
+}
+
+/// The power of two by which m is divided in unitScaled(m) (0 for a zero
+/// or non-finite m).
+inline int unitScaleExponent(const glm::dmat4& m) noexcept {
+  double big = 0.0;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) big = std::max(big, std::fabs(m[c][r]));
+  int exponent = 0;
+  if (big > 0.0 && std::isfinite(big)) std::frexp(big, &exponent);
+  return exponent;
+}
+
+/// m scaled by a power of two to a largest entry in [0.5, 1): for a
+/// homogeneous matrix the same projective map, with every ratio of its
+/// results the same to the bit while they stay normal, also in float
+/// (an index-to-clip matrix at spacings of 1e-80 has entries near 1e-80,
+/// 0 in float).
+inline glm::dmat4 unitScaled(const glm::dmat4& m) noexcept {
+  const int exponent = unitScaleExponent(m);
+  glm::dmat4 s;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) s[c][r] = std::ldexp(m[c][r], -exponent);
+  return s;
+}
+
+/// inverse(m), computed from unitScaled(m) and scaled back: bit for bit
+/// glm::inverse(m) wherever that stays in double's range, and right where
+/// only m's determinant leaves it (near 1e-315 at spacings of 1e-80, where
+/// glm's inverse is inf or NaN).
+inline glm::dmat4 inverseScaled(const glm::dmat4& m) noexcept {
+  const int exponent = unitScaleExponent(m);
+  glm::dmat4 inv = glm::inverse(unitScaled(m));
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) inv[c][r] = std::ldexp(inv[c][r], -exponent);
+  return inv;
 }
 
 }  // namespace isc

@@ -16,6 +16,7 @@
 
 #include "accel/minmax_map.h"
 #include "common/error.h"
+#include "common/scaled_vec.h"
 #include "render/frame.h"
 #include "render/params.h"
 #include "render/spans.h"
@@ -479,7 +480,7 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   mGrid.build(prev, mBsurfBlock, mPool);
   s.ms_surface = msSince(t0);
   mPoly.resize(int(mWidth), int(mHeight), mPool.size(), false);
-  const glm::dmat4 m = fitted * glm::inverse(prev.indexToClip);
+  const glm::dmat4 m = fitted * inverseScaled(prev.indexToClip);
   const PolyPass::Result res = mPoly.drawMesh(mGrid, m, mPolyBackend, mPool);
   s.ms_surface += res.msSurface;
   s.ms_polygon = res.msPolygon;
@@ -900,7 +901,8 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
       const SavedFrame& prev = mSaved[mSavedCurrent];
       start.partCount = mPoly.parts();
       for (int p = 0; p < start.partCount; ++p) start.parts[p] = mPoly.nearZ(p);
-      start.prevIndexToClipF = glm::mat4(prev.indexToClip);
+      // Scaled, so that float holds it at any spacing (its uses divide by w).
+      start.prevIndexToClipF = glm::mat4(unitScaled(prev.indexToClip));
       start.prevZ = prev.z.data();
       start.prevKind = prev.kind.data();
       start.prevHitNear = mGrid.hitMin.data();
@@ -968,7 +970,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
   }
   if (poly.start || poly.parc) {
     // Index-space point at window (x, y, z) of the fitted projection.
-    const glm::dmat4 inv = glm::inverse(fitted);
+    const glm::dmat4 inv = inverseScaled(fitted);
     start.width = int(mWidth);
     start.height = int(mHeight);
     start.base = inv * glm::dvec4(-1.0, -1.0, -1.0, 1.0);

@@ -600,7 +600,7 @@ TEST(Extremes, TinyAndHugeSpacing) {
 
 TEST(Extremes, ImagesDoNotDependOnTheSpacingsScale) {
   // The same ball and view at spacing s (1, 1.3, 0.8): the index-space
-  // rays are the same, so the images must be too. Spacings past float's
+  // rays are the same, so the images must be too, and the work. Spacings past float's
   // range (valid: the matrix and its inverse are finite in double) made
   // the shading's float matrices 0 or inf and every colour NaN, and PARC
   // on OpenGL draw nothing (Mesa keeps the perspective index-to-clip
@@ -654,6 +654,13 @@ TEST(Extremes, ImagesDoNotDependOnTheSpacingsScale) {
       const Frame &f = scaled.first;
       ASSERT_EQ(f.rgba.size(), unit.first.rgba.size());
       EXPECT_EQ(hitCount(f), hitCount(unit.first));
+      // The bounding surface bounds the second view at any scale (at
+      // 1e-100 and 1e100 the saved frame's index-to-clip matrix has a
+      // determinant past double's range, and it fell back to a full frame).
+      if (c.method == ISC_METHOD_ISBS_FULL) {
+        EXPECT_EQ(f.stats.full_frame, 0u);
+        EXPECT_EQ(f.stats.rays_cast, unit.first.stats.rays_cast);
+      }
       int differ = 0;
       for (size_t i = 0; i < f.rgba.size(); ++i)
         differ += std::abs(int(f.rgba[i]) - int(unit.first.rgba[i])) > 2 ? 1 : 0;
