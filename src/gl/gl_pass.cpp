@@ -5,6 +5,7 @@
 #include "gl/gl_pass.h"
 
 #include "common/error.h"
+#include "common/scaled_vec.h"
 
 #ifdef ISC_HAVE_OSMESA
 #include <GL/osmesa.h>
@@ -12,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 namespace isc {
@@ -84,14 +86,11 @@ void GlPass::begin(int width, int height, const double matrix[16],
   // or inf and clip every face. Clip coordinates are homogeneous, so the
   // matrix scaled to a largest entry in [0.5, 1) clips and projects the
   // same; by a power of two, so that float sees the same digits.
-  double big = 0.0;
-  for (int i = 0; i < 16; ++i) big = std::max(big, std::fabs(matrix[i]));
-  int exponent = 0;
-  if (big > 0.0 && std::isfinite(big)) std::frexp(big, &exponent);
-  double scaled[16];
-  for (int i = 0; i < 16; ++i) scaled[i] = std::ldexp(matrix[i], -exponent);
+  glm::dmat4 m;
+  std::memcpy(&m[0][0], matrix, sizeof m);  // column-major, as OpenGL's
+  const glm::dmat4 scaled = unitScaled(m);
   glMatrixMode(GL_PROJECTION);
-  glLoadMatrixd(scaled);
+  glLoadMatrixd(&scaled[0][0]);
   glMatrixMode(GL_MODELVIEW);
   glLoadIdentity();
   glDisable(GL_CULL_FACE);
