@@ -772,7 +772,8 @@ ISC_API const char *isc_renderer_error_message(const isc_renderer *renderer);
  * \brief Heap bytes the library holds for this renderer: the handle and
  *        every buffer it owns, vectors counted by their capacity.
  *
- * Counted: the saved frame's depth and pixel kinds (two of them) and the
+ * Counted: the saved frame's depth and pixel kinds (two of them), the
+ * entry levels of frames whose rays enter inside the volume, and the
  * bounding surface's block grid (ISC_METHOD_ISBS*); the polygon pass's
  * nearest and farthest depth buffers (one per raster thread) and its
  * scratch; PARC's macrocell ranges and faces, which
@@ -924,8 +925,11 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  * Nothing the caller owns is written on failure, and a renderer's saved
  * frame (ISC_METHOD_ISBS*) is kept.
  * After the first frame of a viewport with a given method (for PARC: and
- * isovalue and macrocell size), a render with the CPU polygon backend
- * performs no heap allocation (OSMesa allocates inside Mesa).
+ * isovalue and macrocell size; for ISC_METHOD_ISBS*: and the first whose
+ * rays enter inside the volume, at clip planes or a clip box or at a near
+ * plane cutting it, which saves their entry levels), a render with the CPU
+ * polygon backend performs no heap allocation (OSMesa allocates inside
+ * Mesa).
  * The volume may be shared; the renderer must not be used concurrently.
  * Since v0.1.
  */

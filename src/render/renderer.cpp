@@ -883,12 +883,20 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     for (SavedFrame& f : mSaved) {
       f.z.resize(pixels);
       f.kind.resize(pixels);
-      f.level.resize(pixels);
-      f.holeZ.resize(pixels);
     }
-    mEntryZ.resize(pixels);
-    // markLevelWalls' and markExitContours' working memory.
-    mLevelScratch.reserve((size_t(mWidth) + 2) * (size_t(mHeight) + 2) + mWidth);
+    // Entry levels (18 of a pixel's 53 bytes) only where rays enter inside
+    // the box; a saved frame has them only if it saved them (levels).
+    const bool saveLevels = clipping || nearCut;
+    if (saveLevels) {
+      for (SavedFrame& f : mSaved) {
+        f.level.resize(pixels);
+        f.holeZ.resize(pixels);
+      }
+      mEntryZ.resize(pixels);
+      // markLevelWalls' working memory.
+      mLevelScratch.reserve((size_t(mWidth) + 2) * (size_t(mHeight) + 2) + mWidth);
+    }
+    // markExitContours' working memory.
     mWallScratch.reserve(2 * size_t(mWidth) + 2);
     mGrid.reserve(int(mWidth), int(mHeight));
     if (mContour.volumeId() != vol.id()) mContour.build(vol);
@@ -946,7 +954,7 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     poly.saveContour = &mContour;
     // Rays that enter inside the box (on a clip plane, or at a near plane
     // cutting it) save their entry levels (markLevelWalls, below).
-    if (clipping || nearCut) {
+    if (saveLevels) {
       poly.saveLevel = next.level.data();
       poly.saveEntryZ = mEntryZ.data();
       poly.saveHoleZ = next.holeZ.data();

@@ -330,6 +330,36 @@ TEST(NoAlloc, SeveralSurfacesClippingAndHostDepthAfterTheFirstFrame) {
   EXPECT_EQ(bad, 0);
 }
 
+TEST(NoAlloc, BoundingSurfaceFramesAfterTheFirstClippedOne) {
+  // The entry levels a bounding-surface frame saves where rays enter
+  // inside the box are allocated by the first frame that clips (the
+  // header's exception); frames turning clipping on and off after it
+  // allocate nothing.
+  for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL}) {
+    SCOPED_TRACE(methodName(method));
+    Scene s;
+    ASSERT_NO_FATAL_FAILURE(s.init(ISC_VOLUME_PREBUILD, 2));
+    ASSERT_EQ(isc_renderer_set_int(s.r.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    ASSERT_EQ(isc_renderer_set_float(s.r.get(), ISC_PARAM_BSURF_MAX_ANGLE, 180.0f), ISC_OK);
+    Outputs out(kW, kH);
+    isc_status st;
+    armedRender(s.r.get(), s.vol.get(), &out, &st);
+    ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+    const double plane[4] = {1, 0.2, 0, -3};
+    ASSERT_EQ(isc_renderer_set_clip_planes(s.r.get(), plane, 1), ISC_OK);
+    armedRender(s.r.get(), s.vol.get(), &out, &st);
+    ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+    for (int i = 0; i < 8; ++i) {
+      ASSERT_EQ(isc_renderer_set_clip_planes(s.r.get(), (i & 1) ? plane : nullptr, (i & 1) ? 1 : 0),
+                ISC_OK);
+      ASSERT_EQ(isc_renderer_set_camera(s.r.get(), &s.cams[size_t(i) % s.cams.size()]), ISC_OK);
+      const long n = armedRender(s.r.get(), s.vol.get(), &out, &st);
+      ASSERT_EQ(st, ISC_OK) << isc_renderer_error_message(s.r.get());
+      EXPECT_EQ(n, 0) << "frame " << i << ((i & 1) ? ", clipped" : "");
+    }
+  }
+}
+
 TEST(NoAlloc, PolygonMethodsAfterTheirFirstFrame) {
   for (int method : {ISC_METHOD_ISBS, ISC_METHOD_ISBS_FULL, ISC_METHOD_PARC})
     for (int threads : {1, 2}) {

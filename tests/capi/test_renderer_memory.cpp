@@ -116,6 +116,36 @@ TEST(RendererMemory, IsbsFullFramesHoldTheSavedDepthAndGrowWithTheViewport) {
   EXPECT_LT(m64, m256);
 }
 
+TEST(RendererMemory, EntryLevelsOnlyWhereRaysEnterInsideTheBox) {
+  // A bounding-surface frame saves its rays' entry levels only where they
+  // enter inside the box (a clip plane here): two saved frames' levels and
+  // hole depths and the entry depths, 16 bytes a pixel, held only from the
+  // first clipped frame on (every isbs renderer held them).
+  CtSample ct;
+  std::string err;
+  ASSERT_TRUE(loadCtSample(&ct, &err)) << err;
+  VolumePtr vol = ctVolume(ct);
+  ASSERT_TRUE(vol) << isc_last_error_message();
+  const uint32_t w = 128, h = 96;
+  RendererPtr r = skinRenderer(w, h, ISC_METHOD_ISBS);
+  ASSERT_TRUE(r);
+  Frame f = twoFrames(r.get(), vol.get(), w, h);
+  ASSERT_EQ(f.status, ISC_OK) << f.message;
+  const uint64_t plain = isc_renderer_memory_bytes(r.get());
+  const double plane[4] = {1, 0, 0, -100};  // keeps x > 100 of the CT's 254
+  ASSERT_EQ(isc_renderer_set_clip_planes(r.get(), plane, 1), ISC_OK);
+  f = twoFrames(r.get(), vol.get(), w, h);
+  ASSERT_EQ(f.status, ISC_OK) << f.message;
+  ASSERT_EQ(f.stats.full_frame, 0u);
+  const uint64_t clipped = isc_renderer_memory_bytes(r.get());
+  EXPECT_GE(clipped, plain + 16u * w * h) << "plain " << plain;
+  // Unclipped again: they are kept (no allocation either way).
+  ASSERT_EQ(isc_renderer_set_clip_planes(r.get(), nullptr, 0), ISC_OK);
+  f = twoFrames(r.get(), vol.get(), w, h);
+  ASSERT_EQ(f.status, ISC_OK) << f.message;
+  EXPECT_GE(isc_renderer_memory_bytes(r.get()), plain + 16u * w * h);
+}
+
 TEST(RendererMemory, UnchangedAcrossFramesOfOneViewport) {
   CtSample ct;
   std::string err;
