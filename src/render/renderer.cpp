@@ -498,8 +498,8 @@ bool Renderer::drawBoundingSurface(const FrameKey& key,
   // No silhouette to tell (a corner behind the saved eye): a full frame,
   // unless every saved ray met the box (the eye inside it), so no saved
   // pixel lies beside a silhouette.
-  if (wedges < 0 && std::find(prev.kind.begin(), prev.kind.end(),
-                              uint8_t(kNoBox)) != prev.kind.end())
+  const auto prevEnd = prev.kind.begin() + long(prev.width) * prev.height;
+  if (wedges < 0 && std::find(prev.kind.begin(), prevEnd, uint8_t(kNoBox)) != prevEnd)
     return false;
   s.polygons += uint64_t(caps) + uint64_t(savedNear) + uint64_t(std::max(wedges, 0));
   return true;
@@ -880,17 +880,22 @@ void Renderer::render(const Volume& vol, const isc_frame_buffers& fb,
     growth.track(mGrid.rowMin);
     growth.track(mGrid.hitMin);
     growth.track(mEntryCover);
+    // The saved frames' buffers only grow: shrinking them to a smaller
+    // viewport would cut short the saved frame a failure below must keep.
+    auto growTo = [pixels](auto& v) {
+      if (v.size() < pixels) v.resize(pixels);
+    };
     for (SavedFrame& f : mSaved) {
-      f.z.resize(pixels);
-      f.kind.resize(pixels);
+      growTo(f.z);
+      growTo(f.kind);
     }
     // Entry levels (18 of a pixel's 53 bytes) only where rays enter inside
     // the box; a saved frame has them only if it saved them (levels).
     const bool saveLevels = clipping || nearCut;
     if (saveLevels) {
       for (SavedFrame& f : mSaved) {
-        f.level.resize(pixels);
-        f.holeZ.resize(pixels);
+        growTo(f.level);
+        growTo(f.holeZ);
       }
       mEntryZ.resize(pixels);
       // markLevelWalls' working memory.

@@ -532,6 +532,61 @@ TEST_P(Oom, FailedParcRenderKeepsTheSavedFrame) {
   EXPECT_GT(r.reported, 0) << "PARC's first frame must allocate";
 }
 
+TEST_P(Oom, FailedFrameOfASmallerViewportKeepsTheSavedFrame) {
+  // A failed isbs frame at a smaller viewport keeps the saved frame of the
+  // larger one: back at that size the next frame starts from it, as if the
+  // failure had not happened. The frame shrank the saved buffers to its
+  // size before failing, so the kept frame lost its tail and the next one
+  // cast far more rays (a review's program: 941 against 484).
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const uint32_t w = 40, h = 36;
+  const isc_volume_desc d = sphereDesc(0);
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol);
+  Vec3 lo, hi;
+  sphere().worldBounds(&lo, &hi);
+  const isc_camera cams[2] = {orbitCamera(lo, hi, 30, 20, 30, double(w) / h),
+                              orbitCamera(lo, hi, 33, 22, 30, double(w) / h)};
+  const double plane[4] = {1, 0.2, 0, -9};  // levels are saved too
+  auto isbs = [&]() {
+    RendererPtr r(isc_renderer_create(w, h));
+    EXPECT_TRUE(r);
+    EXPECT_EQ(setSurface(r.get(), 0.0), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_METHOD, ISC_METHOD_ISBS), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_int(r.get(), ISC_PARAM_POLY_BACKEND, ISC_POLY_CPU), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_clip_planes(r.get(), plane, 1), ISC_OK);
+    EXPECT_EQ(isc_renderer_set_camera(r.get(), &cams[0]), ISC_OK);
+    EXPECT_EQ(renderFrame(r.get(), vol.get(), w, h).status, ISC_OK);
+    EXPECT_EQ(isc_renderer_set_camera(r.get(), &cams[1]), ISC_OK);
+    return r;
+  };
+  RendererPtr ref = isbs();
+  const Frame want = renderFrame(ref.get(), vol.get(), w, h);
+  ASSERT_EQ(want.status, ISC_OK) << want.message;
+  ASSERT_EQ(want.stats.full_frame, 0u);
+  RendererPtr ren;
+  SweepResult r = sweep("isbs frame at a smaller viewport", kind, expected,
+                        [&](long n) {
+                          ren = isbs();
+                          EXPECT_EQ(isc_renderer_set_viewport(ren.get(), w / 2, h / 2), ISC_OK);
+                          Buffers b(w / 2, h / 2);
+                          Armed armed(n, kind);
+                          return isc_renderer_render(ren.get(), vol.get(), &b.fb, nullptr);
+                        },
+                        [&](long n, isc_status st) {
+                          if (st == ISC_OK) return;
+                          ASSERT_EQ(isc_renderer_set_viewport(ren.get(), w, h), ISC_OK);
+                          const Frame f = renderFrame(ren.get(), vol.get(), w, h);
+                          ASSERT_EQ(f.status, ISC_OK) << f.message;
+                          EXPECT_EQ(f.stats.full_frame, 0u) << "after allocation #" << n << " failed";
+                          EXPECT_EQ(f.stats.rays_cast, want.stats.rays_cast)
+                              << "after allocation #" << n << " failed";
+                          EXPECT_EQ(f.rgba, want.rgba);
+                        });
+  EXPECT_GT(r.reported, 0) << "the smaller viewport's first frame must allocate";
+}
+
 TEST_P(Oom, FailedRenderKeepsTheHostDepthPickUses) {
   const int kind = GetParam();
   const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
