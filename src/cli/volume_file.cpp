@@ -24,13 +24,16 @@ void check_allocatable(uint64_t bytes) {
     throw Error("volume of " + bytes_text(bytes) + " does not fit in memory");
 }
 
-// vector::resize, reporting allocation failure as an Error.
-void resize_buffer(std::vector<uint8_t> &buf, uint64_t bytes, const std::string &path) {
+// vector::resize to exactly `bytes` of capacity where it grows (reserve
+// first: resize alone may double it), reporting allocation failure as an
+// Error naming `what` (a quoted path, or "gzip data").
+void resize_buffer(std::vector<uint8_t> &buf, uint64_t bytes, const std::string &what) {
   check_allocatable(bytes);
   try {
+    buf.reserve(size_t(bytes));
     buf.resize(size_t(bytes));
   } catch (const std::bad_alloc &) {
-    throw Error("out of memory reading " + quoted(path) + " (" + bytes_text(bytes) + ")");
+    throw Error("out of memory reading " + what + " (" + bytes_text(bytes) + ")");
   }
 }
 
@@ -103,7 +106,7 @@ std::vector<uint8_t> read_exact_raw_file(const std::string &path, uint64_t expec
                                                                         : " (file too long)"));
   }
   std::vector<uint8_t> buf;
-  resize_buffer(buf, expected, path);
+  resize_buffer(buf, expected, quoted(path));
   size_t got = expected ? std::fread(buf.data(), 1, buf.size(), f.get()) : 0;
   if (std::ferror(f.get())) throw Error("cannot read " + quoted(path) + ": " + std::strerror(errno));
   if (got != expected)
@@ -195,7 +198,10 @@ std::vector<uint8_t> inflate_gzip(ByteSource &source, uint64_t expected, const s
   for (;;) {
     const bool at_end = zs.avail_in == 0 && !refill();
     if (produced < expected) {
-      if (out.size() == produced) resize_buffer(out, std::min(expected, produced + kChunk), name);
+      // Doubling, so a small input declaring a huge size allocates at
+      // most twice what it inflated to, and the last step ends at expected.
+      if (out.size() == produced)
+        resize_buffer(out, std::min(expected, std::max(kChunk, 2 * produced)), name);
       zs.next_out = out.data() + produced;
       zs.avail_out = uInt(std::min<uint64_t>(out.size() - produced, 1u << 30));
     } else {
