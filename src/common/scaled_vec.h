@@ -54,16 +54,27 @@ inline glm::dmat4 unitScaled(const glm::dmat4& m) noexcept {
   return s;
 }
 
-/// inverse(m), computed from unitScaled(m) and scaled back: bit for bit
-/// glm::inverse(m) wherever that stays in double's range, and right where
-/// only m's determinant leaves it (near 1e-315 at spacings of 1e-80, where
-/// glm's inverse is inf or NaN).
+/// inverse(m): glm's where m's determinant is a normal double and the
+/// inverse finite; else computed from unitScaled(m) and scaled back, which
+/// is right where only the determinant leaves double's range (near 1e-315
+/// for an index-to-clip matrix at spacings of 1e-80, where glm's inverse
+/// is inf or NaN). Scaling first would not do for every matrix: it turns
+/// entries far below the largest (1e-300 beside 1e300) subnormal or 0, so
+/// where that result is not finite glm's is returned.
 inline glm::dmat4 inverseScaled(const glm::dmat4& m) noexcept {
+  auto finite = [](const glm::dmat4& a) {
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        if (!std::isfinite(a[c][r])) return false;
+    return true;
+  };
+  const glm::dmat4 plain = glm::inverse(m);
+  if (std::isnormal(glm::determinant(m)) && finite(plain)) return plain;
   const int exponent = unitScaleExponent(m);
   glm::dmat4 inv = glm::inverse(unitScaled(m));
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r) inv[c][r] = std::ldexp(inv[c][r], -exponent);
-  return inv;
+  return finite(inv) ? inv : plain;
 }
 
 }  // namespace isc
