@@ -141,8 +141,17 @@ class GrowthRollback {
   static void undo(void* p, size_t size, size_t cap) noexcept {
     V& v = *static_cast<V*>(p);
     if (v.capacity() <= cap) return;
-    v.resize(size);    // never larger: no allocation
-    v.shrink_to_fit();  // libstdc++ keeps the buffer if this cannot allocate
+    v.resize(size);  // never larger: no allocation
+    // Back to the old capacity, not the old size: a buffer reserved ahead
+    // (the block grid, the scratch) must not have to grow again.
+    try {
+      V back;
+      back.reserve(cap);
+      back.assign(v.begin(), v.end());
+      v.swap(back);
+    } catch (...) {
+      v.shrink_to_fit();  // libstdc++ keeps the buffer if this cannot allocate
+    }
   }
   struct Entry {
     void* v;
@@ -226,19 +235,22 @@ void Renderer::setIsosurfaces(const isc_isosurface* s, uint32_t count) {
         fail(ISC_ERROR_INVALID_ARGUMENT,
              "isosurface %u: rgba[%d] is outside [0, 1]", i, c);
   }
-  mSurfaces.assign(s, s + count);
-  // Sorted by value (stable), equal values after the first dropped.
-  mLevels.clear();
-  for (uint32_t i = 0; i < count; ++i) mLevels.push_back({s[i], int(i)});
-  std::stable_sort(mLevels.begin(), mLevels.end(),
+  // Sorted by value (stable), equal values after the first dropped; built
+  // apart, so a failed allocation leaves the old surfaces.
+  std::vector<SortedSurface> levels;
+  levels.reserve(count);
+  for (uint32_t i = 0; i < count; ++i) levels.push_back({s[i], int(i)});
+  std::stable_sort(levels.begin(), levels.end(),
                    [](const SortedSurface& a, const SortedSurface& b) {
                      return a.surface.value < b.surface.value;
                    });
-  mLevels.erase(std::unique(mLevels.begin(), mLevels.end(),
-                            [](const SortedSurface& a, const SortedSurface& b) {
-                              return a.surface.value == b.surface.value;
-                            }),
-                mLevels.end());
+  levels.erase(std::unique(levels.begin(), levels.end(),
+                           [](const SortedSurface& a, const SortedSurface& b) {
+                             return a.surface.value == b.surface.value;
+                           }),
+               levels.end());
+  mSurfaces.assign(s, s + count);  // reserved at create: cannot throw
+  mLevels.swap(levels);
   ++mStateVersion;  // new surfaces: no saved frame applies (FrameKey)
 }
 
@@ -510,20 +522,30 @@ void Renderer::drawParc(const Volume& vol, const IsoRanges& isos,
   const auto t0 = Clock::now();
   // The macrocells and faces are the renderer's, but built for the volume:
   // its ISC_LIMIT_MAX_MEMORY bounds them too (macrocells of 2 on a noisy
-  // volume have hundreds of MB of faces), checked before they grow.
-  if (mParc.volumeId() != vol.id() || mParc.k() != mParcCell) {
-    const Volume::Reservation budget(vol, ParcCells::rangeBytes(vol, mParcCell),
+  // volume have hundreds of MB of faces), checked before they grow. A new
+  // volume's or macrocell size's are built apart, so that a failure keeps
+  // the cache of the old ones.
+  const bool newCells = mParc.volumeId() != vol.id() || mParc.k() != mParcCell;
+  if (newCells) {
+    const Volume::Reservation ranges(vol, ParcCells::rangeBytes(vol, mParcCell),
                                      "PARC's macrocell ranges");
-    mParc.build(vol, mParcCell);
-    mParcIsos.count = -1;  // faces are stale
-  }
-  if (!(isos == mParcIsos)) {
+    ParcCells cells;
+    cells.build(vol, mParcCell);
+    const size_t quads = cells.faceCount(isos);
+    const Volume::Reservation faces(vol, uint64_t(quads) * 12 * sizeof(float),
+                                    "PARC's macrocell ranges and faces");
+    std::vector<float> quadVerts;
+    cells.faces(isos, quads, quadVerts);
+    mParc = std::move(cells);
+    mParcQuads.swap(quadVerts);
+    mParcQuadCount = quads;
+    mParcIsos = isos;
+  } else if (!(isos == mParcIsos)) {
     const size_t quads = mParc.faceCount(isos);
-    const Volume::Reservation budget(
+    const Volume::Reservation faces(
         vol, mParc.memoryBytes() + uint64_t(quads) * 12 * sizeof(float),
         "PARC's macrocell ranges and faces");
-    mParcIsos.count = -1;  // faces() overwrites mParcQuads before it may throw
-    mParc.faces(isos, quads, mParcQuads);
+    mParc.faces(isos, quads, mParcQuads);  // throws before writing anything
     mParcQuadCount = quads;
     mParcIsos = isos;
   }

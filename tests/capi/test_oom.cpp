@@ -450,6 +450,85 @@ TEST_P(Oom, FailedParcRenderKeepsTheOtherIsovaluesFaces) {
   EXPECT_GT(r.reported, 0) << "the faces of the new isovalue must allocate";
 }
 
+TEST_P(Oom, FailedSetIsosurfacesKeepsTheSurfaces) {
+  // set_isosurfaces failing for memory changes nothing: the surfaces were
+  // replaced before the sorted copy's allocation failed, so the next frame
+  // showed the new ones (and isbs reused the old ones' saved frame).
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const isc_volume_desc d = sphereDesc(ISC_VOLUME_PREBUILD);
+  VolumePtr vol(isc_volume_create(&d));
+  ASSERT_TRUE(vol);
+  for (int method : {ISC_METHOD_MINMAX, ISC_METHOD_ISBS}) {
+    SCOPED_TRACE(methodName(method));
+    RendererPtr ren(isc_renderer_create(32, 32));
+    ASSERT_TRUE(ren);
+    ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+    ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    const Frame want = renderFrame(ren.get(), vol.get(), 32, 32);
+    ASSERT_EQ(want.status, ISC_OK) << want.message;
+    const isc_isosurface others[3] = {{3.0f, {1, 0, 0, 1}}, {-2.0f, {0, 1, 0, 1}}, {1.0f, {0, 0, 1, 1}}};
+    SweepResult r = sweep("set_isosurfaces", kind, expected,
+                          [&](long n) {
+                            Armed armed(n, kind);
+                            return isc_renderer_set_isosurfaces(ren.get(), others, 3);
+                          },
+                          [&](long n, isc_status st) {
+                            if (st == ISC_OK) {
+                              ASSERT_EQ(setSurface(ren.get(), 0.0), ISC_OK);
+                            }
+                            const Frame f = renderFrame(ren.get(), vol.get(), 32, 32);
+                            ASSERT_EQ(f.status, ISC_OK) << f.message;
+                            EXPECT_EQ(f.rgba, want.rgba) << "after allocation #" << n << " failed";
+                          });
+    EXPECT_GT(r.reported, 0) << "set_isosurfaces must allocate";
+  }
+}
+
+TEST_P(Oom, FailedParcFrameOfAnotherVolumeKeepsTheCache) {
+  // A PARC frame of another volume that fails for memory keeps the
+  // macrocells and faces of the volume before: they were replaced first,
+  // so frames of the old volume built them again (and held the new one's).
+  const int kind = GetParam();
+  const isc_status expected = kind == 1 ? ISC_ERROR_OUT_OF_MEMORY : ISC_ERROR_UNKNOWN;
+  const isc_volume_desc da = sphereDesc(0);
+  VolumePtr a(isc_volume_create(&da));
+  ASSERT_TRUE(a);
+  static const AnalyticVolume big = sphereField(64, 64, 64, {1, 1, 1}, {31.5, 31.5, 31.5}, 28.0);
+  isc_volume_desc db;
+  isc_volume_desc_init(&db);
+  db.type = ISC_VOXEL_FLOAT32;
+  db.data = big.data.data();
+  for (int k = 0; k < 3; ++k) db.dims[k] = uint64_t(big.dims[k]);
+  VolumePtr b(isc_volume_create(&db));
+  ASSERT_TRUE(b);
+  RendererPtr ren(isc_renderer_create(32, 32));
+  ASSERT_TRUE(ren);
+  ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, ISC_METHOD_PARC), ISC_OK);
+  const Frame want = renderFrame(ren.get(), a.get(), 32, 32);
+  ASSERT_EQ(want.status, ISC_OK) << want.message;
+  const uint64_t held = isc_renderer_memory_bytes(ren.get());
+  SweepResult r = sweep("PARC frame of another volume", kind, expected,
+                        [&](long n) {
+                          Buffers buf(32, 32);
+                          Armed armed(n, kind);
+                          return isc_renderer_render(ren.get(), b.get(), &buf.fb, nullptr);
+                        },
+                        [&](long n, isc_status st) {
+                          if (st == ISC_OK) return;
+                          // 256: the handle's copy of the error message.
+                          EXPECT_LE(isc_renderer_memory_bytes(ren.get()), held + 256)
+                              << "after allocation #" << n << " failed";
+                          EXPECT_GE(isc_renderer_memory_bytes(ren.get()), held)
+                              << "after allocation #" << n << " failed";
+                          const Frame f = renderFrame(ren.get(), a.get(), 32, 32);
+                          ASSERT_EQ(f.status, ISC_OK) << f.message;
+                          EXPECT_EQ(f.rgba, want.rgba);
+                        });
+  EXPECT_GT(r.reported, 0) << "the other volume's macrocells must allocate";
+}
+
 TEST_P(Oom, FailedFirstFrameOfALargerViewportKeepsNoBuffers) {
   // The first isbs frame of a larger viewport sizes a dozen per-pixel
   // buffers; one failing keeps none of the others grown (at 8192 x 8192 a
@@ -479,6 +558,11 @@ TEST_P(Oom, FailedFirstFrameOfALargerViewportKeepsNoBuffers) {
                           if (st != ISC_OK) {
                             // 256: the handle's copy of the error message.
                             EXPECT_LE(isc_renderer_memory_bytes(ren.get()), held + 256)
+                                << "after allocation #" << n << " failed";
+                            // Nor is anything it held given back: buffers
+                            // reserved ahead (the block grid) were shrunk to
+                            // their size, so the next frame grew them again.
+                            EXPECT_GE(isc_renderer_memory_bytes(ren.get()), held)
                                 << "after allocation #" << n << " failed";
                           }
                           ASSERT_EQ(isc_renderer_set_viewport(ren.get(), 32, 24), ISC_OK);
