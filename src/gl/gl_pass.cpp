@@ -52,22 +52,23 @@ void GlPass::begin(int width, int height, const double matrix[16],
     if (g.prev) OSMesaGetIntegerv(OSMESA_TYPE, &g.prevType);
     g.bound = true;
   }
-  if (g.context && (width != g.width || height != g.height)) {
+  if (width != g.width || height != g.height) {
+    // The new size's colour buffer first: if it cannot be had, the context
+    // of the old size stays (a new one costs llvmpipe about a second).
+    std::vector<unsigned char> color(size_t(width) * size_t(height) * 4, 0);
     // Mesa keeps the framebuffer of every size a context was bound at
     // until the context goes (about 5 MiB per change at 1000 x 700): a new
     // size gets a new context. This one is bound on no thread (end()).
-    OSMesaDestroyContext(g.context);
+    if (g.context) OSMesaDestroyContext(g.context);
     g.context = nullptr;
+    g.color.swap(color);
+    g.width = width;
+    g.height = height;
   }
   if (!g.context) {
     g.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
     if (!g.context)
       fail(ISC_ERROR_UNSUPPORTED, "OpenGL backend: OSMesaCreateContextExt failed (24-bit depth)");
-  }
-  if (width != g.width || height != g.height) {
-    g.color.assign(size_t(width) * size_t(height) * 4, 0);
-    g.width = width;
-    g.height = height;
   }
   if (!OSMesaMakeCurrent(g.context, g.color.data(), GL_UNSIGNED_BYTE, width,
                          height))
