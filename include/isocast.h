@@ -923,7 +923,9 @@ ISC_API void isc_frame_stats_init(isc_frame_stats *stats);
  *   frame of a viewport with a method or host depth),
  *   ISC_ERROR_UNSUPPORTED (ISC_POLY_GL and OSMesa cannot make a context).
  * Nothing the caller owns is written on failure, and a renderer's saved
- * frame (ISC_METHOD_ISBS*) is kept.
+ * frame (ISC_METHOD_ISBS*) is kept. A structure the failed render had
+ * already built for the volume (its min-max map) is kept too: the volume's
+ * structures are caches shared by its renderers.
  * After the first frame of a viewport with a given method (for PARC: and
  * isovalue and macrocell size; for ISC_METHOD_ISBS*: and the first whose
  * rays enter inside the volume, at clip planes or a clip box or at a near
