@@ -7,6 +7,7 @@ find_package(PNG REQUIRED)
 #   volume_file.h  raw / .raw.gz volume readers with exact size checks
 #   image_io.h     PNG write/read (RGBA8), PFM write/read
 #   atomic_file.h  temp-file-and-rename output
+#   input_file.h   opening a file to read, with one-line errors
 # They do not depend on the isocast library.
 add_library(isocast_cli_io STATIC
   atomic_file.cpp

@@ -7,15 +7,13 @@
 #include <memory>
 
 #include <png.h>
-#include <sys/stat.h>
 
 #include "atomic_file.h"
 #include "error.h"
+#include "input_file.h"
 
 namespace iscli {
 namespace {
-
-std::string quoted(const std::string &path) { return "'" + printable(path) + "'"; }
 
 bool host_is_little_endian() {
   const uint16_t probe = 1;
@@ -90,9 +88,7 @@ void write_png_rgba(AtomicFile &file, uint32_t width, uint32_t height, const uin
 
 RgbaImage read_png_rgba(const std::string &path) {
   // Open it ourselves for a plain errno message.
-  std::unique_ptr<std::FILE, int (*)(std::FILE *)> f(std::fopen(path.c_str(), "rb"),
-                                                     &std::fclose);
-  if (!f) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
+  InputFile f = open_input(path);
   png_image image;
   std::memset(&image, 0, sizeof image);
   image.version = PNG_IMAGE_VERSION;
@@ -146,12 +142,7 @@ void write_pfm(AtomicFile &file, uint32_t width, uint32_t height, const float *d
 }
 
 FloatImage read_pfm(const std::string &path) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE *)> f(std::fopen(path.c_str(), "rb"),
-                                                     &std::fclose);
-  if (!f) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
-  struct stat st;
-  if (fstat(fileno(f.get()), &st) == 0 && S_ISDIR(st.st_mode))
-    throw Error("cannot read " + quoted(path) + ": it is a directory");
+  InputFile f = open_input(path);
   // Header: three whitespace-separated tokens after "Pf", then exactly one
   // whitespace byte.
   char magic[3] = {0, 0, 0};

@@ -7,15 +7,13 @@
 #include <cstring>
 #include <memory>
 
-#include <sys/stat.h>
 #include <zlib.h>
 
 #include "error.h"
+#include "input_file.h"
 
 namespace iscli {
 namespace {
-
-std::string quoted(const std::string &path) { return "'" + printable(path) + "'"; }
 
 std::string bytes_text(uint64_t n) { return std::to_string(n) + " bytes"; }
 
@@ -93,17 +91,11 @@ bool is_gzip_path(const std::string &path) {
 }
 
 std::vector<uint8_t> read_exact_raw_file(const std::string &path, uint64_t expected) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE *)> f(std::fopen(path.c_str(), "rb"),
-                                                     &std::fclose);
-  if (!f) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
-  struct stat st;
-  if (fstat(fileno(f.get()), &st) != 0)
-    throw Error("cannot stat " + quoted(path) + ": " + std::strerror(errno));
-  if (S_ISDIR(st.st_mode)) throw Error("cannot read " + quoted(path) + ": it is a directory");
-  if (S_ISREG(st.st_mode) && uint64_t(st.st_size) != expected) {
-    throw Error(quoted(path) + " holds " + bytes_text(uint64_t(st.st_size)) + " but dims and type need " +
-                bytes_text(expected) + (uint64_t(st.st_size) < expected ? " (file too short)"
-                                                                        : " (file too long)"));
+  uint64_t size;
+  InputFile f = open_input(path, &size);
+  if (size != UINT64_MAX && size != expected) {
+    throw Error(quoted(path) + " holds " + bytes_text(size) + " but dims and type need " +
+                bytes_text(expected) + (size < expected ? " (file too short)" : " (file too long)"));
   }
   std::vector<uint8_t> buf;
   resize_buffer(buf, expected, quoted(path));
@@ -248,12 +240,7 @@ std::vector<uint8_t> inflate_gzip(ByteSource &source, uint64_t expected, const s
 }  // namespace
 
 std::vector<uint8_t> read_exact_gzip_file(const std::string &path, uint64_t expected) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE *)> f(std::fopen(path.c_str(), "rb"),
-                                                     &std::fclose);
-  if (!f) throw Error("cannot open " + quoted(path) + ": " + std::strerror(errno));
-  struct stat st;
-  if (fstat(fileno(f.get()), &st) == 0 && S_ISDIR(st.st_mode))
-    throw Error("cannot read " + quoted(path) + ": it is a directory");
+  InputFile f = open_input(path);
   FileSource source(f.get(), path);
   return inflate_gzip(source, expected, quoted(path), "dims and type need");
 }
