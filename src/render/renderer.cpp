@@ -455,13 +455,20 @@ void Renderer::applyThreads() {
   int n = mThreads;
   if (n == 0) n = ThreadPool::availableCores();
   std::vector<ThreadStats> stats(static_cast<size_t>(n));
-  // The polygon pass keeps a buffer per raster thread: size them here, in
-  // the setter, rather than in the next render. First, since more buffers
-  // than threads are harmless (a pass uses as many as both have) and the
-  // pool keeps its size if it cannot grow: a failure changes nothing.
-  if (mPoly.width() > 0)
-    mPoly.resize(mPoly.width(), mPoly.height(), n, mPoly.hasFar());
+  // The pool keeps its size if it cannot grow. The polygon pass keeps a
+  // buffer per raster thread, sized here, in the setter, rather than in the
+  // next render; if that fails, the pool goes back, so a failure changes
+  // nothing (sized first, the buffers stayed grown).
+  const int old = mPool.size();
   mPool.resize(n);
+  if (mPoly.width() > 0) {
+    try {
+      mPoly.resize(mPoly.width(), mPoly.height(), n, mPoly.hasFar());
+    } catch (...) {
+      mPool.resize(old);  // fewer workers: joins, allocates nothing
+      throw;
+    }
+  }
   mThreadStats.swap(stats);
 }
 

@@ -283,37 +283,50 @@ TEST_P(Oom, SetThreadsKeepsTheOldCount) {
   const isc_volume_desc desc0 = sphereDesc(0);
   VolumePtr vol(isc_volume_create(&desc0));
   ASSERT_TRUE(vol);
-  RendererPtr ren(isc_renderer_create(32, 24));
-  ASSERT_TRUE(ren);
-  ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
-  // From 2 threads to 3: a failure must leave the pool's threads, not only
-  // the value get_int reports (the pool used to stop its workers first).
-  ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 2), ISC_OK);
-  Frame before = renderFrame(ren.get(), vol.get(), 32, 24);
-  ASSERT_EQ(before.status, ISC_OK);
-  ASSERT_EQ(before.stats.threads, 2u);
-  SweepResult r = sweep("isc_renderer_set_int(THREADS, 3)", kind, expected,
-                        [&](long n) {
-                          Armed a(n, kind);
-                          return isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 3);
-                        },
-                        [&](long n, isc_status st) {
-                          int32_t t = -1;
-                          ASSERT_EQ(isc_renderer_get_int(ren.get(), ISC_PARAM_THREADS, &t), ISC_OK);
-                          Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
-                          ASSERT_EQ(f.status, ISC_OK) << f.message;
-                          if (st != ISC_OK) {
-                            EXPECT_EQ(t, 2) << "a failed set_int must keep the old value (#" << n << ")";
-                            EXPECT_EQ(f.stats.threads, 2u) << "and the old threads (#" << n << ")";
-                            EXPECT_EQ(f.rgba, before.rgba);
-                          } else {
-                            EXPECT_EQ(t, 3);
-                            EXPECT_EQ(f.stats.threads, 3u);
-                          }
-                          ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 2), ISC_OK);
-                        });
-  // Starting threads may allocate with malloc only; then nothing is reported.
-  std::printf("[oom] set_int(THREADS): %d failures reported\n", r.reported);
+  // The default method, and isbs, whose polygon pass keeps a depth buffer
+  // per thread (a failure kept them grown for the new count).
+  for (int method : {int(ISC_METHOD_MINMAX), int(ISC_METHOD_ISBS)}) {
+    SCOPED_TRACE(methodName(method));
+    RendererPtr ren(isc_renderer_create(32, 24));
+    ASSERT_TRUE(ren);
+    ASSERT_NO_FATAL_FAILURE(setupRenderer(ren.get()));
+    ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_METHOD, method), ISC_OK);
+    // From 2 threads to 3: a failure must leave the pool's threads, not only
+    // the value get_int reports (the pool used to stop its workers first).
+    ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 2), ISC_OK);
+    Frame before = renderFrame(ren.get(), vol.get(), 32, 24);
+    ASSERT_EQ(before.status, ISC_OK);
+    ASSERT_EQ(before.stats.threads, 2u);
+    uint64_t held = 0;
+    SweepResult r = sweep("isc_renderer_set_int(THREADS, 3)", kind, expected,
+                          [&](long n) {
+                            held = isc_renderer_memory_bytes(ren.get());
+                            Armed a(n, kind);
+                            return isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 3);
+                          },
+                          [&](long n, isc_status st) {
+                            int32_t t = -1;
+                            ASSERT_EQ(isc_renderer_get_int(ren.get(), ISC_PARAM_THREADS, &t), ISC_OK);
+                            if (st != ISC_OK) {
+                              // 256: the handle's copy of the error message.
+                              EXPECT_LE(isc_renderer_memory_bytes(ren.get()), held + 256)
+                                  << "a failed set_int must keep no new buffers (#" << n << ")";
+                            }
+                            Frame f = renderFrame(ren.get(), vol.get(), 32, 24);
+                            ASSERT_EQ(f.status, ISC_OK) << f.message;
+                            if (st != ISC_OK) {
+                              EXPECT_EQ(t, 2) << "a failed set_int must keep the old value (#" << n << ")";
+                              EXPECT_EQ(f.stats.threads, 2u) << "and the old threads (#" << n << ")";
+                              EXPECT_EQ(f.rgba, before.rgba);
+                            } else {
+                              EXPECT_EQ(t, 3);
+                              EXPECT_EQ(f.stats.threads, 3u);
+                            }
+                            ASSERT_EQ(isc_renderer_set_int(ren.get(), ISC_PARAM_THREADS, 2), ISC_OK);
+                          });
+    // Starting threads may allocate with malloc only; then nothing is reported.
+    std::printf("[oom] set_int(THREADS): %d failures reported\n", r.reported);
+  }
 }
 
 // The first frame builds the min-max map lazily (and may size per-frame
