@@ -175,16 +175,25 @@ AnalyticVolume &sphere() {
   return s;
 }
 
-isc_volume_desc sphereDesc(uint32_t flags) {
+// A sphere of radius 28 in 64^3 voxels, whose macrocell faces outgrow
+// sphere()'s.
+const AnalyticVolume &bigSphere() {
+  static const AnalyticVolume s = sphereField(64, 64, 64, {1, 1, 1}, {31.5, 31.5, 31.5}, 28.0);
+  return s;
+}
+
+isc_volume_desc floatDesc(const AnalyticVolume &v, uint32_t flags) {
   isc_volume_desc d;
   isc_volume_desc_init(&d);
   d.type = ISC_VOXEL_FLOAT32;
-  d.data = sphere().data.data();
-  d.data_bytes = sphere().data.size() * 4;
-  for (int k = 0; k < 3; ++k) d.dims[k] = uint64_t(sphere().dims[k]);
+  d.data = v.data.data();
+  d.data_bytes = v.data.size() * 4;
+  for (int k = 0; k < 3; ++k) d.dims[k] = uint64_t(v.dims[k]);
   d.flags = flags;
   return d;
 }
+
+isc_volume_desc sphereDesc(uint32_t flags) { return floatDesc(sphere(), flags); }
 
 void setupRenderer(isc_renderer *r) {
   Vec3 lo, hi;
@@ -427,12 +436,8 @@ TEST_P(Oom, FailedParcRenderKeepsTheOtherIsovaluesFaces) {
   const uint32_t w = 48, h = 40;
   // A sphere of radius 8 first (iso 20), then one of 28 (iso 0), whose
   // macrocell faces outgrow the buffer the first one's fitted in.
-  static const AnalyticVolume big = sphereField(64, 64, 64, {1, 1, 1}, {31.5, 31.5, 31.5}, 28.0);
-  isc_volume_desc d;
-  isc_volume_desc_init(&d);
-  d.type = ISC_VOXEL_FLOAT32;
-  d.data = big.data.data();
-  for (int k = 0; k < 3; ++k) d.dims[k] = uint64_t(big.dims[k]);
+  const AnalyticVolume &big = bigSphere();
+  const isc_volume_desc d = floatDesc(big, 0);
   VolumePtr vol(isc_volume_create(&d));
   ASSERT_TRUE(vol);
   RendererPtr ren(isc_renderer_create(w, h));
@@ -507,12 +512,7 @@ TEST_P(Oom, FailedParcFrameOfAnotherVolumeKeepsTheCache) {
   const isc_volume_desc da = sphereDesc(0);
   VolumePtr a(isc_volume_create(&da));
   ASSERT_TRUE(a);
-  static const AnalyticVolume big = sphereField(64, 64, 64, {1, 1, 1}, {31.5, 31.5, 31.5}, 28.0);
-  isc_volume_desc db;
-  isc_volume_desc_init(&db);
-  db.type = ISC_VOXEL_FLOAT32;
-  db.data = big.data.data();
-  for (int k = 0; k < 3; ++k) db.dims[k] = uint64_t(big.dims[k]);
+  const isc_volume_desc db = floatDesc(bigSphere(), 0);
   VolumePtr b(isc_volume_create(&db));
   ASSERT_TRUE(b);
   RendererPtr ren(isc_renderer_create(32, 32));
